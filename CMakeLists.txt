@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.18)
+project(trackmpc VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Tracking MPC and multicopter trajectory generation")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TRACKMPC_BUILD_TESTS "Build the test suite" ON)
+option(TRACKMPC_BUILD_BENCH "Build the benchmarks" ON)
+option(TRACKMPC_BUILD_APPS "Build the trackmpc command-line tool" ON)
+option(TRACKMPC_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+option(TRACKMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TRACKMPC_WERROR "Treat warnings as errors" OFF)
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CLP REQUIRED IMPORTED_TARGET clp)
+find_package(yaml-cpp REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+
+# Warnings and sanitizers apply to everything built here, not to consumers.
+add_library(trackmpc_warnings INTERFACE)
+target_compile_options(trackmpc_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${TRACKMPC_WERROR}>:-Werror>)
+if(TRACKMPC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The library: every .cpp under src/ (one folder per layer, see docs/architecture.md).
+file(GLOB_RECURSE TRACKMPC_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(trackmpc SHARED ${TRACKMPC_SOURCES})
+add_library(trackmpc::trackmpc ALIAS trackmpc)
+target_include_directories(trackmpc PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(trackmpc PUBLIC Eigen3::Eigen
+  PRIVATE PkgConfig::CLP yaml-cpp nlohmann_json::nlohmann_json trackmpc_warnings)
+target_compile_features(trackmpc PUBLIC cxx_std_17)
+set_target_properties(trackmpc PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0
+  INSTALL_RPATH "$ORIGIN")
+
+if(TRACKMPC_BUILD_APPS)
+  add_subdirectory(apps/trackmpc)
+endif()
+if(TRACKMPC_BUILD_PYTHON)
+  # Debian's interpreter carries python3-numpy, -matplotlib and -pytest; the first python3 on
+  # PATH may be another one without them.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 REQUIRED CONFIG)
+  set(TRACKMPC_PYTHON ${Python_EXECUTABLE})
+  add_subdirectory(python)
+endif()
+if(TRACKMPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRACKMPC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Install and export: find_package(trackmpc CONFIG) provides trackmpc::trackmpc.
+include(CMakePackageConfigHelpers)
+install(TARGETS trackmpc EXPORT trackmpcTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT trackmpcTargets NAMESPACE trackmpc::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trackmpc)
+configure_package_config_file(cmake/trackmpcConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/trackmpcConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trackmpc)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/trackmpcConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/trackmpcConfig.cmake
+  ${PROJECT_BINARY_DIR}/trackmpcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trackmpc)

@@ -1,0 +1,2 @@
+#pragma once
+// sets/: see docs/architecture.md. Each public header of the layer is included here.

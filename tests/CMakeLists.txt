@@ -1,0 +1,48 @@
+find_package(GTest REQUIRED CONFIG)
+include(GoogleTest)
+
+# Test helpers shared by every layer: heap-allocation counter, random problems, paths.
+add_library(trackmpc_test_support STATIC support/alloc_counter.cpp)
+target_include_directories(trackmpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(trackmpc_test_support PUBLIC trackmpc::trackmpc GTest::gtest GTest::gtest_main)
+target_compile_definitions(trackmpc_test_support PUBLIC
+  TRACKMPC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  TRACKMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# One executable per layer: tests/<layer>/*.cpp -> test_<layer>.
+file(GLOB TRACKMPC_TEST_LAYERS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${TRACKMPC_TEST_LAYERS})
+  get_filename_component(layer ${dir} NAME)
+  if(NOT IS_DIRECTORY ${dir} OR layer STREQUAL "support" OR layer STREQUAL "consumer"
+     OR layer STREQUAL "python")
+    continue()
+  endif()
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT layer_sources)
+    continue()
+  endif()
+  add_executable(test_${layer} ${layer_sources})
+  target_link_libraries(test_${layer} PRIVATE trackmpc_test_support trackmpc_warnings)
+  target_include_directories(test_${layer} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+endforeach()
+
+# Python tests (pytest from Debian, run with Debian's interpreter).
+if(TRACKMPC_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME python_tests
+    COMMAND ${TRACKMPC_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/python
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set_tests_properties(python_tests PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TRACKMPC_BUILD_DIR=${PROJECT_BINARY_DIR};TRACKMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    LABELS python)
+endif()
+
+# A consumer project built against the installed package (find_package(trackmpc CONFIG)).
+add_test(NAME consumer_install
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_test
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(consumer_install PROPERTIES LABELS install)

@@ -1,0 +1,23 @@
+#pragma once
+// Counts heap allocations made by the current thread while a counter is alive. The global
+// operator new/delete are replaced in alloc_counter.cpp (linked into every test binary).
+#include <cstddef>
+
+namespace trackmpc::test {
+
+/// Scope guard: `AllocationCounter c; work(); EXPECT_EQ(c.count(), 0u);`
+class AllocationCounter {
+ public:
+  AllocationCounter() noexcept;
+  ~AllocationCounter();
+  AllocationCounter(const AllocationCounter&) = delete;
+  AllocationCounter& operator=(const AllocationCounter&) = delete;
+  /// Allocations (operator new, new[], malloc via new) since construction on this thread.
+  std::size_t count() const noexcept;
+
+ private:
+  std::size_t start_;
+  bool previous_;
+};
+
+}  // namespace trackmpc::test
