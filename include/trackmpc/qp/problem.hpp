@@ -1,0 +1,126 @@
+#pragma once
+// The per-sample QPs of MPC: the stage-structured OcpQp and its dense (condensed) form, plus the
+// settings and result types shared by every solver in qp/.
+//
+// Lifecycle (as in OSQP/ProxSuite): construct a problem with its dimensions (allocates), fill
+// the matrices, give it to a solver's constructor/setup (allocates), then per sample change
+// only data (x0, linear terms, bounds) in place and call solve() (never allocates, never
+// throws, returns a Status).
+#include <limits>
+#include <vector>
+
+#include "trackmpc/core/status.hpp"
+#include "trackmpc/core/types.hpp"
+
+namespace trackmpc::qp {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Sizes of one stage of an OcpQp.
+struct StageDims {
+  Index nx = 0;  ///< states at this stage
+  Index nu = 0;  ///< inputs at this stage (0 at the last stage k = N)
+  Index ng = 0;  ///< general two-sided constraints at this stage
+};
+
+/// Stage-structured (optimal control) QP with horizon N, stages k = 0..N:
+///
+///   min  sum_{k=0}^{N} ½ [x_k;u_k]ᵀ [Q_k S_kᵀ; S_k R_k] [x_k;u_k] + q_kᵀx_k + r_kᵀu_k
+///   s.t. x_0 = x0                                   (given per solve)
+///        x_{k+1} = A_k x_k + B_k u_k + b_k,          k = 0..N-1
+///        x_lb_k <= x_k <= x_ub_k,                    k = 1..N   (stage-0 state bounds unused)
+///        u_lb_k <= u_k <= u_ub_k,                    k = 0..N-1
+///        g_lb_k <= D_k x_k + E_k u_k <= g_ub_k,       k = 0..N   (equal bounds = equality)
+///
+/// Dimensions may differ per stage (A_k is nx_{k+1} x nx_k). Free initial decision variables
+/// (such as the steady-state parameter θ of the MPC for tracking) are carried as extra inputs of
+/// stage 0 and extra states of stages 1..N. Infinite bounds mean "no bound".
+struct OcpQp {
+  OcpQp() = default;
+  /// Allocates every matrix for `dims` (size N+1; dims[N].nu must be 0), all zero, bounds
+  /// infinite. Throws InvalidArgument for inconsistent dimensions.
+  explicit OcpQp(const std::vector<StageDims>& dims);
+
+  Index horizon() const { return static_cast<Index>(dims.size()) - 1; }
+
+  std::vector<StageDims> dims;
+  std::vector<Matrix> A, B;                   ///< k = 0..N-1
+  std::vector<Vector> b;                      ///< k = 0..N-1
+  std::vector<Matrix> Q, S, R;                ///< k = 0..N (S_k is nu_k x nx_k)
+  std::vector<Vector> q, r;                   ///< k = 0..N
+  std::vector<Vector> x_lb, x_ub;             ///< k = 0..N
+  std::vector<Vector> u_lb, u_ub;             ///< k = 0..N
+  std::vector<Matrix> D, E;                   ///< k = 0..N (ng_k x nx_k, ng_k x nu_k)
+  std::vector<Vector> g_lb, g_ub;             ///< k = 0..N
+  Vector x0;                                  ///< size dims[0].nx
+
+  /// Set-up check: shapes, finiteness of matrices, symmetric PSD stage Hessians, lb <= ub.
+  /// Throws InvalidArgument/DimensionError naming the item, e.g. "Q[2]".
+  void validate() const;
+};
+
+/// Dense QP:  min ½ zᵀHz + gᵀz  s.t.  A_eq z = b_eq,  c_lb <= C z <= c_ub,  z_lb <= z <= z_ub.
+struct DenseQp {
+  DenseQp() = default;
+  /// Allocates for nz variables, n_eq equalities and n_ineq two-sided inequalities.
+  DenseQp(Index nz, Index n_eq, Index n_ineq);
+
+  Index nz() const { return H.rows(); }
+  Index n_eq() const { return A_eq.rows(); }
+  Index n_ineq() const { return C.rows(); }
+
+  Matrix H;
+  Vector g;
+  Matrix A_eq;
+  Vector b_eq;
+  Matrix C;
+  Vector c_lb, c_ub;
+  Vector z_lb, z_ub;
+
+  /// Set-up check (shapes, finiteness, H symmetric PSD, lb <= ub); throws naming the item.
+  void validate() const;
+};
+
+/// Solver settings. Fields marked (set-up) are read only when the solver is set up.
+struct QpSettings {
+  int max_iterations = 200;           ///< iteration cap
+  double time_limit_us = 0.0;         ///< wall-clock limit per solve in µs; 0 = none
+  double tol_primal = 1e-9;           ///< primal residual tolerance (absolute, inf-norm)
+  double tol_dual = 1e-9;             ///< dual residual tolerance (absolute, inf-norm)
+  double tol_complementarity = 1e-9;  ///< complementarity tolerance (interior point)
+  bool warm_start = true;             ///< start from the previous solution (shifted for OCPs)
+};
+
+/// Outcome of one solve. Solutions are sized at set-up; solve() writes into them.
+struct QpInfo {
+  Status status = Status::NotSetUp;
+  int iterations = 0;
+  double objective = 0.0;
+  double primal_residual = 0.0;  ///< inf-norm of constraint violation
+  double dual_residual = 0.0;    ///< inf-norm of the Lagrangian gradient
+  double solve_time_us = 0.0;
+};
+
+/// Primal-dual solution of an OcpQp. Inequality multipliers are signed, one per constraint:
+/// > 0 when the upper bound is active, < 0 when the lower bound is active (as in OSQP).
+struct OcpQpSolution {
+  std::vector<Vector> x;      ///< k = 0..N (x[0] = x0)
+  std::vector<Vector> u;      ///< k = 0..N (u[N] is empty)
+  std::vector<Vector> pi;     ///< k = 0..N-1, multipliers of the dynamics x_{k+1} = ...
+  std::vector<Vector> lam_x;  ///< k = 0..N
+  std::vector<Vector> lam_u;  ///< k = 0..N
+  std::vector<Vector> lam_g;  ///< k = 0..N
+  /// Allocates for the dimensions of `qp`.
+  void resize(const OcpQp& qp);
+};
+
+/// Primal-dual solution of a DenseQp (signed inequality multipliers as above).
+struct DenseQpSolution {
+  Vector z;
+  Vector y_eq;   ///< multipliers of A_eq z = b_eq
+  Vector lam_c;  ///< multipliers of c_lb <= Cz <= c_ub
+  Vector lam_z;  ///< multipliers of the variable bounds
+  void resize(const DenseQp& qp);
+};
+
+}  // namespace trackmpc::qp
