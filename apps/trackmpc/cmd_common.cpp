@@ -1,0 +1,60 @@
+#include "cmd_common.hpp"
+
+#include <unistd.h>
+
+#include <iostream>
+
+#include "trackmpc/core/error.hpp"
+
+namespace trackmpc::apps {
+
+int guarded(const char* command, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const ParseError& e) {
+    std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
+    return kExitBadFile;
+  } catch (const Error& e) {
+    // InvalidArgument / NumericalError / InfeasibleError while setting up; write errors are
+    // reported by the commands themselves with kExitWriteFailed.
+    std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
+    return kExitSetupFailed;
+  } catch (const std::exception& e) {
+    std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
+    return kExitSetupFailed;
+  }
+}
+
+bool stderr_is_terminal() {
+  return ::isatty(STDERR_FILENO) == 1;
+}
+
+ProgressBar::ProgressBar(std::string label, bool enabled)
+    : label_(std::move(label)), enabled_(enabled) {}
+
+ProgressBar::~ProgressBar() {
+  finish();
+}
+
+void ProgressBar::update(long done, long total) {
+  if (!enabled_ || total <= 0) return;
+  const int permille = static_cast<int>(1000 * done / total);
+  if (permille / 5 == last_permille_ / 5 && done != total) return;  // redraw every 0.5 %
+  last_permille_ = permille;
+  constexpr int width = 30;
+  const int filled = permille * width / 1000;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.append(static_cast<std::size_t>(width - filled), '.');
+  std::fprintf(stderr, "\r%s [%s] %ld/%ld", label_.c_str(), bar.c_str(), done, total);
+  std::fflush(stderr);
+  drawn_ = true;
+}
+
+void ProgressBar::finish() {
+  if (drawn_) {
+    std::fprintf(stderr, "\n");
+    drawn_ = false;
+  }
+}
+
+}  // namespace trackmpc::apps

@@ -1,0 +1,45 @@
+#pragma once
+// Shared pieces of the trackmpc subcommands: exit codes, error reporting, the progress bar.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <functional>
+#include <string>
+
+namespace trackmpc::apps {
+
+/// Exit codes of every subcommand (documented in docs/cli.md and `trackmpc --help`).
+enum ExitCode : int {
+  kExitOk = 0,           ///< done
+  kExitFailed = 1,       ///< ran, but the result failed (a controller step did not solve, a plan
+                         ///< is infeasible, a demo failed)
+  kExitUsage = 2,        ///< bad command line
+  kExitBadFile = 3,      ///< the input file cannot be read or is invalid (ParseError)
+  kExitSetupFailed = 4,  ///< the file is valid but what it describes cannot be set up
+  kExitWriteFailed = 5,  ///< the results could not be written
+};
+
+/// Runs a subcommand body, mapping trackmpc exceptions to exit codes and printing them as
+/// "trackmpc <command>: error: ..." on stderr.
+int guarded(const char* command, const std::function<int()>& body);
+
+/// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+class ProgressBar {
+ public:
+  ProgressBar(std::string label, bool enabled);
+  ~ProgressBar();
+  void update(long done, long total);
+  void finish();
+
+ private:
+  std::string label_;
+  bool enabled_;
+  int last_permille_ = -1;
+  bool drawn_ = false;
+};
+
+/// True if stderr is a terminal (the progress bar's default).
+bool stderr_is_terminal();
+
+void add_check_command(CLI::App& app);
+
+}  // namespace trackmpc::apps

@@ -1,0 +1,48 @@
+#pragma once
+// Results out: CSV traces and JSON summaries, written atomically.
+//
+// Every writer here puts its bytes into a temporary file in the destination's directory and
+// then renames it over the destination (std::filesystem::rename, atomic on POSIX within one
+// file system): a reader sees the old file or the complete new one, and an interrupted or
+// failed write leaves no partial file behind. All of these allocate (not real-time code).
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "trackmpc/io/scenario.hpp"
+#include "trackmpc/sim/trace.hpp"
+
+namespace trackmpc::io {
+
+/// Writes `text` to `path` atomically. Throws trackmpc::Error naming the path and the reason
+/// (directory missing, permission, disk full, ...); the destination is then unchanged and no
+/// temporary file remains.
+void write_text_atomic(const std::filesystem::path& path, std::string_view text);
+
+/// The trace as CSV: a header "t,x1..,u1..,y1..,r1..,ra1..,xhat1..,dhat1..,status,cost,
+/// solve_time_us" and one line per recorded sample (numbers round-trip exactly; status as
+/// text, e.g. "optimal").
+std::string trace_csv(const sim::Trace& trace);
+void write_trace_csv(const std::filesystem::path& path, const sim::Trace& trace);
+
+/// Statistics of a closed-loop run against the scenario's constraints.
+struct TraceStatistics {
+  Index steps = 0;
+  Index failed_steps = 0;               ///< samples whose controller status is not a success
+  double max_constraint_violation = 0;  ///< max over samples of ConstraintSpec::violation(x, u)
+  double final_tracking_error = 0;      ///< ‖y(K) − r(K)‖_∞ at the last sample
+  double solve_time_median_us = 0;
+  double solve_time_max_us = 0;
+};
+TraceStatistics trace_statistics(const sim::Trace& trace, const ConstraintSpec& constraints);
+
+/// The scenario as understood (every setting, defaults filled in) as a JSON object text.
+std::string scenario_json(const Scenario& scenario);
+
+/// DIR/summary.json of `trackmpc run`: {"kind": "closed_loop", "scenario": ..., "statistics":
+/// ..., "trace": "trace.csv", "dimensions": ...}. `extra_json`, if not empty, is a JSON object
+/// whose members are merged in (e.g. controller set-up facts). Written atomically.
+void write_summary_json(const std::filesystem::path& path, const Scenario& scenario,
+                        const TraceStatistics& statistics, const std::string& extra_json = "");
+
+}  // namespace trackmpc::io

@@ -1,0 +1,27 @@
+#pragma once
+// Private: Eigen <-> nlohmann::json (nlohmann is a private dependency of the library).
+#include <nlohmann/json.hpp>
+
+#include "trackmpc/core/types.hpp"
+
+namespace trackmpc::io::detail {
+
+/// A vector as a JSON list (non-finite entries become null).
+inline nlohmann::json vec_json(const Vector& v) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Index i = 0; i < v.size(); ++i) j.push_back(v(i));
+  return j;
+}
+
+/// A matrix as a list of rows.
+inline nlohmann::json mat_json(const Matrix& M) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Index i = 0; i < M.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Index k = 0; k < M.cols(); ++k) row.push_back(M(i, k));
+    j.push_back(row);
+  }
+  return j;
+}
+
+}  // namespace trackmpc::io::detail
