@@ -1,0 +1,194 @@
+#include "trackmpc/multicopter/replanner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/core/timer.hpp"
+
+namespace trackmpc::multicopter {
+
+Goal Goal::point(const Vector3& p, const Vector3& v) {
+  Goal g;
+  g.kind = Kind::Point;
+  g.position = p;
+  g.velocity = v;
+  return g;
+}
+
+Goal Goal::point(const Vector3& p, const Vector3& v, const Vector3& a) {
+  Goal g = point(p, v);
+  g.acceleration = a;
+  return g;
+}
+
+Goal Goal::point_only(const Vector3& p) {
+  Goal g = point(p);
+  g.fix_velocity = false;
+  g.fix_acceleration = false;
+  return g;
+}
+
+Goal Goal::region_at_rest(const Box& box) {
+  Goal g;
+  g.kind = Kind::Region;
+  g.region = box;
+  return g;
+}
+
+Goal Goal::stop(bool zero_acceleration) {
+  Goal g;
+  g.kind = Kind::Stop;
+  g.fix_acceleration = zero_acceleration;
+  return g;
+}
+
+namespace {
+void check_setting(bool ok, const char* name, const std::string& what) {
+  if (!ok) throw InvalidArgument(std::string("ReplannerSettings.") + name, what);
+}
+}  // namespace
+
+Replanner::Replanner(const Vehicle& vehicle, const Environment& environment,
+                     const ReplannerSettings& settings)
+    : checker_(vehicle, settings.min_section), settings_(settings) {
+  const auto& s = settings;
+  check_setting(std::isfinite(s.min_duration) && s.min_duration > 0.0, "min_duration",
+                "expected a finite duration > 0 s, got " + std::to_string(s.min_duration));
+  check_setting(std::isfinite(s.max_duration) && s.max_duration >= s.min_duration, "max_duration",
+                "expected a finite duration >= min_duration = " + std::to_string(s.min_duration) +
+                    " s, got " + std::to_string(s.max_duration));
+  check_setting(s.num_durations >= 1 && s.num_durations <= 10000, "num_durations",
+                "expected 1..10000, got " + std::to_string(s.num_durations));
+  check_setting(s.region_samples >= 1 && s.region_samples <= 50, "region_samples",
+                "expected 1..50, got " + std::to_string(s.region_samples));
+  check_setting(std::isfinite(s.duration_weight) && s.duration_weight >= 0.0, "duration_weight",
+                "expected a finite value >= 0, got " + std::to_string(s.duration_weight));
+  set_environment(environment);
+  durations_.resize(s.num_durations);
+  for (int i = 0; i < s.num_durations; ++i) {
+    durations_[i] = s.num_durations == 1 ? s.min_duration
+                                         : s.min_duration + (s.max_duration - s.min_duration) * i /
+                                                                (s.num_durations - 1);
+  }
+  const int n_region = s.region_samples * s.region_samples * s.region_samples;
+  const std::size_t n = static_cast<std::size_t>(s.num_durations) * n_region;
+  candidates_.resize(n);
+  costs_.resize(n);
+  order_.resize(n);
+}
+
+void Replanner::set_environment(const Environment& environment) {
+  environment.validate();
+  environment_ = environment;
+}
+
+Status Replanner::plan(const Vector3& p0, const Vector3& v0, const Vector3& a0, const Goal& goal,
+                       ReplannerResult& result) noexcept {
+  Stopwatch watch;
+  const MotionPrimitive keep_nothing;
+  result.status = Status::InvalidInput;
+  result.primitive = keep_nothing;
+  result.cost = 0.0;
+  result.candidates_generated = result.candidates_tested = result.candidates_feasible = 0;
+  result.rejected_thrust_high = result.rejected_thrust_low = result.rejected_rates = 0;
+  result.rejected_indeterminable = result.rejected_velocity = result.rejected_position = 0;
+
+  const auto finish = [&](Status s) {
+    result.status = s;
+    result.solve_time_us = watch.elapsed_us();
+    return s;
+  };
+  if (!p0.allFinite() || !v0.allFinite() || !a0.allFinite()) return finish(Status::InvalidInput);
+
+  // End states: one for Point and Stop, a grid inside the box for Region.
+  const std::uint8_t va_mask = std::uint8_t((goal.fix_velocity ? fix::velocity : 0) |
+                                            (goal.fix_acceleration ? fix::acceleration : 0));
+  EndState end;
+  int n_end = 1;
+  int m = 1;  // region samples per axis
+  switch (goal.kind) {
+    case Goal::Kind::Point:
+      end = EndState::with_mask(goal.position, goal.velocity, goal.acceleration,
+                                std::uint8_t(fix::position | va_mask));
+      break;
+    case Goal::Kind::Region: {
+      const Box& b = goal.region;
+      if (!b.lower.allFinite() || !b.upper.allFinite() ||
+          !(b.lower.array() <= b.upper.array()).all()) {
+        return finish(Status::InvalidInput);
+      }
+      end = EndState::with_mask(b.lower, goal.velocity, goal.acceleration,
+                                std::uint8_t(fix::position | va_mask));
+      m = settings_.region_samples;
+      n_end = m * m * m;
+      break;
+    }
+    case Goal::Kind::Stop: end = EndState::stop(goal.fix_acceleration); break;
+    default: return finish(Status::InvalidInput);
+  }
+
+  // Generate every candidate and its ranking cost.
+  int n = 0;
+  for (const double T : durations_) {
+    for (int e = 0; e < n_end; ++e) {
+      if (goal.kind == Goal::Kind::Region) {
+        // Cell centres of an m×m×m grid (the box's centre for m = 1).
+        const int idx[3] = {e % m, (e / m) % m, e / (m * m)};
+        for (int k = 0; k < 3; ++k) {
+          end.position[k] = goal.region.lower[k] +
+                            (goal.region.upper[k] - goal.region.lower[k]) * (idx[k] + 0.5) / m;
+        }
+      }
+      MotionPrimitive& c = candidates_[n];
+      if (c.generate(p0, v0, a0, end, T) != Status::Ok) return finish(Status::InvalidInput);
+      costs_[n] = c.cost() + settings_.duration_weight * T;
+      order_[n] = n;
+      ++n;
+    }
+  }
+  result.candidates_generated = n;
+  std::sort(order_.begin(), order_.begin() + n,
+            [this](int a, int b) { return costs_[a] < costs_[b]; });
+
+  // Test in increasing cost: the first feasible one is the cheapest feasible.
+  int best = -1;
+  for (int i = 0; i < n; ++i) {
+    const int id = order_[i];
+    const MotionPrimitive& c = candidates_[id];
+    ++result.candidates_tested;
+    const InputFeasibility in = checker_.check_input(c);
+    bool ok = false;
+    switch (in) {
+      case InputFeasibility::Feasible: ok = true; break;
+      case InputFeasibility::InfeasibleThrustHigh: ++result.rejected_thrust_high; break;
+      case InputFeasibility::InfeasibleThrustLow: ++result.rejected_thrust_low; break;
+      case InputFeasibility::InfeasibleRates: ++result.rejected_rates; break;
+      case InputFeasibility::Indeterminable: ++result.rejected_indeterminable; break;
+    }
+    if (ok && !checker_.check_velocity(c)) {
+      ok = false;
+      ++result.rejected_velocity;
+    }
+    if (ok && check_collision(c, environment_) != CollisionVerdict::Free) {
+      ok = false;
+      ++result.rejected_position;
+    }
+    if (ok) {
+      ++result.candidates_feasible;
+      if (best < 0) best = id;
+      if (!settings_.test_all) break;
+    }
+  }
+  if (best < 0) {
+    result.primitive = candidates_[order_[0]];
+    result.cost = costs_[order_[0]];
+    return finish(Status::PrimalInfeasible);
+  }
+  result.primitive = candidates_[best];
+  result.cost = costs_[best];
+  return finish(Status::Ok);
+}
+
+}  // namespace trackmpc::multicopter
