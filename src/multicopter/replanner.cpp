@@ -23,6 +23,13 @@ Goal Goal::point(const Vector3& p, const Vector3& v, const Vector3& a) {
   return g;
 }
 
+Goal Goal::moving_point(const Vector3& p, const Vector3& v) {
+  Goal g = point(p, v);
+  g.fix_acceleration = false;
+  g.moving = true;
+  return g;
+}
+
 Goal Goal::point_only(const Vector3& p) {
   Goal g = point(p);
   g.fix_velocity = false;
@@ -133,7 +140,9 @@ Status Replanner::plan(const Vector3& p0, const Vector3& v0, const Vector3& a0, 
   int n = 0;
   for (const double T : durations_) {
     for (int e = 0; e < n_end; ++e) {
-      if (goal.kind == Goal::Kind::Region) {
+      if (goal.kind == Goal::Kind::Point && goal.moving) {
+        end.position = goal.position + goal.velocity * T;
+      } else if (goal.kind == Goal::Kind::Region) {
         // Cell centres of an m×m×m grid (the box's centre for m = 1).
         const int idx[3] = {e % m, (e / m) % m, e / (m * m)};
         for (int k = 0; k < 3; ++k) {

@@ -29,11 +29,17 @@ struct Goal {
   bool fix_velocity = true;                ///< Point/Region: fix the final velocity
   bool fix_acceleration = true;            ///< Point/Region/Stop: fix the final acceleration
   Box region;                              ///< Region only
+  /// Point only: the goal moves at constant `velocity`; a candidate of duration T aims at
+  /// position + velocity·T (intercepting a moving target).
+  bool moving = false;
 
   /// Arrive at p with velocity v (default: at rest) and zero acceleration.
   static Goal point(const Vector3& p, const Vector3& v = Vector3::Zero());
   /// Arrive at p with full final state (p, v, a).
   static Goal point(const Vector3& p, const Vector3& v, const Vector3& a);
+  /// Intercept a target now at p moving at constant velocity v: arrive at p + v·T with
+  /// velocity v; acceleration free.
+  static Goal moving_point(const Vector3& p, const Vector3& v);
   /// Reach p with free final velocity and acceleration (a fly-through).
   static Goal point_only(const Vector3& p);
   /// End anywhere inside `box`, at rest (v = 0, a = 0).

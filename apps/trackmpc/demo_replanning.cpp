@@ -1,0 +1,168 @@
+// Demo "replanning": a multicopter chases a moving goal and then makes an emergency stop,
+// replanning a motion primitive (Mueller, Hehn & D'Andrea 2015) every control period with the
+// Replanner (theory.md F.0/F.1). Writes the executed path, the per-call candidate counts and
+// the thrust / body-rate profiles against the limits.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <vector>
+
+#include "demos.hpp"
+#include "trackmpc/multicopter.hpp"
+
+namespace {
+
+using namespace trackmpc;
+using namespace trackmpc::multicopter;
+
+// The goal: a lemniscate-like loop at 1–2 m height, and its velocity.
+void goal_state(double t, Vector3& p, Vector3& v) {
+  const double w = 0.45;
+  p = Vector3(2.5 * std::sin(w * t), 1.5 * std::sin(2 * w * t), 1.5 + 0.4 * std::sin(w * t));
+  v = Vector3(2.5 * w * std::cos(w * t), 3.0 * w * std::cos(2 * w * t), 0.4 * w * std::cos(w * t));
+}
+
+int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
+  Vehicle vehicle;  // f in [5, 30] m/s², |ω_xy| <= 20 rad/s
+  vehicle.omega_max = 10.0;
+  vehicle.v_max = 5.0;
+  Environment env;
+  env.half_spaces.push_back(floor_plane(0.0));
+  env.has_arena = true;
+  env.arena = Box{Vector3(-4, -3, 0), Vector3(4, 3, 3)};
+  env.obstacles.push_back(Box{Vector3(-0.4, -0.4, 0.0), Vector3(0.4, 0.4, 1.4)});  // a pillar
+  ReplannerSettings settings;
+  settings.min_duration = 0.4;
+  settings.max_duration = 2.5;
+  settings.num_durations = 15;
+  settings.duration_weight = 20.0;
+  settings.test_all = true;  // full statistics for the figure
+  Replanner planner(vehicle, env, settings);
+
+  const double dt = 0.01;  // 100 Hz replanning
+  const double t_stop = 9.0, t_end = 12.0;
+  const int substeps = 5;  // profile samples per control period
+  Vector3 p(-1.0, 1.0, 1.2), v = Vector3::Zero(), a = Vector3::Zero();
+  MotionPrimitive active;
+  double active_start = 0.0;  // time at which `active` started
+  ReplannerResult result;
+
+  std::ofstream traj(dir / "trajectory.csv"), calls(dir / "replans.csv");
+  traj << std::setprecision(9)
+       << "t,x,y,z,vx,vy,vz,ax,ay,az,thrust,rate,speed,goal_x,goal_y,goal_z,stopping\n";
+  calls << std::setprecision(9)
+        << "t,status,generated,tested,feasible,rejected_thrust,rejected_rates,"
+           "rejected_indeterminable,rejected_velocity,rejected_position,duration,solve_us\n";
+  int n_calls = 0, n_ok = 0, n_fallback = 0;
+  std::vector<double> solve_us;
+  double max_thrust = 0, min_thrust = 1e9, max_rate = 0, max_v = 0, min_floor = 1e9;
+  for (int step = 0; step * dt < t_end - 1e-12; ++step) {
+    const double t = step * dt;
+    const bool stopping = t >= t_stop;
+    Vector3 gp, gv;
+    goal_state(t, gp, gv);
+    Goal goal;
+    if (stopping) {
+      goal = Goal::stop();
+    } else {
+      goal = Goal::moving_point(gp, gv);
+    }
+    planner.plan(p, v, a, goal, result);
+    if (result.status != Status::Ok && !active.valid()) {
+      planner.plan(p, v, a, Goal::stop(), result);  // nothing to fall back on: stop
+    }
+    ++n_calls;
+    solve_us.push_back(result.solve_time_us);
+    const bool ok = result.status == Status::Ok;
+    if (ok) {
+      ++n_ok;
+      active = result.primitive;
+      active_start = t;
+    } else {
+      ++n_fallback;  // keep flying the last feasible primitive (feasible over its whole T)
+    }
+    calls << t << "," << to_string(result.status) << "," << result.candidates_generated << ","
+          << result.candidates_tested << "," << result.candidates_feasible << ","
+          << result.rejected_thrust_high + result.rejected_thrust_low << ","
+          << result.rejected_rates << "," << result.rejected_indeterminable << ","
+          << result.rejected_velocity << "," << result.rejected_position << ","
+          << (ok ? result.primitive.duration() : 0.0) << "," << result.solve_time_us << "\n";
+    if (!active.valid()) {
+      out << "  replanning: no feasible primitive at the start\n";
+      return 1;
+    }
+    // Execute the active primitive for one period (hold its end state after T).
+    for (int s = 0; s < substeps; ++s) {
+      const double tau = std::min(t - active_start + dt * s / substeps, active.duration());
+      double f = 0, w = 0;
+      thrust_and_rate(active, vehicle.gravity, tau, f, w);
+      const Vector3 x = active.position(tau), xv = active.velocity(tau),
+                    xa = active.acceleration(tau);
+      Vector3 gps, gvs;
+      goal_state(t + dt * s / substeps, gps, gvs);
+      traj << t + dt * s / substeps << "," << x[0] << "," << x[1] << "," << x[2] << "," << xv[0]
+           << "," << xv[1] << "," << xv[2] << "," << xa[0] << "," << xa[1] << "," << xa[2] << ","
+           << f << "," << w << "," << xv.norm() << "," << gps[0] << "," << gps[1] << "," << gps[2]
+           << "," << (stopping ? 1 : 0) << "\n";
+      max_thrust = std::max(max_thrust, f);
+      min_thrust = std::min(min_thrust, f);
+      max_rate = std::max(max_rate, w);
+      max_v = std::max(max_v, xv.norm());
+      min_floor = std::min(min_floor, x[2]);
+    }
+    const double tau = std::min(t + dt - active_start, active.duration());
+    p = active.position(tau);
+    v = active.velocity(tau);
+    a = active.acceleration(tau);
+  }
+  std::sort(solve_us.begin(), solve_us.end());
+  const double median_us = solve_us[solve_us.size() / 2], worst_us = solve_us.back();
+  nlohmann::json summary = {
+      {"kind", "replanning"},
+      {"control_period_s", dt},
+      {"t_stop_s", t_stop},
+      {"t_end_s", t_end},
+      {"limits",
+       {{"f_min", vehicle.f_min},
+        {"f_max", vehicle.f_max},
+        {"omega_max", vehicle.omega_max},
+        {"v_max", vehicle.v_max}}},
+      {"obstacles", {{{"lower", {-0.4, -0.4, 0.0}}, {"upper", {0.4, 0.4, 1.4}}}}},
+      {"arena", {{"lower", {-4, -3, 0}}, {"upper", {4, 3, 3}}}},
+      {"replans", n_calls},
+      {"replans_ok", n_ok},
+      {"fallbacks", n_fallback},
+      {"candidates_per_call", settings.num_durations},
+      {"solve_us_median", median_us},
+      {"solve_us_worst", worst_us},
+      {"max_thrust", max_thrust},
+      {"min_thrust", min_thrust},
+      {"max_rate", max_rate},
+      {"max_speed", max_v},
+      {"min_height", min_floor},
+      {"final_speed", v.norm()},
+      {"files", {"trajectory.csv", "replans.csv"}}};
+  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  out << "  " << n_calls << " replans at 100 Hz (" << settings.num_durations
+      << " candidate durations each), " << n_ok << " found a feasible primitive, " << n_fallback
+      << " kept the previous one\n"
+      << "  plan(): median " << median_us << " us, worst " << worst_us << " us\n"
+      << "  thrust in [" << min_thrust << ", " << max_thrust << "] of [" << vehicle.f_min << ", "
+      << vehicle.f_max << "] m/s^2, max body rate " << max_rate << " of " << vehicle.omega_max
+      << " rad/s, max speed " << max_v << " of " << vehicle.v_max << " m/s\n"
+      << "  emergency stop at t = " << t_stop << " s: final speed " << v.norm() << " m/s\n";
+  const bool limits_ok = max_thrust <= vehicle.f_max * (1 + 1e-9) &&
+                         min_thrust >= vehicle.f_min * (1 - 1e-9) &&
+                         max_rate <= vehicle.omega_max * (1 + 1e-6) && min_floor > 0.0;
+  return limits_ok ? 0 : 1;
+}
+
+}  // namespace
+
+TRACKMPC_REGISTER_DEMO("replanning",
+                       "multicopter chasing a moving goal, then an emergency stop, replanning "
+                       "motion primitives at 100 Hz",
+                       60, run_replanning);
