@@ -1,3 +1,5 @@
 #pragma once
 // qp/: see docs/architecture.md. Each public header of the layer is included here.
 #include "trackmpc/qp/problem.hpp"
+#include "trackmpc/qp/condensing.hpp"
+#include "trackmpc/qp/dense_solver.hpp"

@@ -1,0 +1,115 @@
+#pragma once
+// Dual active-set solver for strictly convex dense QPs (Goldfarb & Idnani, Math. Prog. 27
+// (1983) 1–33), written on the dual Gram matrix G = A H⁻¹ Aᵀ with an LDLᵀ factorisation of the
+// working-set block updated as constraints enter and leave (the form used by DAQP: Arnström,
+// Bemporad, Axehill, IEEE TAC 67 (2022) 4362–4369). See docs/qp.md for the derivation.
+//
+//   min ½ zᵀHz + gᵀz  s.t.  A_eq z = b_eq,  c_lb <= C z <= c_ub,  z_lb <= z <= z_ub,   H ≻ 0.
+//
+// Life cycle: the constructor validates the problem, factorises H and precomputes H⁻¹,
+// H⁻¹Aᵀ and G (allocates). solve() reads only the vectors g, b_eq, c_lb, c_ub, z_lb, z_ub of
+// the problem passed to it (call update_matrices() after changing H, A_eq or C), never
+// allocates, never throws and returns a Status. Successive solves hot-start from the previous
+// working set and keep its factorisation.
+#include <vector>
+
+#include "trackmpc/core/status.hpp"
+#include "trackmpc/core/types.hpp"
+#include "trackmpc/qp/problem.hpp"
+
+namespace trackmpc::qp {
+
+class DenseActiveSetSolver {
+ public:
+  DenseActiveSetSolver() = default;
+  /// Validates `qp` and sets the solver up (allocates). Throws InvalidArgument naming "H" if H
+  /// is not positive definite (add a small regularisation εI to a semidefinite H), and
+  /// InvalidArgument/DimensionError for other invalid data.
+  explicit DenseActiveSetSolver(const DenseQp& qp, const QpSettings& settings = {});
+
+  /// Re-reads H, A_eq and C (same dimensions as at set-up) and recomputes the factorisations
+  /// (set-up cost, allocates). The working set is kept as a warm start for the next solve.
+  void update_matrices(const DenseQp& qp);
+
+  /// Real-time safe: solves with the vectors of `qp` (g, b_eq, c_lb, c_ub, z_lb, z_ub) and the
+  /// matrices given at set-up. Returns Optimal, PrimalInfeasible (certificate() holds a Farkas
+  /// ray), MaxIterations, TimeLimit, NumericalFailure, InvalidInput (NaN data, wrong sizes or
+  /// lb > ub) or NotSetUp.
+  Status solve(const DenseQp& qp) noexcept;
+
+  /// The last solution (z, signed multipliers: > 0 at an upper bound, < 0 at a lower bound).
+  const DenseQpSolution& solution() const noexcept { return solution_; }
+  const QpInfo& info() const noexcept { return info_; }
+  /// After PrimalInfeasible: y = (y_eq, lam_c, lam_z), normalised to ‖y‖∞ = 1, with
+  /// A_eqᵀy_eq + Cᵀlam_c + lam_z = 0 and Σ y_i⁺·ub_i − y_i⁻·lb_i < 0 (a Farkas certificate: no z
+  /// can satisfy the constraints). z is zero.
+  const DenseQpSolution& certificate() const noexcept { return certificate_; }
+
+  /// Real-time safe: the next solve starts from the working set given by the nonzero
+  /// multipliers of `guess` (its sign selects the bound); the factorisation is rebuilt.
+  void set_warm_start(const DenseQpSolution& guess) noexcept;
+  /// Real-time safe: the next solve starts from the empty working set.
+  void reset_warm_start() noexcept;
+
+  QpSettings& settings() noexcept { return settings_; }
+  const QpSettings& settings() const noexcept { return settings_; }
+  Index nz() const noexcept { return n_; }
+  /// Number of constraints in the current working set.
+  Index working_set_size() const noexcept { return n_w_; }
+
+ private:
+  void factorize(const DenseQp& qp);
+  // Working-set factorisation G_WW = L D Lᵀ.
+  void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
+  bool factor_append(Index row, const double* f, double c) noexcept;
+  void factor_remove(Index k) noexcept;
+  bool rebuild_working_set() noexcept;  // append ws_rows_ one by one (drops dependent rows)
+  void compute_multipliers() noexcept;  // y_W = -G_WW⁻¹(bound_W + (Aw)_W)
+  bool fix_dual_signs(int& iterations) noexcept;
+  void compute_primal() noexcept;  // z from w and y_W
+  void compute_residuals(const DenseQp& qp) noexcept;
+  void refine() noexcept;
+  void write_solution() noexcept;
+  void write_certificate(Index p, int side, Index n_w) noexcept;
+
+  QpSettings settings_;
+  QpInfo info_;
+  DenseQpSolution solution_;
+  DenseQpSolution certificate_;
+  bool set_up_ = false;
+
+  Index n_ = 0;      // variables
+  Index m_eq_ = 0;   // equality rows (first)
+  Index m_c_ = 0;    // general inequality rows
+  Index m_gen_ = 0;  // m_eq_ + m_c_
+  Index m_ = 0;      // all rows: general rows then one row per variable bound
+
+  Matrix H_;
+  Matrix Hinv_;
+  RowMatrix A_gen_;               // general rows [A_eq; C], row-major
+  std::vector<Index> row_begin_;  // nonzero column range of each general row
+  std::vector<Index> row_end_;
+  Matrix MT_;  // H⁻¹ A_genᵀ (n x m_gen)
+  Matrix G_;   // A H⁻¹ Aᵀ over all m rows (bounds = identity rows)
+  Vector G_diag_;
+
+  // Per-solve data.
+  Vector lb_, ub_;  // bounds of all rows
+  Vector w_;        // H⁻¹ g
+  Vector aw_;       // A w (all rows)
+  Vector cz_;       // constraint values A z (all rows)
+  Vector z_, hz_, rd_;
+
+  // Working set: ws_rows_[k] is the row of member k, side_[row] in {0, +1 upper, -1 lower,
+  // 2 equality}; y_[k] its signed multiplier. Factor: unit lower L (stored transposed) and D.
+  std::vector<Index> ws_rows_;
+  std::vector<signed char> side_;
+  Index n_w_ = 0;
+  Vector y_;
+  Matrix Lt_;  // Lt_(j, k) = L(k, j) for j < k: row k of L is the head of column k
+  Vector D_;
+  Vector f_, u_, tmp_;
+  bool factor_valid_ = false;  // the factor matches ws_rows_[0..n_w_)
+};
+
+}  // namespace trackmpc::qp

@@ -1,0 +1,598 @@
+#include "trackmpc/qp/dense_solver.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "trackmpc/core/check.hpp"
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/core/timer.hpp"
+
+namespace trackmpc::qp {
+namespace {
+
+// A candidate row whose Schur complement c = G_pp − G_pW G_WW⁻¹ G_Wp is below this fraction of
+// G_pp is treated as linearly dependent on the working set (GI's "z = 0" case).
+constexpr double kDependence = 1e-11;
+// A Cholesky pivot of H below this fraction of max |H_ii| means H is not positive definite.
+constexpr double kMinPivot = 1e-14;
+
+enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
+
+}  // namespace
+
+DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& settings)
+    : settings_(settings) {
+  if (settings.max_iterations <= 0) {
+    throw InvalidArgument("settings.max_iterations", "expected a positive count, got " +
+                                                         std::to_string(settings.max_iterations));
+  }
+  if (!(settings.time_limit_us >= 0.0)) {
+    throw InvalidArgument("settings.time_limit_us", "expected >= 0 (0 = no limit)");
+  }
+  check_positive(settings.tol_primal, "settings.tol_primal");
+  check_positive(settings.tol_dual, "settings.tol_dual");
+  if (qp.nz() == 0) throw InvalidArgument("qp", "expected at least one variable, got nz = 0");
+  check_square(qp.H, "H");
+  check_finite(qp.H, "H");
+  check_symmetric(qp.H, "H");
+  qp.validate();
+
+  n_ = qp.nz();
+  m_eq_ = qp.n_eq();
+  m_c_ = qp.n_ineq();
+  m_gen_ = m_eq_ + m_c_;
+  m_ = m_gen_ + n_;
+
+  H_.resize(n_, n_);
+  Hinv_.resize(n_, n_);
+  A_gen_.resize(m_gen_, n_);
+  row_begin_.assign(static_cast<std::size_t>(m_gen_), 0);
+  row_end_.assign(static_cast<std::size_t>(m_gen_), 0);
+  MT_.resize(n_, m_gen_);
+  G_.resize(m_, m_);
+  G_diag_.resize(m_);
+  lb_.resize(m_);
+  ub_.resize(m_);
+  w_.resize(n_);
+  aw_.resize(m_);
+  cz_.resize(m_);
+  z_.setZero(n_);
+  hz_.resize(n_);
+  rd_.resize(n_);
+  ws_rows_.assign(static_cast<std::size_t>(n_) + 1, 0);
+  side_.assign(static_cast<std::size_t>(m_), kOut);
+  n_w_ = 0;
+  y_.setZero(n_ + 1);
+  Lt_.setZero(n_ + 1, n_ + 1);
+  D_.setZero(n_ + 1);
+  f_.setZero(n_ + 1);
+  u_.setZero(n_ + 1);
+  tmp_.setZero(n_ + 1);
+  solution_.resize(qp);
+  certificate_.resize(qp);
+  factorize(qp);
+  set_up_ = true;
+}
+
+void DenseActiveSetSolver::factorize(const DenseQp& qp) {
+  H_ = 0.5 * (qp.H + qp.H.transpose());
+  Eigen::LLT<Matrix> llt(H_);
+  const double hmax = H_.diagonal().cwiseAbs().maxCoeff();
+  const double min_pivot =
+      llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().array().square().minCoeff() : 0.0;
+  if (llt.info() != Eigen::Success || !(min_pivot > kMinPivot * hmax)) {
+    std::ostringstream os;
+    os << "expected a positive definite Hessian (the dense active-set solver needs a strictly "
+          "convex QP), but its Cholesky factorisation "
+       << (llt.info() != Eigen::Success ? std::string("failed")
+                                        : "has a pivot of " + std::to_string(min_pivot))
+       << " against max |H_ii| = " << hmax
+       << "; add a small regularisation such as H + 1e-8·max|H_ii|·I";
+    throw InvalidArgument("H", os.str());
+  }
+  Hinv_ = llt.solve(Matrix::Identity(n_, n_));
+  Hinv_ = 0.5 * (Hinv_ + Hinv_.transpose()).eval();
+
+  A_gen_.topRows(m_eq_) = qp.A_eq;
+  A_gen_.bottomRows(m_c_) = qp.C;
+  // Exploit the zero pattern of condensed constraint rows (a state row of stage k only
+  // involves u_0..u_{k-1}): dot products run over the nonzero column range only.
+  for (Index i = 0; i < m_gen_; ++i) {
+    Index b = 0, e = n_;
+    while (b < n_ && A_gen_(i, b) == 0.0) ++b;
+    while (e > b && A_gen_(i, e - 1) == 0.0) --e;
+    row_begin_[static_cast<std::size_t>(i)] = b;
+    row_end_[static_cast<std::size_t>(i)] = e;
+  }
+  MT_.noalias() = Hinv_ * A_gen_.transpose();
+  G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
+  G_.topRightCorner(m_gen_, n_) = MT_.transpose();
+  G_.bottomLeftCorner(n_, m_gen_) = MT_;
+  G_.bottomRightCorner(n_, n_) = Hinv_;
+  G_ = 0.5 * (G_ + G_.transpose()).eval();
+  G_diag_ = G_.diagonal();
+  factor_valid_ = false;  // the working set is kept, its factorisation is rebuilt
+}
+
+void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
+  if (!set_up_) throw InvalidArgument("solver", "update_matrices() called before set-up");
+  check_shape(qp.H, n_, n_, "H");
+  check_shape(qp.A_eq, m_eq_, n_, "A_eq");
+  check_shape(qp.C, m_c_, n_, "C");
+  check_finite(qp.H, "H");
+  check_symmetric(qp.H, "H");
+  check_finite(qp.A_eq, "A_eq");
+  check_finite(qp.C, "C");
+  factorize(qp);
+}
+
+void DenseActiveSetSolver::set_warm_start(const DenseQpSolution& guess) noexcept {
+  if (!set_up_) return;
+  for (Index k = 0; k < n_w_; ++k) side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
+  n_w_ = 0;
+  factor_valid_ = false;
+  if (guess.z.size() != n_ || guess.y_eq.size() != m_eq_ || guess.lam_c.size() != m_c_ ||
+      guess.lam_z.size() != n_) {
+    return;
+  }
+  auto take = [&](Index row, double y) {
+    if (y == 0.0 || !std::isfinite(y) || n_w_ >= n_) return;
+    ws_rows_[static_cast<std::size_t>(n_w_)] = row;
+    y_(n_w_) = y;
+    side_[static_cast<std::size_t>(row)] = y > 0 ? kUpper : kLower;
+    ++n_w_;
+  };
+  for (Index i = 0; i < m_eq_; ++i) take(i, guess.y_eq(i) == 0.0 ? 1e-300 : guess.y_eq(i));
+  for (Index i = 0; i < m_c_; ++i) take(m_eq_ + i, guess.lam_c(i));
+  for (Index i = 0; i < n_; ++i) take(m_gen_ + i, guess.lam_z(i));
+}
+
+void DenseActiveSetSolver::reset_warm_start() noexcept {
+  for (Index k = 0; k < n_w_; ++k) side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
+  n_w_ = 0;
+  factor_valid_ = true;
+}
+
+// x <- (L D Lᵀ)⁻¹ x over the first n_w_ entries.
+void DenseActiveSetSolver::factor_solve(double* x) const noexcept {
+  const Index nw = n_w_;
+  for (Index k = 1; k < nw; ++k) {
+    const double* l = Lt_.col(k).data();
+    double s = 0.0;
+    for (Index j = 0; j < k; ++j) s += l[j] * x[j];
+    x[k] -= s;
+  }
+  for (Index k = 0; k < nw; ++k) x[k] /= D_(k);
+  for (Index i = nw - 1; i > 0; --i) {
+    const double* l = Lt_.col(i).data();
+    const double xi = x[i];
+    for (Index j = 0; j < i; ++j) x[j] -= l[j] * xi;
+  }
+}
+
+// Appends `row` to the working set; f = L⁻¹ G_W,row and c its Schur complement.
+bool DenseActiveSetSolver::factor_append(Index row, const double* f, double c) noexcept {
+  if (!(c > 0.0) || n_w_ >= n_) return false;
+  const Index k = n_w_;
+  double* l = Lt_.col(k).data();
+  for (Index j = 0; j < k; ++j) l[j] = f[j] / D_(j);
+  D_(k) = c;
+  ws_rows_[static_cast<std::size_t>(k)] = row;
+  ++n_w_;
+  return true;
+}
+
+// Removes member k: drop row and column k of L D Lᵀ, then the trailing block receives the
+// rank-one update D_k l lᵀ (l = column k of L below the diagonal), Gill, Golub, Murray and
+// Saunders, Math. Comp. 28 (1974), method C1.
+void DenseActiveSetSolver::factor_remove(Index k) noexcept {
+  const Index nw = n_w_;
+  const Index r = nw - 1 - k;
+  double* v = tmp_.data();
+  for (Index i = 0; i < r; ++i) v[i] = Lt_(k, k + 1 + i);
+  double alpha = D_(k);
+  side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
+  for (Index i = k + 1; i < nw; ++i) {
+    double* dst = Lt_.col(i - 1).data();
+    const double* src = Lt_.col(i).data();
+    for (Index j = 0; j < k; ++j) dst[j] = src[j];
+    for (Index j = k + 1; j < i; ++j) dst[j - 1] = src[j];
+    D_(i - 1) = D_(i);
+    ws_rows_[static_cast<std::size_t>(i - 1)] = ws_rows_[static_cast<std::size_t>(i)];
+    y_(i - 1) = y_(i);
+  }
+  n_w_ = nw - 1;
+  for (Index j = 0; j < r; ++j) {
+    const Index J = k + j;
+    const double p = v[j];
+    if (p == 0.0) continue;
+    const double dj = D_(J) + alpha * p * p;
+    const double beta = p * alpha / dj;
+    alpha = D_(J) * alpha / dj;
+    D_(J) = dj;
+    for (Index i = j + 1; i < r; ++i) {
+      double& lij = Lt_(J, k + i);
+      v[i] -= p * lij;
+      lij += beta * v[i];
+    }
+  }
+}
+
+// Refactorises the candidate working set ws_rows_[0..n_w_) from scratch, dropping rows that
+// are linearly dependent on the ones before them.
+bool DenseActiveSetSolver::rebuild_working_set() noexcept {
+  const Index n_candidates = n_w_;
+  n_w_ = 0;
+  for (Index k = 0; k < n_candidates; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double yk = y_(k);
+    const double* gcol = G_.col(row).data();
+    for (Index j = 0; j < n_w_; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
+    for (Index i = 1; i < n_w_; ++i) {
+      const double* l = Lt_.col(i).data();
+      double s = 0.0;
+      for (Index j = 0; j < i; ++j) s += l[j] * f_(j);
+      f_(i) -= s;
+    }
+    double c = G_diag_(row);
+    for (Index j = 0; j < n_w_; ++j) c -= f_(j) * f_(j) / D_(j);
+    if (c > kDependence * G_diag_(row) && factor_append(row, f_.data(), c)) {
+      y_(n_w_ - 1) = yk;
+    } else {
+      side_[static_cast<std::size_t>(row)] = kOut;
+    }
+  }
+  factor_valid_ = true;
+  return true;
+}
+
+void DenseActiveSetSolver::compute_multipliers() noexcept {
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb_(row) : ub_(row);
+    y_(k) = -(bound + aw_(row));
+  }
+  factor_solve(y_.data());
+}
+
+// Removes the member with the most wrongly signed multiplier until all inequality multipliers
+// have the sign of their bound: the starting point of the dual method must be dual feasible.
+bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
+  for (;;) {
+    Index worst = -1;
+    double worst_value = 0.0;
+    for (Index k = 0; k < n_w_; ++k) {
+      const signed char s = side_[static_cast<std::size_t>(ws_rows_[k])];
+      if (s == kEq) continue;
+      const double v = s * y_(k);
+      if (v < worst_value) {
+        worst_value = v;
+        worst = k;
+      }
+    }
+    if (worst < 0) return true;
+    factor_remove(worst);
+    compute_multipliers();
+    ++iterations;
+  }
+}
+
+void DenseActiveSetSolver::compute_primal() noexcept {
+  // z = −H⁻¹(g + A_Wᵀ y_W) = −w − Σ_k y_k H⁻¹a_k.
+  z_ = -w_;
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double yk = y_(k);
+    if (row < m_gen_) {
+      z_.noalias() -= yk * MT_.col(row);
+    } else {
+      z_.noalias() -= yk * Hinv_.col(row - m_gen_);
+    }
+  }
+  for (Index i = 0; i < m_gen_; ++i) {
+    const Index b = row_begin_[static_cast<std::size_t>(i)];
+    const Index e = row_end_[static_cast<std::size_t>(i)];
+    cz_(i) = A_gen_.row(i).segment(b, e - b).dot(z_.segment(b, e - b).transpose());
+  }
+  cz_.tail(n_) = z_;
+}
+
+void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
+  hz_.noalias() = H_ * z_;
+  rd_ = hz_ + qp.g;
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double yk = y_(k);
+    if (row < m_gen_) {
+      const Index b = row_begin_[static_cast<std::size_t>(row)];
+      const Index e = row_end_[static_cast<std::size_t>(row)];
+      rd_.segment(b, e - b).noalias() += yk * A_gen_.row(row).segment(b, e - b).transpose();
+    } else {
+      rd_(row - m_gen_) += yk;
+    }
+  }
+  double prim = 0.0;
+  for (Index i = 0; i < m_; ++i) {
+    prim = std::max(prim, std::max(lb_(i) - cz_(i), cz_(i) - ub_(i)));
+  }
+  info_.primal_residual = prim;
+  info_.dual_residual = rd_.lpNorm<Eigen::Infinity>();
+  info_.objective = 0.5 * z_.dot(hz_) + qp.g.dot(z_);
+}
+
+void DenseActiveSetSolver::write_solution() noexcept {
+  solution_.z = z_;
+  solution_.y_eq.setZero();
+  solution_.lam_c.setZero();
+  solution_.lam_z.setZero();
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    if (row < m_eq_) {
+      solution_.y_eq(row) = y_(k);
+    } else if (row < m_gen_) {
+      solution_.lam_c(row - m_eq_) = y_(k);
+    } else {
+      solution_.lam_z(row - m_gen_) = y_(k);
+    }
+  }
+}
+
+// The dual ray of GI's infeasibility test: y_p = side, y_W = −side·u with u = G_WW⁻¹G_Wp, for
+// which Aᵀy ≈ 0 (c ≈ 0) and the support value Σ y_i·bound_i = −(violation of p) < 0.
+void DenseActiveSetSolver::write_certificate(Index p, int side, Index n_w) noexcept {
+  certificate_.z.setZero();
+  certificate_.y_eq.setZero();
+  certificate_.lam_c.setZero();
+  certificate_.lam_z.setZero();
+  auto put = [&](Index row, double v) {
+    if (row < m_eq_) {
+      certificate_.y_eq(row) += v;
+    } else if (row < m_gen_) {
+      certificate_.lam_c(row - m_eq_) += v;
+    } else {
+      certificate_.lam_z(row - m_gen_) += v;
+    }
+  };
+  double scale = 1.0;
+  for (Index k = 0; k < n_w; ++k) scale = std::max(scale, std::abs(u_(k)));
+  put(p, side / scale);
+  for (Index k = 0; k < n_w; ++k) put(ws_rows_[static_cast<std::size_t>(k)], -side * u_(k) / scale);
+}
+
+// One step of iterative refinement of the working-set KKT system
+//   [H A_Wᵀ; A_W 0][δz; δy] = −[r_d; r_p]  ⇔  G_WW δy = r_p − A_W H⁻¹r_d,  δz = −H⁻¹(r_d + A_Wᵀδy),
+// which recovers the digits lost to an ill-conditioned H (needs rd_ and cz_ up to date).
+void DenseActiveSetSolver::refine() noexcept {
+  hz_.noalias() = Hinv_ * rd_;  // hz_ is scratch here
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb_(row) : ub_(row);
+    double a_hr;
+    if (row < m_gen_) {
+      a_hr = MT_.col(row).dot(rd_);  // a_rowᵀH⁻¹r_d
+    } else {
+      a_hr = hz_(row - m_gen_);
+    }
+    tmp_(k) = (cz_(row) - bound) - a_hr;
+  }
+  factor_solve(tmp_.data());
+  z_ -= hz_;
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double dy = tmp_(k);
+    y_(k) += dy;
+    if (row < m_gen_) {
+      z_.noalias() -= dy * MT_.col(row);
+    } else {
+      z_.noalias() -= dy * Hinv_.col(row - m_gen_);
+    }
+  }
+  for (Index i = 0; i < m_gen_; ++i) {
+    const Index b = row_begin_[static_cast<std::size_t>(i)];
+    const Index e = row_end_[static_cast<std::size_t>(i)];
+    cz_(i) = A_gen_.row(i).segment(b, e - b).dot(z_.segment(b, e - b).transpose());
+  }
+  cz_.tail(n_) = z_;
+}
+
+Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
+  const Stopwatch watch;
+  info_.iterations = 0;
+  info_.objective = 0.0;
+  info_.primal_residual = 0.0;
+  info_.dual_residual = 0.0;
+  auto finish = [&](Status s) {
+    info_.status = s;
+    info_.solve_time_us = watch.elapsed_us();
+    return s;
+  };
+  if (!set_up_) return finish(Status::NotSetUp);
+  if (qp.g.size() != n_ || qp.b_eq.size() != m_eq_ || qp.c_lb.size() != m_c_ ||
+      qp.c_ub.size() != m_c_ || qp.z_lb.size() != n_ || qp.z_ub.size() != n_) {
+    return finish(Status::InvalidInput);
+  }
+  if (!qp.g.allFinite() || !qp.b_eq.allFinite()) return finish(Status::InvalidInput);
+  lb_.head(m_eq_) = qp.b_eq;
+  ub_.head(m_eq_) = qp.b_eq;
+  lb_.segment(m_eq_, m_c_) = qp.c_lb;
+  ub_.segment(m_eq_, m_c_) = qp.c_ub;
+  lb_.tail(n_) = qp.z_lb;
+  ub_.tail(n_) = qp.z_ub;
+  for (Index i = 0; i < m_; ++i) {
+    // Rejects NaN, lb > ub, lb = +inf and ub = -inf.
+    if (!(lb_(i) <= ub_(i)) || lb_(i) == kInf || ub_(i) == -kInf) {
+      return finish(Status::InvalidInput);
+    }
+  }
+
+  // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
+  // update of these through G (DAQP's least-distance form, see docs/qp.md).
+  w_.noalias() = Hinv_ * qp.g;
+  for (Index i = 0; i < m_gen_; ++i) {
+    const Index b = row_begin_[static_cast<std::size_t>(i)];
+    const Index e = row_end_[static_cast<std::size_t>(i)];
+    aw_(i) = A_gen_.row(i).segment(b, e - b).dot(w_.segment(b, e - b).transpose());
+  }
+  aw_.tail(n_) = w_;
+
+  int it = 0;
+  if (!settings_.warm_start) reset_warm_start();
+  if (!factor_valid_) rebuild_working_set();
+  // Hot start: the working set (and its factorisation) of the previous solve. Adapt the sides
+  // to the new bounds, drop members whose bound vanished, then make the start dual feasible.
+  for (Index k = n_w_; k-- > 0;) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    signed char& s = side_[static_cast<std::size_t>(row)];
+    if (lb_(row) == ub_(row)) {
+      s = kEq;
+    } else if (s == kEq) {
+      s = y_(k) >= 0.0 ? kUpper : kLower;
+    }
+    const double bound = s == kLower ? lb_(row) : ub_(row);
+    if (!std::isfinite(bound)) factor_remove(k);
+  }
+  compute_multipliers();
+  fix_dual_signs(it);
+
+  const double tol_p = settings_.tol_primal;
+  const bool timed = settings_.time_limit_us > 0.0;
+  Status status = Status::Optimal;
+  bool have_primal = false;
+  for (;;) {
+    // Constraint values at the current dual point: A z = −A w − G_{:,W} y_W.
+    cz_ = -aw_;
+    for (Index k = 0; k < n_w_; ++k) {
+      cz_.noalias() -= y_(k) * G_.col(ws_rows_[static_cast<std::size_t>(k)]);
+    }
+    auto most_violated = [&](Index& p, int& side) {
+      double worst = tol_p;
+      p = -1;
+      for (Index i = 0; i < m_; ++i) {
+        if (side_[static_cast<std::size_t>(i)] != kOut) continue;
+        const double vu = cz_(i) - ub_(i);
+        const double vl = lb_(i) - cz_(i);
+        if (vu > worst) {
+          worst = vu;
+          p = i;
+          side = kUpper;
+        } else if (vl > worst) {
+          worst = vl;
+          p = i;
+          side = kLower;
+        }
+      }
+      return worst;
+    };
+    Index p = -1;
+    int s = 0;
+    double v = most_violated(p, s);
+    have_primal = false;
+    if (p < 0) {
+      // Confirm on the explicitly computed primal point before declaring optimality.
+      compute_primal();
+      have_primal = true;
+      v = most_violated(p, s);
+      if (p < 0) break;
+    }
+    if (it >= settings_.max_iterations) {
+      status = Status::MaxIterations;
+      break;
+    }
+    if (timed && watch.elapsed_us() > settings_.time_limit_us) {
+      status = Status::TimeLimit;
+      break;
+    }
+    // Add p (GI step 2): raise its multiplier t >= 0 while the working set stays active; a
+    // partial step drops the member whose multiplier reaches zero first.
+    double tp = 0.0;
+    const double* gcol = G_.col(p).data();
+    const double gpp = G_diag_(p);
+    bool infeasible = false;
+    for (;;) {
+      ++it;
+      const Index nw = n_w_;
+      for (Index j = 0; j < nw; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
+      for (Index i = 1; i < nw; ++i) {
+        const double* l = Lt_.col(i).data();
+        double acc = 0.0;
+        for (Index j = 0; j < i; ++j) acc += l[j] * f_(j);
+        f_(i) -= acc;
+      }
+      double c = gpp;
+      for (Index j = 0; j < nw; ++j) {
+        u_(j) = f_(j) / D_(j);
+        c -= f_(j) * u_(j);
+      }
+      for (Index i = nw - 1; i > 0; --i) {
+        const double* l = Lt_.col(i).data();
+        const double ui = u_(i);
+        for (Index j = 0; j < i; ++j) u_(j) -= l[j] * ui;
+      }
+      // With n independent members any further row is dependent (c = 0 up to rounding).
+      const double t1 = (nw < n_ && c > kDependence * gpp) ? v / c : kInf;
+      double t2 = kInf;
+      Index block = -1;
+      for (Index k = 0; k < nw; ++k) {
+        const signed char sk = side_[static_cast<std::size_t>(ws_rows_[k])];
+        if (sk == kEq) continue;
+        const double du = -s * u_(k);
+        if (sk * du < 0.0) {
+          const double ratio = -y_(k) / du;
+          if (ratio < t2) {
+            t2 = ratio;
+            block = k;
+          }
+        }
+      }
+      if (t1 == kInf && t2 == kInf) {
+        infeasible = true;
+        break;
+      }
+      const double t = std::min(t1, t2);
+      for (Index k = 0; k < nw; ++k) y_(k) -= t * s * u_(k);
+      tp += t;
+      v -= t * c;
+      if (t1 <= t2) {
+        if (!factor_append(p, f_.data(), c)) {
+          status = Status::NumericalFailure;
+          break;
+        }
+        y_(n_w_ - 1) = s * tp;
+        side_[static_cast<std::size_t>(p)] =
+            lb_(p) == ub_(p) ? static_cast<signed char>(kEq) : static_cast<signed char>(s);
+        break;
+      }
+      y_(block) = 0.0;
+      factor_remove(block);
+    }
+    if (infeasible) {
+      write_certificate(p, s, n_w_);
+      status = Status::PrimalInfeasible;
+      break;
+    }
+    if (status != Status::Optimal) break;
+  }
+
+  if (!have_primal) compute_primal();
+  compute_residuals(qp);
+  // Refine when the residuals are within two digits of the tolerances (cheap: it only runs on
+  // ill-conditioned problems; well-conditioned ones land at rounding level).
+  for (int pass = 0;
+       pass < 2 && status == Status::Optimal &&
+       (info_.primal_residual > 1e-2 * tol_p || info_.dual_residual > 1e-2 * settings_.tol_dual);
+       ++pass) {
+    refine();
+    compute_residuals(qp);
+  }
+  if (status == Status::Optimal &&
+      (info_.primal_residual > tol_p || info_.dual_residual > settings_.tol_dual)) {
+    status = Status::NumericalFailure;
+  }
+  write_solution();
+  info_.iterations = it;
+  return finish(status);
+}
+
+}  // namespace trackmpc::qp
