@@ -161,8 +161,12 @@ TEST(Condensing, UpdateEqualsFreshCondensingAndDoesNotAllocate) {
     EXPECT_EQ(dense.H, fresh.H);
     EXPECT_EQ(dense.C, fresh.C);
     for (Index i = 0; i < dense.n_ineq(); ++i) {
-      if (std::isfinite(fresh.c_lb(i))) EXPECT_NEAR(dense.c_lb(i), fresh.c_lb(i), 1e-12);
-      if (std::isfinite(fresh.c_ub(i))) EXPECT_NEAR(dense.c_ub(i), fresh.c_ub(i), 1e-12);
+      if (std::isfinite(fresh.c_lb(i))) {
+        EXPECT_NEAR(dense.c_lb(i), fresh.c_lb(i), 1e-12);
+      }
+      if (std::isfinite(fresh.c_ub(i))) {
+        EXPECT_NEAR(dense.c_ub(i), fresh.c_ub(i), 1e-12);
+      }
     }
     // Back to a problem known to be feasible (x0 and b of the constructed trajectory), new q, r.
     ocp.x0 = original.x0;
