@@ -59,3 +59,47 @@ def test_help_has_examples_and_exit_codes():
     assert "Exit codes" in res.stdout
     res = trackmpc("check", "--help")
     assert res.returncode == 0 and "Example" in res.stdout
+
+
+def _synthetic_closed_loop(result_dir):
+    result_dir.mkdir(parents=True)
+    lines = ["t,x1,x2,u1,u2,y1,r1,ra1,status,cost,solve_time_us"]
+    for k in range(10):
+        lines.append(f"{k},{1 - 0.1 * k},{-0.1},{0.1},{-0.1},{1 - 0.1 * k},0.5,0.7,optimal,1,3")
+    (result_dir / "trace.csv").write_text("\n".join(lines) + "\n")
+    summary = {"kind": "closed_loop", "name": "synthetic", "trace": "trace.csv",
+               "scenario": {"constraints": {"x": {"min": [-5, -5], "max": [5, 5]},
+                                            "u": {"min": [-0.3, -0.3], "max": [0.3, None]}}}}
+    (result_dir / "summary.json").write_text(json.dumps(summary))
+
+
+def test_plot_module_draws_closed_loop_and_reports_unknown_kinds(tmp_path):
+    import sys
+    _synthetic_closed_loop(tmp_path / "a" / "run")
+    env = dict(os.environ, MPLBACKEND="Agg")
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    for stem in ("outputs", "inputs", "phase"):
+        for ext in ("png", "svg"):
+            path = tmp_path / "a" / "run" / f"{stem}.{ext}"
+            assert path.exists() and path.stat().st_size > 1000
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "summary.json").write_text(json.dumps({"kind": "no_such_kind"}))
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 1
+    assert "no figure maker for kind 'no_such_kind'" in res.stderr
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(tmp_path / "none")],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 2
+
+
+def test_plot_sets_kind(tmp_path):
+    from trackmpc import plot
+    summary = {"kind": "sets", "name": "s", "coordinates": ["x1", "x2"],
+               "sets": [{"name": "a", "label": "square",
+                         "vertices": [[0, 0], [1, 0], [1, 1], [0, 1]]}],
+               "points": [{"label": "x0", "x": [0.5, 0.5]}]}
+    paths = plot.plot_sets(tmp_path, summary)
+    assert sorted(p.suffix for p in paths) == [".png", ".svg"]

@@ -1,0 +1,233 @@
+"""Figures for trackmpc results: ``python3 -m trackmpc.plot DIR [DIR ...]``.
+
+Walks each DIR and its subdirectories, reads every ``summary.json`` and dispatches on its
+``"kind"`` field to a figure maker: the ``KINDS`` of the modules in ``trackmpc.figures``
+(discovered with pkgutil) and, for the results of ``trackmpc run`` (kind ``"closed_loop"``) and
+``trackmpc sets`` (kind ``"sets"``), the generic makers defined here. Each maker writes PNG and
+SVG files into the result directory and returns their paths. Uses matplotlib's Agg backend.
+
+Exit status: 0 when every result was drawn, 1 when a figure maker failed or a kind is unknown,
+2 for a bad command line.
+"""
+import argparse
+import csv
+import importlib
+import json
+import math
+import os
+import pathlib
+import pkgutil
+import sys
+import traceback
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def _save(fig, result_dir, stem):
+    paths = []
+    for ext in ("png", "svg"):
+        path = pathlib.Path(result_dir) / f"{stem}.{ext}"
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+def read_trace(path):
+    """trace.csv -> dict of column name -> list (floats; 'status' stays text)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], rows[1:]
+    columns = {name: [] for name in header}
+    for row in data:
+        for name, value in zip(header, row):
+            columns[name].append(value if name == "status" else float(value))
+    return columns
+
+
+def _columns(trace, prefix):
+    names = []
+    i = 1
+    while f"{prefix}{i}" in trace:
+        names.append(f"{prefix}{i}")
+        i += 1
+    return names
+
+
+def _finite(v):
+    return v is not None and math.isfinite(v)
+
+
+def plot_closed_loop(result_dir, summary):
+    """Outputs vs reference and artificial reference, inputs vs limits, phase plane if n = 2."""
+    result_dir = pathlib.Path(result_dir)
+    trace = read_trace(result_dir / summary.get("trace", "trace.csv"))
+    t = trace["t"]
+    name = summary.get("name", result_dir.name)
+    scenario = summary.get("scenario", {})
+    written = []
+
+    ys = _columns(trace, "y")
+    fig, axes = plt.subplots(len(ys), 1, figsize=(7, 2.6 * len(ys)), sharex=True, squeeze=False)
+    for i, y in enumerate(ys, 1):
+        ax = axes[i - 1][0]
+        ax.step(t, trace[f"r{i}"], where="post", color="k", ls="--", lw=1, label="r")
+        ax.step(t, trace[f"ra{i}"], where="post", color="tab:orange", lw=1.2,
+                label="r_a (artificial reference)")
+        ax.plot(t, trace[y], color="tab:blue", marker=".", ms=3, lw=1.2, label="y")
+        ax.set_ylabel(f"y{i}")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(loc="best", fontsize=8)
+    axes[-1][0].set_xlabel("t [s]")
+    fig.suptitle(f"{name}: outputs")
+    written += _save(fig, result_dir, "outputs")
+
+    us = _columns(trace, "u")
+    limits = scenario.get("constraints", {}).get("u", {})
+    u_min, u_max = limits.get("min", []), limits.get("max", [])
+    fig, axes = plt.subplots(len(us), 1, figsize=(7, 2.2 * len(us)), sharex=True, squeeze=False)
+    for j, u in enumerate(us):
+        ax = axes[j][0]
+        ax.step(t, trace[u], where="post", color="tab:green", lw=1.2, label=u)
+        for bound in (u_min[j] if j < len(u_min) else None, u_max[j] if j < len(u_max) else None):
+            if _finite(bound):
+                ax.axhline(bound, color="tab:red", ls=":", lw=1)
+        ax.set_ylabel(u)
+        ax.grid(alpha=0.3)
+    axes[-1][0].set_xlabel("t [s]")
+    fig.suptitle(f"{name}: inputs (dotted: limits)")
+    written += _save(fig, result_dir, "inputs")
+
+    xs = _columns(trace, "x")
+    if len(xs) == 2:
+        fig, ax = plt.subplots(figsize=(6, 5))
+        box = scenario.get("constraints", {}).get("x", {})
+        lo, hi = box.get("min", [None, None]), box.get("max", [None, None])
+        if all(_finite(v) for v in (lo[0], lo[1], hi[0], hi[1])):
+            ax.add_patch(plt.Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False,
+                                       ec="0.5", ls="--", label="state constraints"))
+            ax.set_xlim(lo[0] - 0.1 * (hi[0] - lo[0]), hi[0] + 0.1 * (hi[0] - lo[0]))
+            ax.set_ylim(lo[1] - 0.1 * (hi[1] - lo[1]), hi[1] + 0.1 * (hi[1] - lo[1]))
+        sets_file = result_dir / "sets.json"
+        if sets_file.exists():
+            _draw_polygons(ax, json.loads(sets_file.read_text()).get("sets", []))
+        ax.plot(trace["x1"], trace["x2"], "o-", color="tab:blue", ms=3, lw=1, label="x(k)")
+        ax.plot(trace["x1"][:1], trace["x2"][:1], "k*", ms=10, label="x(0)")
+        ax.set_xlabel("x1")
+        ax.set_ylabel("x2")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        ax.set_title(f"{name}: phase plane")
+        written += _save(fig, result_dir, "phase")
+    return written
+
+
+def _draw_polygons(ax, sets):
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, s in enumerate(sets):
+        v = s.get("vertices", [])
+        if len(v) < 2:
+            continue
+        closed = v + v[:1]
+        ax.fill([p[0] for p in closed], [p[1] for p in closed], alpha=0.12,
+                color=colors[k % len(colors)])
+        ax.plot([p[0] for p in closed], [p[1] for p in closed], color=colors[k % len(colors)],
+                lw=1.2, ls=s.get("style", "-"), label=s.get("label", s.get("name", f"set {k}")))
+
+
+def plot_sets(result_dir, summary):
+    """Every 2-D set of a `trackmpc sets` result (summary["sets"]: name, label, vertices)."""
+    result_dir = pathlib.Path(result_dir)
+    sets = summary.get("sets", [])
+    fig, ax = plt.subplots(figsize=(7, 5))
+    _draw_polygons(ax, sets)
+    for p in summary.get("points", []):
+        ax.plot([p["x"][0]], [p["x"][1]], "k*", ms=10)
+        ax.annotate(p.get("label", ""), p["x"][:2], textcoords="offset points", xytext=(5, 5))
+    coords = summary.get("coordinates", ["x1", "x2"])
+    ax.set_xlabel(coords[0])
+    ax.set_ylabel(coords[1])
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{summary.get('name', result_dir.name)}: sets")
+    return _save(fig, result_dir, "sets")
+
+
+GENERIC_KINDS = {"closed_loop": plot_closed_loop, "sets": plot_sets}
+
+
+def figure_makers(errors=None):
+    """kind -> function, from trackmpc.figures.* (KINDS) and the generic makers above."""
+    from . import figures
+
+    kinds = dict(GENERIC_KINDS)
+    for info in pkgutil.iter_modules(figures.__path__):
+        try:
+            module = importlib.import_module(f"{figures.__name__}.{info.name}")
+        except Exception:  # a broken figure module must not stop the others
+            if errors is not None:
+                errors.append(f"trackmpc.figures.{info.name}: import failed\n"
+                              + traceback.format_exc())
+            continue
+        kinds.update(getattr(module, "KINDS", {}))
+    return kinds
+
+
+def plot_tree(root, out=sys.stdout, err=sys.stderr):
+    """Draws every result under root; returns (paths written, number of failures)."""
+    errors = []
+    kinds = figure_makers(errors)
+    for e in errors:
+        print(e, file=err)
+    written, failures = [], len(errors)
+    for summary_path in sorted(pathlib.Path(root).rglob("summary.json")):
+        result_dir = summary_path.parent
+        try:
+            summary = json.loads(summary_path.read_text())
+        except (OSError, ValueError) as e:
+            print(f"{summary_path}: cannot read: {e}", file=err)
+            failures += 1
+            continue
+        kind = summary.get("kind")
+        maker = kinds.get(kind)
+        if maker is None:
+            print(f"{summary_path}: no figure maker for kind {kind!r} "
+                  f"(known: {', '.join(sorted(kinds))})", file=err)
+            failures += 1
+            continue
+        try:
+            paths = maker(result_dir, summary) or []
+        except Exception:
+            print(f"{summary_path}: figure maker for {kind!r} failed\n{traceback.format_exc()}",
+                  file=err)
+            failures += 1
+            continue
+        for p in paths:
+            print(p, file=out)
+        written += list(paths)
+    return written, failures
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(
+        prog="python3 -m trackmpc.plot",
+        description="Draw the figures of trackmpc results (every summary.json under DIR).",
+        epilog="Example: trackmpc run examples/fig2_mpc_for_tracking.yaml --out out/fig2 && "
+               "python3 -m trackmpc.plot out")
+    parser.add_argument("dirs", nargs="+", metavar="DIR", help="result directories")
+    args = parser.parse_args(argv)
+    failures = 0
+    for d in args.dirs:
+        if not os.path.isdir(d):
+            print(f"{d}: not a directory", file=sys.stderr)
+            return 2
+        _, f = plot_tree(d)
+        failures += f
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
