@@ -1,6 +1,70 @@
-// Python bindings of the io layer.
+// Python bindings of the io layer: scenario files in, results out.
 #include "bindings.hpp"
+#include "trackmpc/core.hpp"
+#include "trackmpc/io.hpp"
 
 namespace trackmpc::python {
-void bind_io(py::module_& /*m*/) {}
+
+void bind_io(py::module_& m) {
+  using io::Scenario;
+  py::class_<Scenario>(m, "Scenario",
+                       "A parsed and validated scenario file (see docs/scenarios.md).")
+      .def_readonly("file", &Scenario::file)
+      .def_readonly("name", &Scenario::name)
+      .def_readonly("description", &Scenario::description)
+      .def_readonly("duration", &Scenario::duration, "s")
+      .def_property_readonly("steps", &Scenario::steps, "closed-loop samples")
+      .def_property_readonly("nx", [](const Scenario& s) { return s.model.nx(); })
+      .def_property_readonly("nu", [](const Scenario& s) { return s.model.nu(); })
+      .def_property_readonly("ny", [](const Scenario& s) { return s.model.ny(); })
+      .def_property_readonly("sample_time", [](const Scenario& s) { return s.model.sample_time; })
+      .def_property_readonly("A", [](const Scenario& s) { return s.model.A; })
+      .def_property_readonly("B", [](const Scenario& s) { return s.model.B; })
+      .def_property_readonly("C", [](const Scenario& s) { return s.model.C; })
+      .def_property_readonly("D", [](const Scenario& s) { return s.model.D; })
+      .def_property_readonly("x0", [](const Scenario& s) { return s.plant.x0; })
+      .def_property_readonly(
+          "controller_kind",
+          [](const Scenario& s) { return std::string(to_string(s.controller.kind)); })
+      .def_property_readonly("horizon", [](const Scenario& s) { return s.controller.N; })
+      .def(
+          "reference_at",
+          [](const Scenario& s, double t) {
+            Vector r(s.model.ny());
+            io::reference_at(s.reference, t, r);
+            return r;
+          },
+          py::arg("t"), "The reference r(t) of the schedule.")
+      .def("describe", &io::describe, "What `trackmpc check` prints.")
+      .def("to_json", &io::scenario_json,
+           "Every setting as understood (defaults filled in), as JSON text.")
+      .def(
+          "locate",
+          [](const Scenario& s, const std::string& key) {
+            const io::SourceLocation l = s.locate(key);
+            return py::make_tuple(l.line, l.column);
+          },
+          py::arg("key_path"), "(line, column) of a key such as 'controller.N' (0, 0 if unknown).")
+      .def("__repr__", [](const Scenario& s) {
+        return "<trackmpc.Scenario '" + s.name + "' from " + s.file + ">";
+      });
+
+  m.def(
+      "load_scenario", [](const std::string& path) { return io::load_scenario(path); },
+      py::arg("path"),
+      "Reads and validates a scenario file; raises trackmpc.ParseError naming file:line:column "
+      "and the key.");
+  m.def("parse_scenario", &io::parse_scenario, py::arg("text"), py::arg("file") = "<string>",
+        "Parses scenario text (file names it in errors and anchors relative CSV paths).");
+  m.def("trace_csv", &io::trace_csv, py::arg("trace"), "A Trace as CSV text (trace.csv format).");
+  m.def(
+      "write_text_atomic",
+      [](const std::string& path, const std::string& text) {
+        py::gil_scoped_release release;
+        io::write_text_atomic(path, text);
+      },
+      py::arg("path"), py::arg("text"),
+      "Writes text via a temporary file and a rename: never a partial file.");
+}
+
 }  // namespace trackmpc::python

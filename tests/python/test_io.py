@@ -1,0 +1,58 @@
+"""Scenario files and results from Python."""
+import json
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+import trackmpc
+
+SOURCE = pathlib.Path(os.environ.get("TRACKMPC_SOURCE_DIR", pathlib.Path(__file__).parents[2]))
+EXAMPLES = sorted(p for p in (SOURCE / "examples").glob("*.yaml")
+                  if not p.name.startswith("plan_"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_every_example_loads(path):
+    s = trackmpc.load_scenario(str(path))
+    assert s.name == path.stem
+    assert s.steps >= 1
+    assert s.x0.shape == (s.nx,)
+    settings = json.loads(s.to_json())
+    assert settings["controller"]["kind"] == s.controller_kind
+
+
+def test_fig2_values():
+    s = trackmpc.load_scenario(str(SOURCE / "examples" / "fig2_mpc_for_tracking.yaml"))
+    np.testing.assert_array_equal(s.A, [[1, 1], [0, 1]])
+    assert s.horizon == 3
+    assert s.reference_at(30.0)[0] == 4.5
+    assert s.reference_at(31.0)[0] == -2.0
+    line, column = s.locate("controller.N")
+    assert line > 0 and column > 0
+    assert "mpc_for_tracking" in s.describe()
+
+
+def test_bad_files_raise_parse_error_with_line_numbers(tmp_path):
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    lines = text.splitlines()
+    b_line = next(i for i, l in enumerate(lines, 1) if l.strip().startswith("B:"))
+    bad = text.replace("B: [[0, 0.5], [1, 0.5]]", "B: [[0, 0.5], [1, 0.5], [1, 1]]")
+    with pytest.raises(trackmpc.ParseError, match=rf"bad\.yaml:{b_line}:6: model\.B: expected"):
+        trackmpc.parse_scenario(bad, "bad.yaml")
+    path = tmp_path / "nan.yaml"
+    path.write_text(text.replace("A: [[1, 1], [0, 1]]", "A: [[1, .nan], [0, 1]]"))
+    with pytest.raises(trackmpc.ParseError, match=r"nan\.yaml:\d+:11: model\.A: .*NaN"):
+        trackmpc.load_scenario(str(path))
+    with pytest.raises(trackmpc.ParseError, match="unknown key"):
+        trackmpc.parse_scenario(text + "extra: 1\n")
+    assert issubclass(trackmpc.ParseError, trackmpc.Error)
+
+
+def test_write_text_atomic(tmp_path):
+    trackmpc.write_text_atomic(str(tmp_path / "a.txt"), "hello")
+    assert (tmp_path / "a.txt").read_text() == "hello"
+    with pytest.raises(trackmpc.Error):
+        trackmpc.write_text_atomic(str(tmp_path / "missing" / "a.txt"), "x")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
