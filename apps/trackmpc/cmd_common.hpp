@@ -41,5 +41,6 @@ class ProgressBar {
 bool stderr_is_terminal();
 
 void add_check_command(CLI::App& app);
+void add_plan_command(CLI::App& app);
 
 }  // namespace trackmpc::apps

@@ -51,10 +51,16 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  trackmpc check examples/fig2_mpc_for_tracking.yaml\n"
+      "  trackmpc plan examples/plan_waypoints.yaml --out out/plan_waypoints\n"
       "  trackmpc demo --out out\n"
-      "Exit codes: 0 ok; 1 ran but failed (a step did not solve, a demo failed); 2 bad command\n"
-      "line; 3 bad input file; 4 set-up failed (valid file, impossible problem); 5 results not\n"
-      "written. `trackmpc COMMAND --help` describes each command (docs/cli.md).");
+      "Exit codes:\n"
+      "  0 ok\n"
+      "  1 ran, but failed (a step did not solve, a plan is infeasible, a demo failed)\n"
+      "  2 bad command line\n"
+      "  3 bad input file (FILE:LINE:COLUMN: key: what was expected)\n"
+      "  4 set-up failed (a valid file describing an impossible problem)\n"
+      "  5 results could not be written\n"
+      "`trackmpc COMMAND --help` describes each command (docs/cli.md).");
 
   auto* demo =
       app.add_subcommand("demo", "Run the seed's scenarios end to end, writing into --out");
@@ -68,6 +74,7 @@ int main(int argc, char** argv) {
       "Example:\n  trackmpc demo --only fig1 --out out   # then python3 -m trackmpc.plot out");
 
   add_check_command(app);
+  add_plan_command(app);
 
   try {
     app.parse(argc, argv);

@@ -35,7 +35,9 @@ void bind_io(py::module_& m) {
             return r;
           },
           py::arg("t"), "The reference r(t) of the schedule.")
-      .def("describe", &io::describe, "What `trackmpc check` prints.")
+      .def(
+          "describe", [](const Scenario& s) { return io::describe(s); },
+          "What `trackmpc check` prints.")
       .def("to_json", &io::scenario_json,
            "Every setting as understood (defaults filled in), as JSON text.")
       .def(

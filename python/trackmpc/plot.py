@@ -3,7 +3,8 @@
 Walks each DIR and its subdirectories, reads every ``summary.json`` and dispatches on its
 ``"kind"`` field to a figure maker: the ``KINDS`` of the modules in ``trackmpc.figures``
 (discovered with pkgutil) and, for the results of ``trackmpc run`` (kind ``"closed_loop"``) and
-``trackmpc sets`` (kind ``"sets"``), the generic makers defined here. Each maker writes PNG and
+``trackmpc sets`` (kind ``"sets"``) and ``trackmpc plan`` (kind ``"plan"``), the generic
+makers defined here. Each maker writes PNG and
 SVG files into the result directory and returns their paths. Uses matplotlib's Agg backend.
 
 Exit status: 0 when every result was drawn, 1 when a figure maker failed or a kind is unknown,
@@ -156,7 +157,56 @@ def plot_sets(result_dir, summary):
     return _save(fig, result_dir, "sets")
 
 
-GENERIC_KINDS = {"closed_loop": plot_closed_loop, "sets": plot_sets}
+def plot_plan(result_dir, summary):
+    """A `trackmpc plan` result: path (top and side views), positions, thrust and rate vs limits."""
+    result_dir = pathlib.Path(result_dir)
+    tr = read_trace(result_dir / summary.get("trajectory", "trajectory.csv"))
+    name = summary.get("name", result_dir.name)
+    veh = summary.get("vehicle", {})
+    written = []
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax1.plot(tr["px"], tr["py"], color="tab:blue")
+    ax1.set_xlabel("x [m]")
+    ax1.set_ylabel("y [m]")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax2.plot(tr["px"], tr["pz"], color="tab:blue")
+    ax2.set_xlabel("x [m]")
+    ax2.set_ylabel("z [m]")
+    for p in summary.get("points", []):
+        ax1.plot(p[0], p[1], "ks", ms=5)
+        ax2.plot(p[0], p[2], "ks", ms=5)
+    for ax in (ax1, ax2):
+        ax.plot(tr["px"][:1], [tr["py"], tr["pz"]][ax is ax2][:1], "g*", ms=10)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{name}: path ({summary.get('plan_kind', 'plan')})")
+    written += _save(fig, result_dir, "path")
+
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for axis in "xyz":
+        axes[0].plot(tr["t"], tr[f"p{axis}"], label=f"p{axis}")
+        axes[1].plot(tr["t"], tr[f"v{axis}"], label=f"v{axis}")
+    axes[0].set_ylabel("position [m]")
+    axes[1].set_ylabel("velocity [m/s]")
+    axes[0].legend(fontsize=8)
+    axes[2].plot(tr["t"], tr["thrust"], color="tab:red", label="thrust f [m/s²]")
+    for key in ("f_min", "f_max"):
+        if _finite(veh.get(key)):
+            axes[2].axhline(veh[key], color="tab:red", ls=":", lw=1)
+    ax_rate = axes[2].twinx()
+    ax_rate.plot(tr["t"], tr["rate"], color="tab:purple", label="|ω_xy| [rad/s]")
+    if _finite(veh.get("omega_max")):
+        ax_rate.axhline(veh["omega_max"], color="tab:purple", ls=":", lw=1)
+    axes[2].set_ylabel("thrust [m/s²]")
+    ax_rate.set_ylabel("rate [rad/s]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{name}: states and inputs (dotted: limits)")
+    written += _save(fig, result_dir, "inputs")
+    return written
+
+
+GENERIC_KINDS = {"closed_loop": plot_closed_loop, "sets": plot_sets, "plan": plot_plan}
 
 
 def figure_makers(errors=None):

@@ -103,3 +103,33 @@ def test_plot_sets_kind(tmp_path):
                "points": [{"label": "x0", "x": [0.5, 0.5]}]}
     paths = plot.plot_sets(tmp_path, summary)
     assert sorted(p.suffix for p in paths) == [".png", ".svg"]
+
+
+PLANS = [p for p in EXAMPLES if p.name.startswith("plan_")]
+
+
+@pytest.mark.parametrize("path", PLANS, ids=lambda p: p.name)
+def test_plan_every_plan_example(path, tmp_path):
+    out = tmp_path / path.stem
+    res = trackmpc("plan", path, "--out", out)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["kind"] == "plan" and summary["feasible"] is True
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert rows[0].startswith("t,px,py,pz")
+    assert len(rows) > 10
+    # No temporary files are left next to the results.
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "trajectory.csv"]
+
+
+def test_plan_infeasible_exit_1_and_write_failure_exit_5(tmp_path):
+    text = (SOURCE / "examples" / "plan_primitive.yaml").read_text()
+    bad = tmp_path / "tight.yaml"
+    bad.write_text(text.replace("f_max: 25", "f_max: 12"))
+    res = trackmpc("plan", bad, "--out", tmp_path / "tight")
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "NOT feasible" in res.stdout
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    res = trackmpc("plan", SOURCE / "examples" / "plan_primitive.yaml", "--out", blocker / "sub")
+    assert res.returncode == 5, res.stdout + res.stderr

@@ -1,0 +1,542 @@
+// Plan files: YAML -> io::PlanSpec -> a multicopter trajectory (primitive, waypoints or a
+// replanning run) -> trajectory.csv + summary.json.
+#include "trackmpc/io/plan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "io/json_util.hpp"
+#include "io/yaml_reader.hpp"
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/core/timer.hpp"
+#include "trackmpc/io/write.hpp"
+#include "trackmpc/multicopter/feasibility.hpp"
+#include "trackmpc/multicopter/motion_primitive.hpp"
+#include "trackmpc/multicopter/waypoints.hpp"
+
+namespace trackmpc::io {
+namespace {
+
+using detail::YamlReader;
+using nlohmann::json;
+namespace mc = multicopter;
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ParseError(path.string(), 0, 0, "cannot open the file for reading");
+  std::ostringstream os;
+  os << f.rdbuf();
+  return os.str();
+}
+
+template <typename F>
+void checked(const YamlReader& in, const YAML::Node& node, const std::string& path, F&& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    in.fail(node, path, e.what());
+  }
+}
+
+Vector3 vec3(const YamlReader& in, const YAML::Node& node, const std::string& path) {
+  return in.vector(node, path, 3);
+}
+
+double positive(const YamlReader& in, const YAML::Node& node, const std::string& path) {
+  const double v = in.number(node, path);
+  if (!(v > 0)) in.fail(node, path, "expected a positive number");
+  return v;
+}
+
+FlatStateSpec parse_state(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                          bool partial) {
+  FlatStateSpec s;
+  if (!node.IsDefined()) return s;
+  in.expect_map(node, path, {"position", "velocity", "acceleration"});
+  auto one = [&](const char* key, Vector3& out, bool& has) {
+    has = node[key].IsDefined() || !partial;
+    if (node[key].IsDefined()) out = vec3(in, node[key], YamlReader::join(path, key));
+  };
+  one("position", s.position, s.has_position);
+  one("velocity", s.velocity, s.has_velocity);
+  one("acceleration", s.acceleration, s.has_acceleration);
+  if (partial && !s.has_position && !s.has_velocity && !s.has_acceleration) {
+    in.fail(node, path, "expected at least one of position, velocity, acceleration");
+  }
+  return s;
+}
+
+mc::Box parse_box3(const YamlReader& in, const YAML::Node& node, const std::string& path) {
+  in.expect_map(node, path, {"lower", "upper"});
+  mc::Box b;
+  b.lower = vec3(in, in.required(node, path, "lower"), YamlReader::join(path, "lower"));
+  b.upper = vec3(in, in.required(node, path, "upper"), YamlReader::join(path, "upper"));
+  checked(in, node, path, [&] { b.validate(path.c_str()); });
+  return b;
+}
+
+mc::Vehicle parse_vehicle(const YamlReader& in, const YAML::Node& node, const std::string& path) {
+  mc::Vehicle v;
+  if (!node.IsDefined()) return v;
+  in.expect_map(node, path, {"mass", "f_min", "f_max", "omega_max", "v_max", "gravity"});
+  auto num = [&](const char* key, double& out) {
+    if (node[key].IsDefined()) out = in.number(node[key], YamlReader::join(path, key));
+  };
+  num("mass", v.mass);
+  num("f_min", v.f_min);
+  num("f_max", v.f_max);
+  num("omega_max", v.omega_max);
+  num("v_max", v.v_max);
+  if (node["gravity"].IsDefined()) v.gravity = vec3(in, node["gravity"], path + ".gravity");
+  checked(in, node, path, [&] { v.validate(); });
+  return v;
+}
+
+mc::Environment parse_environment(const YamlReader& in, const YAML::Node& node,
+                                  const std::string& path) {
+  mc::Environment e;
+  if (!node.IsDefined()) return e;
+  in.expect_map(node, path, {"floor", "half_spaces", "arena", "obstacles"});
+  if (node["floor"].IsDefined()) {
+    e.half_spaces.push_back(mc::floor_plane(in.number(node["floor"], path + ".floor")));
+  }
+  if (node["half_spaces"].IsDefined()) {
+    const YAML::Node list = node["half_spaces"];
+    const std::string lp = path + ".half_spaces";
+    if (!list.IsSequence()) in.fail(list, lp, "expected a list of {point, normal} maps");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string ip = lp + "[" + std::to_string(i) + "]";
+      in.expect_map(list[i], ip, {"point", "normal"});
+      mc::HalfSpace h;
+      h.point = vec3(in, in.required(list[i], ip, "point"), ip + ".point");
+      h.normal = vec3(in, in.required(list[i], ip, "normal"), ip + ".normal");
+      checked(in, list[i], ip, [&] { h.validate(ip.c_str()); });
+      e.half_spaces.push_back(h);
+    }
+  }
+  if (node["arena"].IsDefined()) {
+    e.has_arena = true;
+    e.arena = parse_box3(in, node["arena"], path + ".arena");
+  }
+  if (node["obstacles"].IsDefined()) {
+    const YAML::Node list = node["obstacles"];
+    const std::string lp = path + ".obstacles";
+    if (!list.IsSequence()) in.fail(list, lp, "expected a list of {lower, upper} boxes");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      e.obstacles.push_back(parse_box3(in, list[i], lp + "[" + std::to_string(i) + "]"));
+    }
+  }
+  return e;
+}
+
+void parse_goal(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                mc::Goal& goal) {
+  in.expect_map(node, path, {"kind", "position", "velocity", "acceleration", "region"});
+  const std::string kind = in.choice(in.required(node, path, "kind"), path + ".kind",
+                                     {"point", "moving", "stop", "region"});
+  auto v3 = [&](const char* key, const Vector3& def) {
+    return node[key].IsDefined() ? vec3(in, node[key], YamlReader::join(path, key)) : def;
+  };
+  const Vector3 zero = Vector3::Zero();
+  if (kind == "point") {
+    const Vector3 p = vec3(in, in.required(node, path, "position"), path + ".position");
+    goal = node["acceleration"].IsDefined()
+               ? mc::Goal::point(p, v3("velocity", zero), v3("acceleration", zero))
+               : mc::Goal::point(p, v3("velocity", zero));
+  } else if (kind == "moving") {
+    goal =
+        mc::Goal::moving_point(vec3(in, in.required(node, path, "position"), path + ".position"),
+                               vec3(in, in.required(node, path, "velocity"), path + ".velocity"));
+  } else if (kind == "stop") {
+    goal = mc::Goal::stop(true);
+  } else {
+    goal = mc::Goal::region_at_rest(
+        parse_box3(in, in.required(node, path, "region"), path + ".region"));
+  }
+}
+
+}  // namespace
+
+const char* to_string(PlanSpec::Kind kind) noexcept {
+  switch (kind) {
+    case PlanSpec::Kind::Primitive: return "primitive";
+    case PlanSpec::Kind::Waypoints: return "waypoints";
+    case PlanSpec::Kind::Replanning: return "replanning";
+  }
+  return "unknown";
+}
+
+PlanSpec parse_plan(const std::string& text, const std::string& file) {
+  PlanSpec s;
+  s.file = file;
+  YamlReader in(file, &s.locations);
+  const YAML::Node root = in.parse(text);
+  if (!root.IsDefined() || root.IsNull()) {
+    throw ParseError(file, 1, 1, "empty file: expected a plan (vehicle, kind, ...)");
+  }
+  in.expect_map(root, "",
+                {"name", "description", "kind", "vehicle", "environment", "sample_time",
+                 "min_section", "primitive", "waypoints", "replanning"});
+  s.name = root["name"].IsDefined() ? in.text(root["name"], "name")
+                                    : std::filesystem::path(file).stem().string();
+  if (root["description"].IsDefined()) s.description = in.text(root["description"], "description");
+  const std::string kind =
+      in.choice(in.required(root, "", "kind"), "kind", {"primitive", "waypoints", "replanning"});
+  for (const char* other : {"primitive", "waypoints", "replanning"}) {
+    if (kind != other && root[other].IsDefined()) {
+      in.fail(root[other], other, "not used by a '" + kind + "' plan (remove it or change kind)");
+    }
+  }
+  s.vehicle = parse_vehicle(in, root["vehicle"], "vehicle");
+  s.environment = parse_environment(in, root["environment"], "environment");
+  if (root["sample_time"].IsDefined())
+    s.sample_time = positive(in, root["sample_time"], "sample_time");
+  if (root["min_section"].IsDefined())
+    s.min_section = positive(in, root["min_section"], "min_section");
+  const YAML::Node body = in.required(root, "", kind.c_str());
+  if (kind == "primitive") {
+    s.kind = PlanSpec::Kind::Primitive;
+    in.expect_map(body, kind, {"start", "end", "duration"});
+    s.start = parse_state(in, body["start"], "primitive.start", false);
+    s.end = parse_state(in, in.required(body, kind, "end"), "primitive.end", true);
+    s.duration = positive(in, in.required(body, kind, "duration"), "primitive.duration");
+  } else if (kind == "waypoints") {
+    s.kind = PlanSpec::Kind::Waypoints;
+    in.expect_map(body, kind, {"points", "durations", "order"});
+    const YAML::Node pts = in.required(body, kind, "points");
+    s.points = in.matrix(pts, "waypoints.points", -1, 3);
+    if (s.points.rows() < 2) in.fail(pts, "waypoints.points", "expected at least 2 waypoints");
+    const YAML::Node dur = in.required(body, kind, "durations");
+    s.durations = in.vector(dur, "waypoints.durations", s.points.rows() - 1);
+    if ((s.durations.array() <= 0).any())
+      in.fail(dur, "waypoints.durations", "expected durations > 0");
+    if (body["order"].IsDefined()) {
+      s.order = in.integer(body["order"], "waypoints.order");
+      if (s.order < 2 || s.order > 5) {
+        in.fail(body["order"], "waypoints.order",
+                "expected 2..5 (3: minimum jerk, 4: minimum snap)");
+      }
+    }
+  } else {
+    s.kind = PlanSpec::Kind::Replanning;
+    in.expect_map(body, kind,
+                  {"start", "goal", "period", "duration", "min_duration", "max_duration",
+                   "num_durations", "duration_weight", "region_samples"});
+    s.start = parse_state(in, body["start"], "replanning.start", false);
+    parse_goal(in, in.required(body, kind, "goal"), "replanning.goal", s.goal);
+    if (body["period"].IsDefined()) s.period = positive(in, body["period"], "replanning.period");
+    s.duration = positive(in, in.required(body, kind, "duration"), "replanning.duration");
+    mc::ReplannerSettings& r = s.replanner;
+    if (body["min_duration"].IsDefined()) {
+      r.min_duration = positive(in, body["min_duration"], "replanning.min_duration");
+    }
+    if (body["max_duration"].IsDefined()) {
+      r.max_duration = positive(in, body["max_duration"], "replanning.max_duration");
+    }
+    if (r.max_duration < r.min_duration) {
+      in.fail(body, kind, "expected min_duration <= max_duration");
+    }
+    if (body["num_durations"].IsDefined()) {
+      r.num_durations = in.integer(body["num_durations"], "replanning.num_durations");
+      if (r.num_durations < 1)
+        in.fail(body["num_durations"], "replanning.num_durations", "expected >= 1");
+    }
+    if (body["duration_weight"].IsDefined()) {
+      r.duration_weight = in.number(body["duration_weight"], "replanning.duration_weight");
+      if (r.duration_weight < 0)
+        in.fail(body["duration_weight"], "replanning.duration_weight", "expected >= 0");
+    }
+    if (body["region_samples"].IsDefined()) {
+      r.region_samples = in.integer(body["region_samples"], "replanning.region_samples");
+      if (r.region_samples < 1)
+        in.fail(body["region_samples"], "replanning.region_samples", "expected >= 1");
+    }
+    r.min_section = s.min_section;
+  }
+  return s;
+}
+
+PlanSpec load_plan(const std::filesystem::path& path) {
+  return parse_plan(read_file(path), path.string());
+}
+
+bool is_plan_file(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  YamlReader in(file, nullptr);
+  const YAML::Node root = in.parse(read_file(path));
+  if (!root.IsMap()) return false;
+  if (root["vehicle"].IsDefined() || root["primitive"].IsDefined() ||
+      root["waypoints"].IsDefined() || root["replanning"].IsDefined()) {
+    return true;
+  }
+  const YAML::Node kind = root["kind"];
+  return kind.IsDefined() && kind.IsScalar() &&
+         (kind.Scalar() == "primitive" || kind.Scalar() == "waypoints" ||
+          kind.Scalar() == "replanning");
+}
+
+std::string describe(const PlanSpec& p) {
+  std::ostringstream os;
+  os << "plan         " << p.name << (p.description.empty() ? "" : ": " + p.description) << "\n";
+  os << "kind         " << to_string(p.kind) << "\n";
+  os << "vehicle      f in [" << p.vehicle.f_min << ", " << p.vehicle.f_max
+     << "] m/s^2, |omega_xy| <= " << p.vehicle.omega_max << " rad/s"
+     << "\n";
+  if (p.vehicle.v_max > 0) os << "             |v| <= " << p.vehicle.v_max << " m/s\n";
+  os << "environment  " << p.environment.half_spaces.size() << " half-space(s), "
+     << p.environment.obstacles.size() << " obstacle(s)"
+     << (p.environment.has_arena ? ", arena" : "") << "\n";
+  switch (p.kind) {
+    case PlanSpec::Kind::Primitive:
+      os << "primitive    minimum-jerk (Mueller et al. 2015), T = " << p.duration
+         << " s, end fixes " << (p.end.has_position ? "p " : "") << (p.end.has_velocity ? "v " : "")
+         << (p.end.has_acceleration ? "a" : "") << "\n";
+      break;
+    case PlanSpec::Kind::Waypoints:
+      os << "waypoints    " << p.points.rows() << " points, order " << p.order
+         << (p.order == 3   ? " (minimum jerk)"
+             : p.order == 4 ? " (minimum snap)"
+                            : "")
+         << ", " << p.durations.sum() << " s\n";
+      break;
+    case PlanSpec::Kind::Replanning:
+      os << "replanning   every " << p.period << " s for " << p.duration << " s, candidates "
+         << p.replanner.num_durations << " durations in [" << p.replanner.min_duration << ", "
+         << p.replanner.max_duration << "] s\n";
+      break;
+  }
+  os << "output       sampled every " << p.sample_time << " s\n";
+  return os.str();
+}
+
+namespace {
+
+// One output row: t, p, v, a, j, thrust f = ‖a − g‖, roll/pitch rate ‖j − (z·j)z‖/f
+// (Mellinger & Kumar 2011; theory.md F.2).
+void sample_row(Matrix& S, Index k, double t, const Vector3& p, const Vector3& v, const Vector3& a,
+                const Vector3& j, const Vector3& g) {
+  const Vector3 thrust = a - g;
+  const double f = thrust.norm();
+  double rate = std::numeric_limits<double>::infinity();
+  if (f > 0) {
+    const Vector3 z = thrust / f;
+    rate = (j - z.dot(j) * z).norm() / f;
+  }
+  S(k, 0) = t;
+  S.block<1, 3>(k, 1) = p.transpose();
+  S.block<1, 3>(k, 4) = v.transpose();
+  S.block<1, 3>(k, 7) = a.transpose();
+  S.block<1, 3>(k, 10) = j.transpose();
+  S(k, 13) = f;
+  S(k, 14) = rate;
+}
+
+// Limits checked on the samples: thrust, rates, speed, environment.
+json sampled_limits(const Matrix& S, const mc::Vehicle& veh, const mc::Environment& env, bool& ok) {
+  json j;
+  const double f_lo = S.col(13).minCoeff(), f_hi = S.col(13).maxCoeff();
+  const double w_hi = S.col(14).maxCoeff();
+  double v_hi = 0.0;
+  bool env_ok = true;
+  for (Index k = 0; k < S.rows(); ++k) {
+    const Vector3 p = S.block<1, 3>(k, 1).transpose();
+    v_hi = std::max(v_hi, S.block<1, 3>(k, 4).norm());
+    for (const auto& h : env.half_spaces) env_ok = env_ok && h.normal.dot(p - h.point) > 0;
+    if (env.has_arena) env_ok = env_ok && env.arena.contains(p);
+    for (const auto& b : env.obstacles) env_ok = env_ok && !b.contains(p);
+  }
+  j["thrust_min"] = f_lo;
+  j["thrust_max"] = f_hi;
+  j["rate_max"] = w_hi;
+  j["speed_max"] = v_hi;
+  j["environment_ok"] = env_ok;
+  ok = f_lo >= veh.f_min && f_hi <= veh.f_max && w_hi <= veh.omega_max &&
+       (veh.v_max <= 0 || v_hi <= veh.v_max) && env_ok;
+  return j;
+}
+
+json vehicle_json(const mc::Vehicle& v) {
+  return {{"mass", v.mass},           {"f_min", v.f_min}, {"f_max", v.f_max},
+          {"omega_max", v.omega_max}, {"v_max", v.v_max}, {"gravity", detail::vec_json(v.gravity)}};
+}
+
+Index sample_count(double T, double dt) {
+  return static_cast<Index>(std::floor(T / dt + 1e-9)) + 1;
+}
+
+}  // namespace
+
+PlanResult run_plan(const PlanSpec& p) {
+  p.vehicle.validate();
+  p.environment.validate();
+  PlanResult out;
+  json s;
+  s["kind"] = "plan";
+  s["name"] = p.name;
+  s["plan_kind"] = to_string(p.kind);
+  s["vehicle"] = vehicle_json(p.vehicle);
+  s["trajectory"] = "trajectory.csv";
+  s["columns"] = {"t",  "px", "py", "pz", "vx", "vy",     "vz",  "ax",
+                  "ay", "az", "jx", "jy", "jz", "thrust", "rate"};
+  const Vector3 g = p.vehicle.gravity;
+  std::ostringstream line;
+  switch (p.kind) {
+    case PlanSpec::Kind::Primitive: {
+      mc::EndState end;
+      end.position = p.end.position;
+      end.velocity = p.end.velocity;
+      end.acceleration = p.end.acceleration;
+      const std::uint8_t mask = (p.end.has_position ? mc::fix::position : 0) |
+                                (p.end.has_velocity ? mc::fix::velocity : 0) |
+                                (p.end.has_acceleration ? mc::fix::acceleration : 0);
+      end.fixed = {mask, mask, mask};
+      mc::MotionPrimitive prim;
+      Stopwatch watch;
+      const Status st =
+          prim.generate(p.start.position, p.start.velocity, p.start.acceleration, end, p.duration);
+      const double us = watch.elapsed_us();
+      if (!is_success(st))
+        throw InvalidArgument("primitive", std::string("generation failed: ") + to_string(st));
+      const mc::FeasibilityChecker checker(p.vehicle, p.min_section);
+      const mc::InputFeasibility input = checker.check_input(prim);
+      const bool speed_ok = checker.check_velocity(prim);
+      const mc::CollisionVerdict col = mc::check_collision(prim, p.environment);
+      const Index n = sample_count(p.duration, p.sample_time);
+      out.samples.resize(n, 15);
+      for (Index k = 0; k < n; ++k) {
+        const double t = std::min(p.duration, static_cast<double>(k) * p.sample_time);
+        sample_row(out.samples, k, t, prim.position(t), prim.velocity(t), prim.acceleration(t),
+                   prim.jerk(t), g);
+      }
+      bool sampled_ok = false;
+      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
+      out.feasible =
+          input == mc::InputFeasibility::Feasible && speed_ok && col == mc::CollisionVerdict::Free;
+      s["cost"] = prim.cost();
+      s["duration"] = p.duration;
+      s["generation_time_us"] = us;
+      s["input_feasibility"] = mc::to_string(input);
+      s["speed_ok"] = speed_ok;
+      s["collision"] = mc::to_string(col);
+      s["alpha"] = detail::vec_json(prim.alpha());
+      s["beta"] = detail::vec_json(prim.beta());
+      s["gamma"] = detail::vec_json(prim.gamma());
+      line << "primitive: J = " << prim.cost() << " m^2/s^6, input test: " << mc::to_string(input)
+           << ", speed " << (speed_ok ? "ok" : "too high") << ", collision: " << mc::to_string(col);
+      break;
+    }
+    case PlanSpec::Kind::Waypoints: {
+      Stopwatch watch;
+      const mc::PiecewisePolynomial traj =
+          mc::minimum_derivative_trajectory(p.points, p.durations, p.order);
+      const double us = watch.elapsed_us();
+      const double T = traj.total_duration();
+      const Index n = sample_count(T, p.sample_time);
+      out.samples.resize(n, 15);
+      for (Index k = 0; k < n; ++k) {
+        const double t = std::min(T, static_cast<double>(k) * p.sample_time);
+        sample_row(out.samples, k, t, traj.evaluate(t, 0), traj.evaluate(t, 1), traj.evaluate(t, 2),
+                   traj.evaluate(t, 3), g);
+      }
+      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, out.feasible);
+      s["order"] = p.order;
+      s["energy"] = traj.energy(p.order);
+      s["duration"] = T;
+      s["generation_time_us"] = us;
+      s["points"] = detail::mat_json(p.points);
+      s["durations"] = detail::vec_json(p.durations);
+      line << "waypoints: " << p.points.rows() << " points, order " << p.order << ", T = " << T
+           << " s, limits on samples: " << (out.feasible ? "held" : "VIOLATED");
+      break;
+    }
+    case PlanSpec::Kind::Replanning: {
+      mc::Replanner planner(p.vehicle, p.environment, p.replanner);
+      mc::ReplannerResult res;
+      Vector3 pos = p.start.position, vel = p.start.velocity, acc = p.start.acceleration;
+      mc::Goal goal = p.goal;
+      const Vector3 goal0 = goal.position;
+      const Index calls = static_cast<Index>(std::ceil(p.duration / p.period - 1e-9));
+      const Index per_call =
+          std::max<Index>(1, static_cast<Index>(std::llround(p.period / p.sample_time)));
+      out.samples.resize(calls * per_call + 1, 15);
+      std::vector<double> times;
+      Index failed = 0, k = 0;
+      long generated = 0, tested = 0;
+      json call_log = json::array();
+      for (Index c = 0; c < calls; ++c) {
+        const double t0 = static_cast<double>(c) * p.period;
+        if (goal.kind == mc::Goal::Kind::Point && goal.moving)
+          goal.position = goal0 + goal.velocity * t0;
+        planner.plan(pos, vel, acc, goal, res);
+        times.push_back(res.solve_time_us);
+        generated += res.candidates_generated;
+        tested += res.candidates_tested;
+        if (res.status != Status::Ok) ++failed;
+        call_log.push_back({{"t", t0},
+                            {"status", to_string(res.status)},
+                            {"cost", res.cost},
+                            {"feasible", res.candidates_feasible},
+                            {"tested", res.candidates_tested}});
+        const mc::MotionPrimitive& prim = res.primitive;
+        // Execute the plan for one period (holding its end state if it is shorter).
+        for (Index i = 0; i < per_call; ++i) {
+          const double tau = std::min(prim.duration(), static_cast<double>(i) * p.sample_time);
+          sample_row(out.samples, k++, t0 + static_cast<double>(i) * p.sample_time,
+                     prim.position(tau), prim.velocity(tau), prim.acceleration(tau), prim.jerk(tau),
+                     g);
+        }
+        const double tau = std::min(prim.duration(), p.period);
+        pos = prim.position(tau);
+        vel = prim.velocity(tau);
+        acc = prim.acceleration(tau);
+      }
+      sample_row(out.samples, k++, static_cast<double>(calls) * p.period, pos, vel, acc,
+                 Vector3::Zero(), g);
+      bool sampled_ok = false;
+      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
+      std::sort(times.begin(), times.end());
+      s["calls"] = calls;
+      s["failed_calls"] = failed;
+      s["candidates_generated_mean"] = static_cast<double>(generated) / static_cast<double>(calls);
+      s["candidates_tested_mean"] = static_cast<double>(tested) / static_cast<double>(calls);
+      s["solve_time_median_us"] = times[times.size() / 2];
+      s["solve_time_max_us"] = times.back();
+      s["final_position"] = detail::vec_json(pos);
+      s["final_speed"] = vel.norm();
+      if (goal.kind != mc::Goal::Kind::Stop) {
+        s["final_goal_distance"] = (pos - goal.position).norm();
+      }
+      s["call_log"] = call_log;
+      out.feasible = failed == 0;
+      line << "replanning: " << calls << " calls, " << failed << " without a feasible candidate, "
+           << "median " << times[times.size() / 2] << " us, final speed " << vel.norm() << " m/s";
+      break;
+    }
+  }
+  s["feasible"] = out.feasible;
+  out.summary_json = s.dump(2);
+  out.lines.push_back(line.str());
+  return out;
+}
+
+void write_plan(const std::filesystem::path& dir, const PlanSpec& plan, const PlanResult& r) {
+  (void)plan;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
+  std::string csv = "t,px,py,pz,vx,vy,vz,ax,ay,az,jx,jy,jz,thrust,rate\n";
+  char buf[64];
+  for (Index k = 0; k < r.samples.rows(); ++k) {
+    for (Index c = 0; c < r.samples.cols(); ++c) {
+      const int n = std::snprintf(buf, sizeof(buf), "%s%.17g", c ? "," : "", r.samples(k, c));
+      csv.append(buf, static_cast<std::size_t>(n));
+    }
+    csv += '\n';
+  }
+  write_text_atomic(dir / "trajectory.csv", csv);
+  write_text_atomic(dir / "summary.json", r.summary_json + "\n");
+}
+
+}  // namespace trackmpc::io

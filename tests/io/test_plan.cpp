@@ -1,0 +1,117 @@
+// Plan files: parsing (located errors) and the generated plans.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/io.hpp"
+
+namespace fs = std::filesystem;
+using namespace trackmpc;
+
+namespace {
+
+void expect_error(const std::string& text, int line, int column, const std::string& words) {
+  try {
+    io::parse_plan(text, "p.yaml");
+    FAIL() << "no ParseError for:\n" << text;
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.column(), column) << e.what();
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
+// theory.md F.1 small hand case: p0 = 0, v0 = 1, a0 = 0, T = 2, final v = 0 and a = 0, p
+// free: α = 0, β = 1.5, γ = −1.5, p(T) = 1, J = 0.75 (per axis; here on x only).
+const char* kHand = R"(kind: primitive
+vehicle: {f_min: 1, f_max: 30, omega_max: 20}
+primitive:
+  start: {position: [0, 0, 1], velocity: [1, 0, 0]}
+  end: {velocity: [0, 0, 0], acceleration: [0, 0, 0]}
+  duration: 2
+)";
+
+}  // namespace
+
+TEST(Plan, EveryPlanExampleLoadsAndRuns) {
+  int plans = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(TRACKMPC_SOURCE_DIR) / "examples")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const bool is_plan = io::is_plan_file(entry.path());
+    EXPECT_EQ(is_plan, entry.path().stem().string().rfind("plan_", 0) == 0) << entry.path();
+    if (!is_plan) continue;
+    SCOPED_TRACE(entry.path().string());
+    const io::PlanSpec p = io::load_plan(entry.path());
+    const io::PlanResult r = io::run_plan(p);
+    EXPECT_TRUE(r.feasible);
+    EXPECT_GT(r.samples.rows(), 10);
+    const nlohmann::json j = nlohmann::json::parse(r.summary_json);
+    EXPECT_EQ(j["kind"], "plan");
+    EXPECT_FALSE(io::describe(p).empty());
+    ++plans;
+  }
+  EXPECT_GE(plans, 3);
+}
+
+TEST(Plan, PrimitiveHandCase) {
+  const io::PlanSpec p = io::parse_plan(kHand);
+  EXPECT_FALSE(p.end.has_position);
+  const io::PlanResult r = io::run_plan(p);
+  const nlohmann::json j = nlohmann::json::parse(r.summary_json);
+  EXPECT_NEAR(j["alpha"][0].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(j["beta"][0].get<double>(), 1.5, 1e-12);
+  EXPECT_NEAR(j["gamma"][0].get<double>(), -1.5, 1e-12);
+  EXPECT_NEAR(j["cost"].get<double>(), 0.75, 1e-12);
+  const Index last = r.samples.rows() - 1;
+  EXPECT_NEAR(r.samples(last, 0), 2.0, 1e-12);
+  EXPECT_NEAR(r.samples(last, 1), 1.0, 1e-12);  // p_x(T) = 1
+  EXPECT_NEAR(r.samples(last, 4), 0.0, 1e-12);  // v_x(T) = 0
+  // Thrust column is ‖a − g‖: hovering at the end, 9.81.
+  EXPECT_NEAR(r.samples(last, 13), 9.81, 1e-9);
+}
+
+TEST(Plan, LoweredThrustLimitIsInfeasible) {
+  const io::PlanSpec ok =
+      io::load_plan(fs::path(TRACKMPC_SOURCE_DIR) / "examples/plan_primitive.yaml");
+  io::PlanSpec p = ok;
+  p.vehicle.f_max = 12.0;  // the published demo needs more (theory.md F.1)
+  const io::PlanResult r = io::run_plan(p);
+  EXPECT_FALSE(r.feasible);
+  const nlohmann::json j = nlohmann::json::parse(r.summary_json);
+  EXPECT_NE(j["input_feasibility"].get<std::string>(), "feasible");
+}
+
+TEST(Plan, WaypointsPassThroughPoints) {
+  const io::PlanSpec p =
+      io::load_plan(fs::path(TRACKMPC_SOURCE_DIR) / "examples/plan_waypoints.yaml");
+  const io::PlanResult r = io::run_plan(p);
+  // Samples at every segment boundary hit the waypoints (durations are multiples of dt).
+  double t = 0.0;
+  for (Index i = 0; i < p.points.rows(); ++i) {
+    const Index k = static_cast<Index>(std::llround(t / p.sample_time));
+    EXPECT_NEAR((r.samples.block<1, 3>(k, 1) - p.points.row(i)).norm(), 0.0, 1e-9) << i;
+    if (i + 1 < p.points.rows()) t += p.durations(i);
+  }
+}
+
+TEST(Plan, Errors) {
+  expect_error(std::string(kHand) + "waypoints: {}\n", 7, 12, "not used by a 'primitive' plan");
+  expect_error(std::string(kHand) + "speed: 1\n", 7, 1, "unknown key");
+  expect_error("kind: primitive\nprimitive:\n  end: {}\n  duration: 1\n", 3, 8,
+               "expected at least one of position");
+  expect_error("kind: primitive\nprimitive:\n  end: {position: [1, 2]}\n  duration: 1\n", 3, 19,
+               "expected a list of 3 numbers");
+  expect_error("kind: waypoints\nwaypoints:\n  points: [[0, 0, 0], [1, 1, 1]]\n  durations: [0]\n",
+               4, 14, "durations > 0");
+  expect_error("kind: waypoints\nwaypoints:\n  points: [[0, 0, 0]]\n  durations: []\n", 3, 11,
+               "at least 2 waypoints");
+  expect_error("kind: orbit\n", 1, 7, "expected one of primitive, waypoints, replanning");
+  expect_error(
+      "kind: primitive\nvehicle: {f_min: 10, f_max: 5}\nprimitive:\n  end: {position: [1, "
+      "0, 0]}\n  duration: 1\n",
+      2, 10, "f_min");
+  expect_error("kind: replanning\nreplanning:\n  goal: {kind: point}\n  duration: 1\n", 3, 9,
+               "missing key 'position'");
+}
