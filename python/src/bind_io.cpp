@@ -67,6 +67,31 @@ void bind_io(py::module_& m) {
       },
       py::arg("path"), py::arg("text"),
       "Writes text via a temporary file and a rename: never a partial file.");
+
+  py::class_<io::PlanSpec>(m, "PlanSpec", "A parsed plan file (multicopter trajectory).")
+      .def_readonly("name", &io::PlanSpec::name)
+      .def_readonly("file", &io::PlanSpec::file)
+      .def_property_readonly(
+          "kind", [](const io::PlanSpec& p) { return std::string(io::to_string(p.kind)); })
+      .def("describe", [](const io::PlanSpec& p) { return io::describe(p); });
+  py::class_<io::PlanResult>(m, "PlanResult", "A generated plan.")
+      .def_readonly("samples", &io::PlanResult::samples,
+                    "rows t, p(3), v(3), a(3), j(3), thrust, rate")
+      .def_readonly("feasible", &io::PlanResult::feasible)
+      .def_readonly("summary_json", &io::PlanResult::summary_json);
+  m.def(
+      "load_plan", [](const std::string& path) { return io::load_plan(path); }, py::arg("path"),
+      "Reads and validates a plan file; raises trackmpc.ParseError with file:line:column.");
+  m.def(
+      "run_plan",
+      [](const io::PlanSpec& p, const std::string& out_dir) {
+        py::gil_scoped_release release;
+        io::PlanResult r = io::run_plan(p);
+        if (!out_dir.empty()) io::write_plan(out_dir, p, r);
+        return r;
+      },
+      py::arg("plan"), py::arg("out_dir") = "",
+      "Generates the plan (GIL released); with out_dir, writes trajectory.csv and summary.json.");
 }
 
 }  // namespace trackmpc::python

@@ -56,3 +56,13 @@ def test_write_text_atomic(tmp_path):
     with pytest.raises(trackmpc.Error):
         trackmpc.write_text_atomic(str(tmp_path / "missing" / "a.txt"), "x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+
+
+def test_run_plan_from_python(tmp_path):
+    p = trackmpc.load_plan(str(SOURCE / "examples" / "plan_primitive.yaml"))
+    assert p.kind == "primitive"
+    r = trackmpc.run_plan(p, str(tmp_path / "plan"))
+    assert r.feasible
+    assert r.samples.shape[1] == 15
+    np.testing.assert_allclose(r.samples[-1, 1:4], [1, 0, 1], atol=1e-12)
+    assert (tmp_path / "plan" / "trajectory.csv").exists()
