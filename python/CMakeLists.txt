@@ -2,7 +2,8 @@
 # beside it in python/trackmpc and is copied into the build tree so that
 # PYTHONPATH=build/python makes `import trackmpc` work without installing.
 file(GLOB TRACKMPC_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-pybind11_add_module(_trackmpc ${TRACKMPC_PY_SOURCES})
+# NO_EXTRAS: no link-time optimisation of the module (it doubled the build time on 2 cores).
+pybind11_add_module(_trackmpc NO_EXTRAS ${TRACKMPC_PY_SOURCES})
 target_link_libraries(_trackmpc PRIVATE trackmpc::trackmpc)
 set_target_properties(_trackmpc PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/trackmpc
