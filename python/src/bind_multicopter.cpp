@@ -3,6 +3,7 @@
 // file by their authors and called from bind_multicopter below.)
 #include <cstdint>
 
+#include "bind_multicopter_poly.hpp"
 #include "bindings.hpp"
 #include "trackmpc/multicopter.hpp"
 
@@ -231,6 +232,7 @@ void bind_multicopter(py::module_& m) {
   bind_feasibility(m);
   bind_collision(m);
   bind_replanner(m);
+  bind_multicopter_poly(m);  // flatness, polynomials, waypoints (needs Vehicle bound above)
 }
 
 }  // namespace trackmpc::python

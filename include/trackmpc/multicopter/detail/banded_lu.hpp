@@ -39,6 +39,15 @@ class BandedLu {
 
   /// In-place factorisation. Returns false on a zero or non-finite pivot.
   bool factorize() noexcept {
+    if (!pivoting_ && kl_ == uoff_) {
+      // Compile-time bandwidths for the common orders (s = 2, 3, 4: bandwidth 2s).
+      switch (kl_) {
+        case 4: return factorize_fixed<4>();
+        case 6: return factorize_fixed<6>();
+        case 8: return factorize_fixed<8>();
+        default: break;
+      }
+    }
     auto& A = *this;
     for (int k = 0; k < n_; ++k) {
       const int iend = std::min(k + kl_, n_ - 1);
@@ -74,6 +83,16 @@ class BandedLu {
   /// B ← A⁻¹ B for an n-row matrix B (any number of columns).
   template <class Mat>
   void solve(Mat& B) const noexcept {
+    if constexpr (Mat::IsRowMajor || Mat::ColsAtCompileTime == 1) {
+      if (!pivoting_ && kl_ == uoff_ && B.cols() <= 3) {
+        switch (kl_) {
+          case 4: return solve_fixed<4>(B.data(), static_cast<int>(B.cols()));
+          case 6: return solve_fixed<6>(B.data(), static_cast<int>(B.cols()));
+          case 8: return solve_fixed<8>(B.data(), static_cast<int>(B.cols()));
+          default: break;
+        }
+      }
+    }
     const auto& A = *this;
     for (int k = 0; k < n_; ++k) {
       if (pivoting_) {
@@ -124,6 +143,70 @@ class BandedLu {
   }
 
  private:
+  // Pivot-free kernels with kl = ku = W known at compile time (column-major band storage:
+  // column j holds rows j−W..j+W at offsets 0..2W).
+  template <int W>
+  bool factorize_fixed() noexcept {
+    constexpr int ld = 2 * W + 1;
+    double* a = data_.data();
+    for (int k = 0; k < n_; ++k) {
+      double* ck = a + static_cast<std::size_t>(k) * ld;  // ck[W + r] = A(k + r, k)
+      const double pivot = ck[W];
+      if (pivot == 0.0 || !std::isfinite(pivot)) return false;
+      const double inv = 1.0 / pivot;
+      const int rmax = std::min(W, n_ - 1 - k);
+      if (rmax == W) {
+        for (int r = 1; r <= W; ++r) ck[W + r] *= inv;
+        for (int c = 1; c <= W; ++c) {
+          double* cj = a + static_cast<std::size_t>(k + c) * ld + (W - c);  // cj[r] = A(k+r, k+c)
+          const double akj = cj[0];
+          if (akj == 0.0) continue;
+          for (int r = 1; r <= W; ++r) cj[r] -= ck[W + r] * akj;
+        }
+      } else {
+        for (int r = 1; r <= rmax; ++r) ck[W + r] *= inv;
+        for (int c = 1; c <= rmax; ++c) {
+          double* cj = a + static_cast<std::size_t>(k + c) * ld + (W - c);
+          const double akj = cj[0];
+          if (akj == 0.0) continue;
+          for (int r = 1; r <= rmax; ++r) cj[r] -= ck[W + r] * akj;
+        }
+      }
+    }
+    return true;
+  }
+
+  // Row k of the right-hand side is b[k·nc .. k·nc + nc) (row-major or a single column).
+  template <int W>
+  void solve_fixed(double* b, int nc) const noexcept {
+    constexpr int ld = 2 * W + 1;
+    const double* a = data_.data();
+    for (int k = 0; k < n_; ++k) {
+      const double* ck = a + static_cast<std::size_t>(k) * ld;
+      const double* bk = b + static_cast<std::size_t>(k) * nc;
+      const int rmax = std::min(W, n_ - 1 - k);
+      for (int r = 1; r <= rmax; ++r) {
+        const double l = ck[W + r];
+        if (l == 0.0) continue;
+        double* bi = b + static_cast<std::size_t>(k + r) * nc;
+        for (int c = 0; c < nc; ++c) bi[c] -= l * bk[c];
+      }
+    }
+    for (int k = n_ - 1; k >= 0; --k) {
+      const double* ck = a + static_cast<std::size_t>(k) * ld;  // ck[W − r] = A(k − r, k)
+      double* bk = b + static_cast<std::size_t>(k) * nc;
+      const double inv = 1.0 / ck[W];
+      for (int c = 0; c < nc; ++c) bk[c] *= inv;
+      const int rmax = std::min(W, k);
+      for (int r = 1; r <= rmax; ++r) {
+        const double u = ck[W - r];
+        if (u == 0.0) continue;
+        double* bi = b + static_cast<std::size_t>(k - r) * nc;
+        for (int c = 0; c < nc; ++c) bi[c] -= u * bk[c];
+      }
+    }
+  }
+
   int n_ = 0, kl_ = 0, uoff_ = 0, ld_ = 1;
   bool pivoting_ = false;
   std::vector<double> data_;
