@@ -363,13 +363,29 @@ void bind_multicopter_poly(py::module_& m) {
       .def_readonly("free", &CollisionResult::free)
       .def_readonly("violation_found", &CollisionResult::violation_found)
       .def_readonly("time", &CollisionResult::time);
-  m.def("check_half_space", &check_half_space, py::arg("trajectory"), py::arg("normal"),
-        py::arg("offset"), py::arg("settings") = CollisionCheckSettings{},
+  using HalfSpaceCheck = CollisionResult (*)(const PiecewisePolynomial&, const Vector3&, double,
+                                             const CollisionCheckSettings&) noexcept;
+  using BoxCheck = CollisionResult (*)(const PiecewisePolynomial&, const Vector3&, const Vector3&,
+                                       const CollisionCheckSettings&) noexcept;
+  using HalfSpaceTypeCheck = CollisionResult (*)(const PiecewisePolynomial&, const HalfSpace&,
+                                                 const CollisionCheckSettings&) noexcept;
+  using BoxTypeCheck = CollisionResult (*)(const PiecewisePolynomial&, const Box&,
+                                           const CollisionCheckSettings&) noexcept;
+  m.def("check_half_space", static_cast<HalfSpaceTypeCheck>(&check_half_space),
+        py::arg("trajectory"), py::arg("half_space"),
+        py::arg("settings") = CollisionCheckSettings{},
+        "Certified check that p(t) stays on the allowed side of a HalfSpace.");
+  m.def("check_inside_box", static_cast<BoxTypeCheck>(&check_inside_box), py::arg("trajectory"),
+        py::arg("box"), py::arg("settings") = CollisionCheckSettings{});
+  m.def("check_outside_box", static_cast<BoxTypeCheck>(&check_outside_box), py::arg("trajectory"),
+        py::arg("box"), py::arg("settings") = CollisionCheckSettings{});
+  m.def("check_half_space", static_cast<HalfSpaceCheck>(&check_half_space), py::arg("trajectory"),
+        py::arg("normal"), py::arg("offset"), py::arg("settings") = CollisionCheckSettings{},
         "Certified check that normal . p(t) <= offset for all t.");
-  m.def("check_inside_box", &check_inside_box, py::arg("trajectory"), py::arg("lower"),
-        py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
-  m.def("check_outside_box", &check_outside_box, py::arg("trajectory"), py::arg("lower"),
-        py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
+  m.def("check_inside_box", static_cast<BoxCheck>(&check_inside_box), py::arg("trajectory"),
+        py::arg("lower"), py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
+  m.def("check_outside_box", static_cast<BoxCheck>(&check_outside_box), py::arg("trajectory"),
+        py::arg("lower"), py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
 }
 
 }  // namespace trackmpc::python

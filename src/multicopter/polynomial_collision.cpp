@@ -219,4 +219,20 @@ CollisionResult check_outside_box(const PiecewisePolynomial& trajectory, const V
   return subdivide<3>(trajectory, settings, init, classify);
 }
 
+CollisionResult check_half_space(const PiecewisePolynomial& trajectory, const HalfSpace& half_space,
+                                 const CollisionCheckSettings& settings) noexcept {
+  return check_half_space(trajectory, -half_space.normal, -half_space.normal.dot(half_space.point),
+                          settings);
+}
+
+CollisionResult check_inside_box(const PiecewisePolynomial& trajectory, const Box& box,
+                                 const CollisionCheckSettings& settings) noexcept {
+  return check_inside_box(trajectory, box.lower, box.upper, settings);
+}
+
+CollisionResult check_outside_box(const PiecewisePolynomial& trajectory, const Box& box,
+                                  const CollisionCheckSettings& settings) noexcept {
+  return check_outside_box(trajectory, box.lower, box.upper, settings);
+}
+
 }  // namespace trackmpc::multicopter

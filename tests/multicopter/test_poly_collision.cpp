@@ -138,3 +138,21 @@ TEST(PolyCollision, FloorWithTangencyAndBadInput) {
   }
   EXPECT_EQ(counter.count(), 0u);
 }
+
+TEST(PolyCollision, PrimitiveLayerTypesGiveTheSameVerdicts) {
+  std::mt19937_64 rng(34);
+  for (int trial = 0; trial < 10; ++trial) {
+    const PiecewisePolynomial tr = random_trajectory(rng, 4, 3);
+    const HalfSpace floor = floor_plane(-1.0);  // z > −1
+    const CollisionResult a = check_half_space(tr, floor);
+    const CollisionResult b = check_half_space(tr, Vector3(0, 0, -1), 1.0);
+    EXPECT_EQ(a.free, b.free);
+    EXPECT_EQ(a.violation_found, b.violation_found);
+    const Box box{tr.evaluate(0.5 * tr.total_duration()) - Vector3::Constant(0.3),
+                  tr.evaluate(0.5 * tr.total_duration()) + Vector3::Constant(0.3)};
+    const CollisionResult o = check_outside_box(tr, box);
+    EXPECT_TRUE(o.violation_found);  // the box is centred on a point of the curve
+    EXPECT_TRUE(box.contains(tr.evaluate(o.time)));
+    EXPECT_FALSE(check_inside_box(tr, box).free);
+  }
+}

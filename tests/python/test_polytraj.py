@@ -126,6 +126,11 @@ def test_collision_checks():
     assert hit.violation_found and not hit.free
     assert 0.0 < hit.time < 2.0
     assert trackmpc.check_inside_box(pp, np.array([-1, -1, 0.0]), np.array([3, 1, 2.0])).free
+    assert trackmpc.check_half_space(pp, trackmpc.floor_plane(0.5)).free
+    box = trackmpc.Box()
+    box.lower = np.array([0.9, -1, 0])
+    box.upper = np.array([1.1, 1, 2])
+    assert trackmpc.check_outside_box(pp, box).violation_found
 
 
 def test_bad_input_raises_clear_errors():

@@ -13,6 +13,7 @@
 //     "not free" without a violation point (the curve grazes the boundary within `tolerance`).
 #include "trackmpc/core/status.hpp"
 #include "trackmpc/core/types.hpp"
+#include "trackmpc/multicopter/collision.hpp"
 #include "trackmpc/multicopter/piecewise_polynomial.hpp"
 
 namespace trackmpc::multicopter {
@@ -45,6 +46,17 @@ CollisionResult check_inside_box(const PiecewisePolynomial& trajectory, const Ve
 /// inside the box. Real-time safe.
 CollisionResult check_outside_box(const PiecewisePolynomial& trajectory, const Vector3& lower,
                                   const Vector3& upper,
+                                  const CollisionCheckSettings& settings = {}) noexcept;
+
+/// The same checks with the motion-primitive layer's types (collision.hpp). HalfSpace's allowed
+/// side is {x : normalᵀ(x − point) > 0}; it is checked as the closed (−normal)ᵀx ≤ −normalᵀpoint,
+/// so a curve that touches the plane exactly at a sub-interval end may be reported free (the
+/// primitive tests count touching as a violation). Box is the closed [lower, upper].
+CollisionResult check_half_space(const PiecewisePolynomial& trajectory, const HalfSpace& half_space,
+                                 const CollisionCheckSettings& settings = {}) noexcept;
+CollisionResult check_inside_box(const PiecewisePolynomial& trajectory, const Box& box,
+                                 const CollisionCheckSettings& settings = {}) noexcept;
+CollisionResult check_outside_box(const PiecewisePolynomial& trajectory, const Box& box,
                                   const CollisionCheckSettings& settings = {}) noexcept;
 
 }  // namespace trackmpc::multicopter
