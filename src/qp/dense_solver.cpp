@@ -313,12 +313,17 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
       rd_(row - m_gen_) += yk;
     }
   }
-  double prim = 0.0;
+  double prim = 0.0, cz_max = 0.0;
   for (Index i = 0; i < m_; ++i) {
     prim = std::max(prim, std::max(lb_(i) - cz_(i), cz_(i) - ub_(i)));
+    cz_max = std::max(cz_max, std::abs(cz_(i)));
   }
   info_.primal_residual = prim;
   info_.dual_residual = rd_.lpNorm<Eigen::Infinity>();
+  // Tolerances are absolute for O(1) data and relative beyond (OSQP's eps_abs + eps_rel·scale
+  // with eps_rel = eps_abs): a QP scaled by 1e4 is as solved as the same QP unscaled.
+  primal_scale_ = std::max(1.0, cz_max);
+  dual_scale_ = std::max({1.0, hz_.lpNorm<Eigen::Infinity>(), qp.g.lpNorm<Eigen::Infinity>()});
   info_.objective = 0.5 * z_.dot(hz_) + qp.g.dot(z_);
 }
 
@@ -459,43 +464,44 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   const double tol_p = settings_.tol_primal;
   const bool timed = settings_.time_limit_us > 0.0;
   Status status = Status::Optimal;
-  bool have_primal = false;
+  bool exact = true;       // this pass uses the explicitly computed primal point
+  bool confirmed = false;  // optimality confirmed on the explicit primal point
   for (;;) {
-    // Constraint values at the current dual point: A z = −A w − G_{:,W} y_W.
-    cz_ = -aw_;
-    for (Index k = 0; k < n_w_; ++k) {
-      cz_.noalias() -= y_(k) * G_.col(ws_rows_[static_cast<std::size_t>(k)]);
-    }
-    auto most_violated = [&](Index& p, int& side) {
-      double worst = tol_p;
-      p = -1;
-      for (Index i = 0; i < m_; ++i) {
-        if (side_[static_cast<std::size_t>(i)] != kOut) continue;
-        const double vu = cz_(i) - ub_(i);
-        const double vl = lb_(i) - cz_(i);
-        if (vu > worst) {
-          worst = vu;
-          p = i;
-          side = kUpper;
-        } else if (vl > worst) {
-          worst = vl;
-          p = i;
-          side = kLower;
-        }
+    if (exact) {
+      compute_primal();  // z and A z from scratch (also the first pass of a hot start)
+    } else {
+      // Constraint values at the current dual point: A z = −A w − G_{:,W} y_W.
+      cz_ = -aw_;
+      for (Index k = 0; k < n_w_; ++k) {
+        cz_.noalias() -= y_(k) * G_.col(ws_rows_[static_cast<std::size_t>(k)]);
       }
-      return worst;
-    };
+    }
     Index p = -1;
     int s = 0;
-    double v = most_violated(p, s);
-    have_primal = false;
-    if (p < 0) {
-      // Confirm on the explicitly computed primal point before declaring optimality.
-      compute_primal();
-      have_primal = true;
-      v = most_violated(p, s);
-      if (p < 0) break;
+    double v = tol_p;
+    for (Index i = 0; i < m_; ++i) {
+      if (side_[static_cast<std::size_t>(i)] != kOut) continue;
+      const double vu = cz_(i) - ub_(i);
+      const double vl = lb_(i) - cz_(i);
+      if (vu > v) {
+        v = vu;
+        p = i;
+        s = kUpper;
+      } else if (vl > v) {
+        v = vl;
+        p = i;
+        s = kLower;
+      }
     }
+    if (p < 0) {
+      if (exact) {
+        confirmed = true;
+        break;
+      }
+      exact = true;  // confirm on the explicitly computed primal point
+      continue;
+    }
+    exact = false;
     if (it >= settings_.max_iterations) {
       status = Status::MaxIterations;
       break;
@@ -575,10 +581,10 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     if (status != Status::Optimal) break;
   }
 
-  if (!have_primal) compute_primal();
+  if (!confirmed) compute_primal();
   compute_residuals(qp);
-  // Refine when the residuals are within two digits of the tolerances (cheap: it only runs on
-  // ill-conditioned problems; well-conditioned ones land at rounding level).
+  // Refine when the residuals exceed 1% of the (absolute) tolerances: it only runs on
+  // ill-conditioned or badly scaled problems; well-conditioned ones land at rounding level.
   for (int pass = 0;
        pass < 2 && status == Status::Optimal &&
        (info_.primal_residual > 1e-2 * tol_p || info_.dual_residual > 1e-2 * settings_.tol_dual);
@@ -586,8 +592,8 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     refine();
     compute_residuals(qp);
   }
-  if (status == Status::Optimal &&
-      (info_.primal_residual > tol_p || info_.dual_residual > settings_.tol_dual)) {
+  if (status == Status::Optimal && (info_.primal_residual > tol_p * primal_scale_ ||
+                                    info_.dual_residual > settings_.tol_dual * dual_scale_)) {
     status = Status::NumericalFailure;
   }
   write_solution();

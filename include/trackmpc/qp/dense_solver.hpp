@@ -99,6 +99,7 @@ class DenseActiveSetSolver {
   Vector aw_;       // A w (all rows)
   Vector cz_;       // constraint values A z (all rows)
   Vector z_, hz_, rd_;
+  double primal_scale_ = 1.0, dual_scale_ = 1.0;  // of the acceptance test
 
   // Working set: ws_rows_[k] is the row of member k, side_[row] in {0, +1 upper, -1 lower,
   // 2 equality}; y_[k] its signed multiplier. Factor: unit lower L (stored transposed) and D.

@@ -1,0 +1,149 @@
+// Closed-loop MPC QP benchmark (shared/bench/README.md, section 1): each problem file is built
+// as an OcpQp (bench/qp_problems.hpp), condensed, and solved at every closed-loop step with the
+// plant equal to the model. Only solve() is timed. Each of `reps` repetitions runs the whole
+// closed loop from a cold start; per step we take the median over repetitions, then report the
+// median of those (median) and their maximum (worst step), as the README defines.
+//
+// Usage: bench_qp_closed_loop [repetitions=20] [problem ...]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "qp_problems.hpp"
+#include "trackmpc/qp/condensing.hpp"
+#include "trackmpc/qp/dense_solver.hpp"
+
+namespace {
+
+using namespace trackmpc;
+using Clock = std::chrono::steady_clock;
+
+struct Peer {
+  const char* name;
+  double median, worst;
+};
+
+// README section 1: DAQP 0.9.1, hot-started, the best peer in every column.
+Peer daqp(const std::string& problem) {
+  if (problem == "di_track") return {"DAQP", 0.38, 2.1};
+  if (problem == "di_track_N10") return {"DAQP", 0.83, 9.7};
+  if (problem == "quad_hover") return {"DAQP", 1.34, 3.0};
+  if (problem == "quad_hover_N30") return {"DAQP", 8.6, 17.8};
+  if (problem == "random_mpc") return {"DAQP", 24.8, 247.0};
+  return {"-", 0, 0};
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+struct Row {
+  std::string problem, solver;
+  double median_us = 0, worst_us = 0, setup_us = 0, accuracy = 0;
+  double mean_it = 0;
+  int max_it = 0, failures = 0, reference_failures = 0, worst_step = 0;
+};
+
+Row run_active_set(bench::ClosedLoopProblem p, int reps) {
+  Row row;
+  row.problem = p.name;
+  row.solver = "DenseActiveSet (hot)";
+  qp::DenseQp dense;
+  const auto t0 = Clock::now();
+  qp::Condenser condenser(p.ocp, dense);
+  qp::DenseActiveSetSolver solver(dense);
+  row.setup_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  // Reference: a cold, tight solve of the same QP at every step.
+  qp::QpSettings tight;
+  tight.tol_primal = 1e-10;
+  tight.tol_dual = 1e-10;
+  tight.warm_start = false;
+  tight.max_iterations = 10000;
+  qp::DenseActiveSetSolver reference(dense, tight);
+
+  const int steps = p.steps;
+  std::vector<std::vector<double>> times(static_cast<std::size_t>(steps));
+  long total_it = 0;
+  for (int rep = 0; rep < reps; ++rep) {
+    solver.reset_warm_start();
+    Vector x = p.x_init;
+    for (int k = 0; k < steps; ++k) {
+      if (p.kicks.count(k)) x += p.kicks.at(k);
+      p.set_sample(x, k);
+      condenser.update(p.ocp, dense);
+      const auto a = Clock::now();
+      const Status st = solver.solve(dense);
+      const auto b = Clock::now();
+      times[static_cast<std::size_t>(k)].push_back(
+          std::chrono::duration<double, std::micro>(b - a).count());
+      if (rep == 0) {
+        if (st != Status::Optimal) ++row.failures;
+        total_it += solver.info().iterations;
+        row.max_it = std::max(row.max_it, solver.info().iterations);
+        if (reference.solve(dense) == Status::Optimal) {
+          row.accuracy =
+              std::max(row.accuracy,
+                       (solver.solution().z - reference.solution().z).lpNorm<Eigen::Infinity>());
+        } else {
+          ++row.reference_failures;
+          std::fprintf(stderr, "%s step %d: reference %s (primal %.1e, dual %.1e)\n",
+                       p.name.c_str(), k, to_string(reference.info().status),
+                       reference.info().primal_residual, reference.info().dual_residual);
+        }
+      }
+      x = p.A * x + p.B * solver.solution().z.head(p.m);
+    }
+  }
+  std::vector<double> step_medians;
+  for (int k = 0; k < steps; ++k) {
+    const double m = median(times[static_cast<std::size_t>(k)]);
+    step_medians.push_back(m);
+    if (m > row.worst_us) {
+      row.worst_us = m;
+      row.worst_step = k;
+    }
+  }
+  row.median_us = median(step_medians);
+  row.mean_it = static_cast<double>(total_it) / steps;
+  return row;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int reps = 20;
+  std::vector<std::string> names;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
+      reps = std::atoi(a.c_str());
+    } else {
+      names.push_back(a);
+    }
+  }
+  if (names.empty()) names = bench::closed_loop_problem_names();
+  std::printf("Closed-loop MPC QPs (shared/bench/qp), %d repetitions, times of solve() only\n",
+              reps);
+  std::printf("%-15s %-22s %6s %5s %9s %9s %5s %9s %9s %8s %10s\n", "problem", "solver", "nz",
+              "rows", "median_us", "worst_us", "@step", "mean_it", "max_it", "fails", "accuracy");
+  for (const auto& name : names) {
+    bench::ClosedLoopProblem p =
+        bench::load_closed_loop_problem(bench::closed_loop_problem_path(name));
+    qp::DenseQp dense;
+    qp::Condenser c(p.ocp, dense);
+    const Row r = run_active_set(p, reps);
+    std::printf("%-15s %-22s %6ld %5ld %9.2f %9.2f %5d %9.2f %9d %8d %10.1e\n", r.problem.c_str(),
+                r.solver.c_str(), static_cast<long>(dense.nz()), static_cast<long>(dense.n_ineq()),
+                r.median_us, r.worst_us, r.worst_step, r.mean_it, r.max_it, r.failures, r.accuracy);
+    const Peer peer = daqp(name);
+    std::printf("%-15s %-22s %6s %5s %9.2f %9.2f   (README figures; setup of ours: %.0f us%s)\n",
+                "", "peer: DAQP 0.9.1", "", "", peer.median, peer.worst, r.setup_us,
+                r.reference_failures ? ", REFERENCE FAILED at some steps" : "");
+  }
+  return 0;
+}
