@@ -70,6 +70,7 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   f_.setZero(n_ + 1);
   u_.setZero(n_ + 1);
   tmp_.setZero(n_ + 1);
+  y0_.setZero(n_ + 1);
   solution_.resize(qp);
   certificate_.resize(qp);
   factorize(qp);
@@ -257,23 +258,36 @@ void DenseActiveSetSolver::compute_multipliers() noexcept {
   factor_solve(y_.data());
 }
 
-// Removes the member with the most wrongly signed multiplier until all inequality multipliers
-// have the sign of their bound: the starting point of the dual method must be dual feasible.
+// Makes the hot-started working set dual feasible. The previous multipliers y⁰ are dual
+// feasible for the new data too (the sign conditions do not depend on the vectors), so we walk
+// from y⁰ towards the new working-set solution y* and drop the member whose multiplier crosses
+// zero first, as in the primal-dual step of DAQP (Arnström et al. 2022, Alg. 1); members that
+// start at zero and would turn negative leave at once.
 bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
+  for (Index k = 0; k < n_w_; ++k) {
+    const signed char s = side_[static_cast<std::size_t>(ws_rows_[k])];
+    y0_(k) = (s == kEq || s * y_(k) > 0.0) ? y_(k) : 0.0;
+  }
+  compute_multipliers();
   for (;;) {
-    Index worst = -1;
-    double worst_value = 0.0;
+    Index block = -1;
+    double alpha = 1.0;
     for (Index k = 0; k < n_w_; ++k) {
       const signed char s = side_[static_cast<std::size_t>(ws_rows_[k])];
       if (s == kEq) continue;
-      const double v = s * y_(k);
-      if (v < worst_value) {
-        worst_value = v;
-        worst = k;
+      const double target = s * y_(k);
+      if (target >= 0.0) continue;
+      const double start = s * y0_(k);
+      const double a = start / (start - target);
+      if (a < alpha || block < 0) {
+        alpha = a;
+        block = k;
       }
     }
-    if (worst < 0) return true;
-    factor_remove(worst);
+    if (block < 0) return true;
+    for (Index k = 0; k < n_w_; ++k) y0_(k) += alpha * (y_(k) - y0_(k));
+    for (Index k = block; k + 1 < n_w_; ++k) y0_(k) = y0_(k + 1);
+    factor_remove(block);
     compute_multipliers();
     ++iterations;
   }
@@ -458,7 +472,6 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     const double bound = s == kLower ? lb_(row) : ub_(row);
     if (!std::isfinite(bound)) factor_remove(k);
   }
-  compute_multipliers();
   fix_dual_signs(it);
 
   const double tol_p = settings_.tol_primal;

@@ -109,7 +109,7 @@ class DenseActiveSetSolver {
   Vector y_;
   Matrix Lt_;  // Lt_(j, k) = L(k, j) for j < k: row k of L is the head of column k
   Vector D_;
-  Vector f_, u_, tmp_;
+  Vector f_, u_, tmp_, y0_;
   bool factor_valid_ = false;  // the factor matches ws_rows_[0..n_w_)
 };
 
