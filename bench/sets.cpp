@@ -4,6 +4,7 @@
 // Google Benchmark; set-up work, so times are per call in µs/ms.
 #include <benchmark/benchmark.h>
 
+#include "trackmpc/model.hpp"
 #include "trackmpc/sets.hpp"
 
 using namespace trackmpc;
@@ -17,7 +18,7 @@ struct Example {
   Example() {
     A << 1, 1, 0, 1;
     B << 0, 0.5, 1, 0.5;
-    K << -0.0037158240, -0.5849985932, -0.5919207731, -0.8844200697;  // theory.md B.2
+    K = model::lqr(A, B, Matrix::Identity(2, 2), Matrix::Identity(2, 2)).K;  // theory.md B.2
     Vector lo(4), hi(4);
     lo << -5, -5, -0.3, -0.3;
     hi << 5, 5, 0.3, 0.3;

@@ -87,8 +87,9 @@ def test_redundancy_inclusion_affine():
 def test_seed_terminal_sets():
     A = np.array([[1.0, 1.0], [0.0, 1.0]])
     B = np.array([[0.0, 0.5], [1.0, 0.5]])
-    # LQR gain for Q = R = I from theory.md B.2.
-    K = np.array([[-0.0037158240, -0.5849985932], [-0.5919207731, -0.8844200697]])
+    # LQR gain for Q = R = I (theory.md B.2).
+    K = trackmpc.lqr(A, B, np.eye(2), np.eye(2)).K
+    assert K[1, 1] == pytest.approx(-0.8844200697, abs=1e-8)
     Z = box([-5, -5, -0.3, -0.3], [5, 5, 0.3, 0.3])
     M = np.vstack([np.eye(2), K])
     for r, facets in ((-2.0, 4), (4.5, 5)):

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "trackmpc/core.hpp"
+#include "trackmpc/model.hpp"
 #include "trackmpc/sets.hpp"
 
 using namespace trackmpc;
@@ -23,9 +24,8 @@ struct DoubleIntegrator {
   DoubleIntegrator() {
     A << 1, 1, 0, 1;
     B << 0, 0.5, 1, 0.5;
-    // TODO(model): use trackmpc::model::lqr(A, B, I, I) once the model layer lands; until then
-    // the LQR gain (Q = R = I) is taken from theory.md B.2 [verified there], u = K x.
-    K << -0.0037158240, -0.5849985932, -0.5919207731, -0.8844200697;
+    // The LQR gain for Q = R = I (theory.md B.2), u = K x.
+    K = model::lqr(A, B, Matrix::Identity(2, 2), Matrix::Identity(2, 2)).K;
     Vector lo(4), hi(4);
     lo << -5, -5, -0.3, -0.3;
     hi << 5, 5, 0.3, 0.3;
@@ -50,6 +50,7 @@ double spectral_radius(const Matrix& A) {
 TEST(InvariantSet, SeedTerminalSets) {
   const DoubleIntegrator di;
   ASSERT_LT(spectral_radius(di.A_cl()), 0.4);
+  EXPECT_NEAR(di.K(1, 1), -0.8844200697, 1e-8);  // the gain of theory.md B.2
   struct Case {
     double r;
     Index facets;
