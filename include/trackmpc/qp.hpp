@@ -3,3 +3,4 @@
 #include "trackmpc/qp/problem.hpp"
 #include "trackmpc/qp/condensing.hpp"
 #include "trackmpc/qp/dense_solver.hpp"
+#include "trackmpc/qp/riccati_ipm.hpp"
