@@ -1,0 +1,139 @@
+#pragma once
+// The MPC for tracking of Limon, Alvarado, Alamo & Camacho (Automatica 44, 2008): the seed's
+// eqs. (8)–(9), theory.md A.2–A.5. The artificial steady state (x_s, u_s) = M_θ θ (artificial
+// reference r^a = y_s = N_θ θ) is a decision variable next to u(0..N−1):
+//
+//   min  Σ_{j<N} ‖x(j) − x_s‖²_Q + ‖u(j) − u_s‖²_R + ‖x(N) − x_s‖²_P + V_O(θ; r)
+//   s.t. x(0) = x, x(j+1) = A x(j) + B u(j) (+ B_d d̂), (x(j), u(j)) ∈ Z, (x(N), θ) ∈ Γ
+//
+// with Γ = O^w_{∞,λ} (invariant set for tracking) or the terminal equality x(N) = x_s,
+// M_θθ ∈ λZ (then V_f = 0).
+//
+// The QP is an OcpQp with θ as an extra input of stage 0 and an extra (constant) state of
+// stages 1..N, condensed once at set-up (Condenser) and solved per sample by the hot-started
+// dual active-set solver: θ is shared by every stage, so the condensed problem has only
+// N·m + n_θ (+ epigraph) variables and its Hessian and constraint matrix never change. The
+// per-sample work is the reference-dependent linear term, the x0-dependent bounds and the solve.
+#include <memory>
+
+#include "trackmpc/core/status.hpp"
+#include "trackmpc/core/types.hpp"
+#include "trackmpc/model/linear_model.hpp"
+#include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/steady_state.hpp"
+#include "trackmpc/mpc/target.hpp"
+#include "trackmpc/mpc/terminal.hpp"
+#include "trackmpc/mpc/tracking_mpc.hpp"
+#include "trackmpc/qp/problem.hpp"
+#include "trackmpc/sets/polyhedron.hpp"
+
+namespace trackmpc::mpc {
+
+/// The offset cost V_O (theory.md A.3).
+enum class OffsetCost : std::uint8_t {
+  StateQuadratic,  ///< ‖x_s − x_t‖²_T (Limon 2008), x_t = the target calculator's x_r for r
+  OutputQuadratic, ///< the seed's ℓ_t: ‖y_s − r‖²_{Q_s} + ‖u_s‖²_{R_s}
+  StateOneNorm,    ///< α‖x_s − x_t‖₁ (Ferramosca et al. 2009, exact penalty)
+  StateInfNorm,    ///< α‖x_s − x_t‖_∞
+};
+const char* to_string(OffsetCost kind) noexcept;
+
+/// Terminal constraint (8e).
+enum class TrackingTerminal : std::uint8_t {
+  InvariantSet,  ///< (x(N), θ) ∈ Γ = O^w_{∞,λ}, V_f = ‖x(N) − x_s‖²_P
+  Equality,      ///< x(N) = M_x θ (+ G_x d̂), M_θθ (+ G_d d̂) ∈ λZ, V_f = 0
+};
+const char* to_string(TrackingTerminal kind) noexcept;
+
+struct MpcForTrackingSettings {
+  Index horizon = 3;  ///< N >= 1
+  Matrix Q;           ///< n x n SPD; empty = identity
+  Matrix R;           ///< m x m SPD; empty = identity
+  Matrix K;           ///< terminal gain (u = Kx); empty = LQR(Q, R)
+  Matrix P;           ///< terminal cost; empty = LQR Riccati solution
+  TrackingTerminal terminal = TrackingTerminal::InvariantSet;
+  double lambda = 0.99;  ///< the steady states are restricted to λZ (theory.md A.2)
+  OffsetCost offset = OffsetCost::StateQuadratic;
+  Matrix T;              ///< n x n SPD for StateQuadratic; empty = 100·P (theory.md B.2)
+  Matrix Q_s;            ///< p x p SPD for OutputQuadratic; empty = 100·I
+  Matrix R_s;            ///< m x m PSD for OutputQuadratic; empty = identity (may be 0)
+  double alpha = 100.0;  ///< weight of the norm offset costs
+  /// The epigraph variables t of the norm costs get ρ‖t‖² (ρ = epigraph_regularisation·α) so
+  /// that the dense solver sees H ≻ 0; the minimiser still has t = |x_s − x_t| exactly.
+  double epigraph_regularisation = 1e-6;
+  /// Added to the Hessian of θ (set-up) when the chosen V_O leaves it singular (e.g. an output
+  /// cost with R_s = 0 and a terminal equality: still strictly convex through the stage cost,
+  /// so usually 0 is used); it is applied only if needed.
+  double theta_regularisation = 1e-10;
+  TargetSettings target;  ///< the calculator that provides x_t (its lambda is overridden)
+  qp::QpSettings qp;
+  int max_set_iterations = 200;
+  double tol_state = 1e-9;
+};
+
+struct MpcForTrackingResult {
+  Status status = Status::NotSetUp;
+  Fallback fallback = Fallback::None;
+  Vector u;             ///< input to apply
+  Vector r_a;           ///< artificial reference y_s = N_θθ (+ N_d d̂)
+  Vector x_s, u_s;      ///< artificial steady state
+  Vector theta;
+  Vector x_t;           ///< target state used by the state offset costs (else empty-sized 0)
+  Matrix x_pred;        ///< n x (N+1)
+  Matrix u_pred;        ///< m x N
+  int plan_age = 0;
+  double cost = 0.0;          ///< optimal V_N including V_O (without ½)
+  double offset_cost = 0.0;   ///< V_O at the optimum
+  double solve_time_us = 0.0; ///< whole control() call
+  int qp_iterations = 0;
+};
+
+class MpcForTracking {
+ public:
+  /// Allocates: parametrisation, LQR, Γ (Gilbert–Tan), OcpQp, condensation, solver. Throws on
+  /// invalid data (argument named).
+  MpcForTracking(const model::LinearModel& model, const Constraints& constraints,
+                 const MpcForTrackingSettings& settings = {},
+                 const DisturbanceModel& disturbance = {});
+  ~MpcForTracking();
+  MpcForTracking(MpcForTracking&&) noexcept;
+  MpcForTracking& operator=(MpcForTracking&&) noexcept;
+
+  /// Real-time safe: one target solve (state offset costs only) and one QP.
+  const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r) noexcept;
+  /// Disturbance-corrected (11) in (8b) and (9).
+  const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r,
+                                      const VectorCRef& d_hat) noexcept;
+  const MpcForTrackingResult& result() const noexcept;
+  void reset() noexcept;
+
+  // ---- set-up-time analysis (allocating) ----
+  /// The feasible (x, u(0..N−1), θ) of P_N^t as a polyhedron (independent of r).
+  sets::Polyhedron feasible_set_lifted(const Vector& d_hat = Vector()) const;
+  /// X_N^t projected onto (x_i, x_j).
+  sets::Polygon feasible_set(Index i = 0, Index j = 1, const Vector& d_hat = Vector()) const;
+  /// Proj_x Γ onto (x_i, x_j) (InvariantSet), or Proj_x of the admissible steady states
+  /// (Equality); at d̂ (default 0).
+  sets::Polygon terminal_projection(Index i = 0, Index j = 1,
+                                    const Vector& d_hat = Vector()) const;
+  /// Proj_x Z_s onto (x_i, x_j) (the box of admissible steady states' x).
+  sets::Polygon steady_state_projection(Index i = 0, Index j = 1) const;
+  bool is_feasible(const Vector& x, const Vector& d_hat = Vector()) const;
+
+  Index horizon() const noexcept;
+  const Matrix& K() const noexcept;
+  const Matrix& P() const noexcept;
+  const MpcForTrackingSettings& settings() const noexcept;
+  const SteadyStateParametrisation& parametrisation() const noexcept;
+  SteadyStateTarget& target() noexcept;
+  const InvariantSetForTracking& invariant_set() const;
+  /// Dimensions of the condensed QP (variables, inequality rows).
+  Index qp_variables() const noexcept;
+  Index qp_constraints() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace trackmpc::mpc

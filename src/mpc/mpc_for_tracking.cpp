@@ -1,0 +1,656 @@
+#include "trackmpc/mpc/mpc_for_tracking.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <optional>
+
+#include "mpc/common.hpp"
+#include "mpc/qp_backend.hpp"
+#include "trackmpc/core/check.hpp"
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/core/timer.hpp"
+#include "trackmpc/model/riccati.hpp"
+#include "trackmpc/qp/condensing.hpp"
+
+namespace trackmpc::mpc {
+
+const char* to_string(OffsetCost kind) noexcept {
+  switch (kind) {
+    case OffsetCost::StateQuadratic: return "state quadratic";
+    case OffsetCost::OutputQuadratic: return "output quadratic";
+    case OffsetCost::StateOneNorm: return "state 1-norm";
+    case OffsetCost::StateInfNorm: return "state inf-norm";
+  }
+  return "unknown";
+}
+
+const char* to_string(TrackingTerminal kind) noexcept {
+  switch (kind) {
+    case TrackingTerminal::InvariantSet: return "invariant set";
+    case TrackingTerminal::Equality: return "equality";
+  }
+  return "unknown";
+}
+
+namespace {
+bool uses_state_target(OffsetCost k) { return k != OffsetCost::OutputQuadratic; }
+
+TargetSettings target_settings_for(const MpcForTrackingSettings& s) {
+  TargetSettings t = s.target;
+  t.lambda = s.lambda;
+  t.use_custom_set = false;
+  return t;
+}
+
+// Variable layout of one stage of the OcpQp: state = [x; θ (k >= 1)], input = [u; θ (k = 0);
+// t (k = N−1)]. Offsets into the stacked vector s = [state; input].
+struct StageLayout {
+  Index nx = 0, nu = 0;
+  Index x = 0, u = 0, theta = 0, t = -1;
+};
+}  // namespace
+
+struct MpcForTracking::Impl {
+  Impl(const model::LinearModel& mdl, const Constraints& z, const MpcForTrackingSettings& s,
+       const DisturbanceModel& d)
+      : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
+    const Index n = model.n(), m = model.m(), p = model.p();
+    const Index N = settings.horizon;
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index nt = par.n_theta(), nd = par.n_d();
+    if (N < 1) {
+      throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
+    }
+    if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
+      throw InvalidArgument("settings.lambda", "expected a value in (0, 1), got " +
+                                                   std::to_string(settings.lambda));
+    }
+    if (nt == 0) {
+      throw InvalidArgument("model", "the system has no steady state other than (0, 0) "
+                                     "(ker[A−I, B] = {0}): nothing to track");
+    }
+    if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
+    if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
+    detail::check_weight(settings.Q, n, "settings.Q");
+    detail::check_weight(settings.R, m, "settings.R");
+    if (settings.K.size() == 0 || settings.P.size() == 0) {
+      const model::LqrResult lq = model::lqr(model.A(), model.B(), settings.Q, settings.R);
+      if (settings.K.size() == 0) settings.K = lq.K;
+      if (settings.P.size() == 0) settings.P = lq.P;
+    }
+    check_shape(settings.K, m, n, "settings.K");
+    check_finite(settings.K, "settings.K");
+    detail::check_weight(settings.P, n, "settings.P");
+    if (settings.T.size() == 0) settings.T = 100.0 * settings.P;
+    if (settings.Q_s.size() == 0) settings.Q_s = 100.0 * Matrix::Identity(p, p);
+    if (settings.R_s.size() == 0) settings.R_s = Matrix::Identity(m, m);
+    detail::check_weight(settings.T, n, "settings.T");
+    detail::check_weight(settings.Q_s, p, "settings.Q_s");
+    detail::check_weight(settings.R_s, m, "settings.R_s", false);
+    if (!(settings.alpha > 0.0) || !std::isfinite(settings.alpha)) {
+      throw InvalidArgument("settings.alpha", "expected a finite value > 0");
+    }
+    if (!(settings.epigraph_regularisation > 0.0)) {
+      throw InvalidArgument("settings.epigraph_regularisation", "expected a value > 0");
+    }
+    if (settings.terminal == TrackingTerminal::InvariantSet) {
+      inv = invariant_set_for_tracking(model, par, Z, settings.K, settings.lambda, dist,
+                                       settings.max_set_iterations);
+    }
+    ne = settings.offset == OffsetCost::StateOneNorm   ? n
+         : settings.offset == OffsetCost::StateInfNorm ? 1
+                                                       : 0;
+    ke = N - 1;
+
+    // Layouts.
+    layout.resize(static_cast<std::size_t>(N + 1));
+    for (Index k = 0; k <= N; ++k) {
+      StageLayout& L = layout[static_cast<std::size_t>(k)];
+      L.x = 0;
+      if (k == 0) {
+        L.nx = n;
+        L.u = n;
+        L.theta = n + m;
+        L.nu = m + nt;
+      } else {
+        L.nx = n + nt;
+        L.theta = n;
+        L.u = n + nt;
+        L.nu = k < N ? m : 0;
+      }
+      if (ne > 0 && k == ke) {
+        L.t = L.nx + L.nu;
+        L.nu += ne;
+      }
+    }
+
+    // Rows of λZ on the steady state (terminal equality) and of Z.
+    Zl = Z.scaled(settings.lambda);
+    const Index q = Z.n_general();
+    std::vector<qp::StageDims> dims(static_cast<std::size_t>(N + 1));
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      dims[sk].nx = layout[sk].nx;
+      dims[sk].nu = layout[sk].nu;
+      dims[sk].ng = (k < N ? q : 0) + (ne > 0 && k == ke ? 2 * n : 0);
+    }
+    n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size()
+                                                                 : n + (n + m) + q;
+    dims.back().ng += n_term;
+    ocp = qp::OcpQp(dims);
+
+    const Matrix& Mx = par.M_x();
+    const Matrix& Mu = par.M_u();
+    Matrix W = Matrix::Zero(n + m, n + m);
+    W.topLeftCorner(n, n) = settings.Q;
+    W.bottomRightCorner(m, m) = settings.R;
+    Matrix Gxu(n + m, nd);
+    Gxu << par.G_x(), par.G_u();
+    lin_d.resize(static_cast<std::size_t>(N + 1));
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      const StageLayout& L = layout[sk];
+      const Index ns = L.nx + L.nu;
+      Matrix Hs = Matrix::Zero(ns, ns);
+      Matrix Ld = Matrix::Zero(ns, nd);
+      if (k < N) {
+        // e = [x − M_xθ; u − M_uθ] − [G_x; G_u] d  (stage cost of (8), theory.md A.3)
+        Matrix E = Matrix::Zero(n + m, ns);
+        E.block(0, L.x, n, n).setIdentity();
+        E.block(0, L.theta, n, nt) = -Mx;
+        E.block(n, L.u, m, m).setIdentity();
+        E.block(n, L.theta, m, nt) = -Mu;
+        Hs = 2.0 * E.transpose() * W * E;
+        Ld = -2.0 * E.transpose() * W * Gxu;
+        ocp.A[sk] = Matrix::Zero(layout[sk + 1].nx, L.nx);
+        ocp.A[sk].block(0, 0, n, n) = model.A();
+        if (k >= 1) ocp.A[sk].block(n, n, nt, nt).setIdentity();
+        ocp.B[sk] = Matrix::Zero(layout[sk + 1].nx, L.nu);
+        ocp.B[sk].block(0, 0, n, m) = model.B();
+        if (k == 0) ocp.B[sk].block(n, m, nt, nt).setIdentity();
+        ocp.u_lb[sk].head(m) = Z.u_min;
+        ocp.u_ub[sk].head(m) = Z.u_max;
+        if (L.t >= 0) {
+          const Index ti = L.t - L.nx;
+          Hs.block(L.t, L.t, ne, ne) =
+              2.0 * settings.epigraph_regularisation * settings.alpha * Matrix::Identity(ne, ne);
+          ocp.r[sk].segment(ti, ne).setConstant(settings.alpha);
+        }
+      } else {
+        // Terminal cost ‖x − x_s‖²_P (invariant set only) and V_O on θ.
+        Matrix E = Matrix::Zero(n, ns);
+        E.block(0, L.x, n, n).setIdentity();
+        E.block(0, L.theta, n, nt) = -Mx;
+        if (settings.terminal == TrackingTerminal::InvariantSet) {
+          Hs = 2.0 * E.transpose() * settings.P * E;
+          Ld = -2.0 * E.transpose() * settings.P * par.G_x();
+        }
+        auto Ht = Hs.block(L.theta, L.theta, nt, nt);
+        auto Ldt = Ld.middleRows(L.theta, nt);
+        if (settings.offset == OffsetCost::StateQuadratic) {
+          Ht += 2.0 * Mx.transpose() * settings.T * Mx;
+          Ldt += 2.0 * Mx.transpose() * settings.T * par.G_x();
+          lin_ref = -2.0 * Mx.transpose() * settings.T;  // times x_t
+        } else if (settings.offset == OffsetCost::OutputQuadratic) {
+          const Matrix& Nt = par.N_theta();
+          Ht += 2.0 * (Nt.transpose() * settings.Q_s * Nt + Mu.transpose() * settings.R_s * Mu);
+          Ldt += 2.0 * (Nt.transpose() * settings.Q_s * par.N_d() +
+                        Mu.transpose() * settings.R_s * par.G_u());
+          lin_ref = -2.0 * Nt.transpose() * settings.Q_s;  // times r
+        } else {
+          lin_ref = Matrix::Zero(nt, n);
+        }
+      }
+      // Split [state; input] into Q, S, R and the d-maps of q, r.
+      ocp.Q[sk] = Hs.topLeftCorner(L.nx, L.nx);
+      ocp.S[sk] = Hs.bottomLeftCorner(L.nu, L.nx);
+      ocp.R[sk] = Hs.bottomRightCorner(L.nu, L.nu);
+      lin_d[sk] = Ld;
+      if (k >= 1) {
+        ocp.x_lb[sk].head(n) = Z.x_min;
+        ocp.x_ub[sk].head(n) = Z.x_max;
+      }
+      // General rows of Z on (x, u), stage k < N.
+      Index row = 0;
+      if (k < N && q > 0) {
+        ocp.D[sk].block(0, 0, q, n) = Z.H_x;
+        ocp.E[sk].block(0, L.u - L.nx, q, m) = Z.H_u;
+        ocp.g_ub[sk].head(q) = Z.h;
+        row = q;
+      }
+      if (L.t >= 0) {
+        // Epigraph rows: M_xθ − t <= x_t − G_x d,  M_xθ + t >= x_t − G_x d.
+        epi_row = row;
+        Matrix Tm = ne == n ? Matrix(Matrix::Identity(n, n)) : Matrix(Matrix::Ones(n, 1));
+        for (int side = 0; side < 2; ++side) {
+          const Index r0 = row + side * n;
+          if (L.theta < L.nx) {
+            ocp.D[sk].block(r0, L.theta, n, nt) = Mx;
+          } else {
+            ocp.E[sk].block(r0, L.theta - L.nx, n, nt) = Mx;
+          }
+          ocp.E[sk].block(r0, L.t - L.nx, n, ne) = side == 0 ? Matrix(-Tm) : Tm;
+        }
+      }
+    }
+    // Terminal constraint (8e) at stage N.
+    {
+      const auto sN = static_cast<std::size_t>(N);
+      const Index r0 = ocp.dims[sN].ng - n_term;
+      term_row = r0;
+      if (settings.terminal == TrackingTerminal::InvariantSet) {
+        ocp.D[sN].block(r0, 0, n_term, n) = inv->F_x;
+        ocp.D[sN].block(r0, n, n_term, nt) = inv->F_theta;
+        ocp.g_ub[sN].segment(r0, n_term) = inv->g;
+      } else {
+        // x(N) − M_xθ = G_x d̂ ; M_θθ + G_d d̂ ∈ λZ.
+        ocp.D[sN].block(r0, 0, n, n).setIdentity();
+        ocp.D[sN].block(r0, n, n, nt) = -Mx;
+        ocp.g_lb[sN].segment(r0, n).setZero();
+        ocp.g_ub[sN].segment(r0, n).setZero();
+        ocp.D[sN].block(r0 + n, n, n + m, nt) = par.M_theta();
+        lam_lb.resize(n + m);
+        lam_ub.resize(n + m);
+        lam_lb << Zl.x_min, Zl.u_min;
+        lam_ub << Zl.x_max, Zl.u_max;
+        ocp.g_lb[sN].segment(r0 + n, n + m) = lam_lb;
+        ocp.g_ub[sN].segment(r0 + n, n + m) = lam_ub;
+        if (q > 0) {
+          ocp.D[sN].block(r0 + 2 * n + m, n, q, nt) = Zl.H_x * Mx + Zl.H_u * Mu;
+          ocp.g_ub[sN].segment(r0 + 2 * n + m, q) = Zl.h;
+        }
+        Gd_rows = Matrix(n + m + q, nd);
+        Gd_rows.topRows(n + m) = par.G_d();
+        if (q > 0) Gd_rows.bottomRows(q) = Zl.H_x * par.G_x() + Zl.H_u * par.G_u();
+      }
+    }
+    ocp.x0 = Vector::Zero(n);
+    ocp.validate();
+    condenser = qp::Condenser(ocp, dense);
+    {
+      // θ enters only through the stage and offset costs; if they leave the condensed Hessian
+      // singular (e.g. inputs with B v = 0), regularise θ (documented in the settings).
+      Eigen::SelfAdjointEigenSolver<Matrix> es(dense.H);
+      const double lmax = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+      if (es.eigenvalues().minCoeff() <= 1e-11 * lmax) {
+        const double reg = std::max(settings.theta_regularisation, 1e-9 * lmax);
+        const auto sN = static_cast<std::size_t>(N);
+        ocp.Q[sN].block(n, n, nt, nt) += 2.0 * reg * Matrix::Identity(nt, nt);
+        theta_reg = reg;
+        condenser = qp::Condenser(ocp, dense);
+      }
+    }
+    solver.setup(dense, settings.qp);
+
+    ref_vec = Vector::Zero(lin_ref.cols());
+    zero_d = Vector::Zero(nd);
+    w = Vector::Zero(n);
+    e_tmp = Vector::Zero(n);
+    u_tmp = Vector::Zero(m);
+    y_tmp = Vector::Zero(p);
+    lin_buf.resize(static_cast<std::size_t>(N + 1));
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      lin_buf[sk] = Vector::Zero(layout[sk].nx + layout[sk].nu);
+    }
+    base_r.resize(static_cast<std::size_t>(N + 1));
+    for (Index k = 0; k <= N; ++k) base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
+    xt_shift = Vector::Zero(n);
+    if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
+    result.u = Vector::Zero(m);
+    result.r_a = Vector::Zero(p);
+    result.x_s = Vector::Zero(n);
+    result.u_s = Vector::Zero(m);
+    result.theta = Vector::Zero(nt);
+    result.x_t = Vector::Zero(n);
+    result.x_pred = Matrix::Zero(n, N + 1);
+    result.u_pred = Matrix::Zero(m, N);
+    plan_x = result.x_pred;
+    plan_u = result.u_pred;
+    const Vector c = Z.center_point();
+    result.x_s = c.head(n);
+    result.u_s = c.tail(m);
+  }
+
+  void fallback(const VectorCRef& x, bool x_valid) noexcept {
+    const Index N = settings.horizon;
+    if (have_plan && plan_age + 1 < N) {
+      ++plan_age;
+      result.u = plan_u.col(plan_age);
+      result.fallback = Fallback::ShiftedPlan;
+      result.x_pred = plan_x;
+      result.u_pred = plan_u;
+      result.plan_age = plan_age;
+      return;
+    }
+    have_plan = false;
+    result.plan_age = 0;
+    if (x_valid) {
+      e_tmp = x - result.x_s;
+      result.u.noalias() = settings.K * e_tmp;
+      result.u += result.u_s;
+      result.fallback = Fallback::TerminalLaw;
+    } else {
+      result.u = result.u_s;
+      result.fallback = Fallback::SteadyInput;
+    }
+    detail::clamp(result.u, Z.u_min, Z.u_max);
+  }
+
+  const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r,
+                                      const VectorCRef& d) noexcept {
+    Stopwatch watch;
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
+    result.qp_iterations = 0;
+    const bool x_valid = x.size() == n && x.allFinite();
+    const bool data_valid =
+        r.size() == model.p() && r.allFinite() && d.size() == nd && d.allFinite();
+    if (!x_valid || !data_valid) {
+      result.status = Status::InvalidInput;
+      fallback(x, x_valid);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
+    }
+    if (uses_state_target(settings.offset)) {
+      const TargetResult& tr = target.solve(r, d);
+      result.qp_iterations += tr.iterations;
+      if (tr.status != Status::Optimal) {
+        result.status = tr.status;
+        fallback(x, true);
+        result.solve_time_us = watch.elapsed_us();
+        return result;
+      }
+      result.x_t = tr.x_s;
+      ref_vec = tr.x_s;
+    } else {
+      ref_vec = r;
+    }
+    for (Index i = 0; i < n; ++i) {
+      if (x(i) < Z.x_min(i) - settings.tol_state || x(i) > Z.x_max(i) + settings.tol_state) {
+        result.status = Status::PrimalInfeasible;
+        fallback(x, true);
+        result.solve_time_us = watch.elapsed_us();
+        return result;
+      }
+    }
+    // Per-sample data: x0, the dynamics offset B_d d̂, linear terms, bounds.
+    ocp.x0 = x;
+    if (nd > 0) w.noalias() = dist.B_d * d;
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      const StageLayout& L = layout[sk];
+      if (nd > 0) {
+        lin_buf[sk].noalias() = lin_d[sk] * d;
+      } else {
+        lin_buf[sk].setZero();
+      }
+      if (k == N) lin_buf[sk].segment(L.theta, lin_ref.rows()).noalias() += lin_ref * ref_vec;
+      ocp.q[sk] = lin_buf[sk].head(L.nx);
+      if (L.nu > 0) {
+        ocp.r[sk] = lin_buf[sk].tail(L.nu);
+        ocp.r[sk] += base_r[sk];
+      }
+      if (k < N) {
+        ocp.b[sk].head(n) = w;
+      }
+      if (L.t >= 0) {
+        // Epigraph bounds around x_t − G_x d̂.
+        xt_shift = result.x_t;
+        if (nd > 0) xt_shift.noalias() -= par.G_x() * d;
+        ocp.g_ub[sk].segment(epi_row, n) = xt_shift;
+        ocp.g_lb[sk].segment(epi_row + n, n) = xt_shift;
+      }
+    }
+    if (nd > 0) {
+      const auto sN = static_cast<std::size_t>(N);
+      if (settings.terminal == TrackingTerminal::InvariantSet) {
+        ocp.g_ub[sN].segment(term_row, n_term) = inv->g;
+        ocp.g_ub[sN].segment(term_row, n_term).noalias() -= inv->F_d * d;
+      } else {
+        xt_shift.noalias() = par.G_x() * d;
+        ocp.g_lb[sN].segment(term_row, n) = xt_shift;
+        ocp.g_ub[sN].segment(term_row, n) = xt_shift;
+        shift_l.noalias() = Gd_rows * d;
+        const Index nm = n + m, q = Zl.n_general();
+        ocp.g_lb[sN].segment(term_row + n, nm) = lam_lb - shift_l.head(nm);
+        ocp.g_ub[sN].segment(term_row + n, nm) = lam_ub - shift_l.head(nm);
+        if (q > 0) ocp.g_ub[sN].segment(term_row + n + nm, q) = Zl.h - shift_l.tail(q);
+      }
+    }
+    condenser.update(ocp, dense);
+    const Status st = solver.solve(dense);
+    result.qp_iterations += solver.iterations();
+    result.status = st;
+    if (st != Status::Optimal) {
+      fallback(x, true);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
+    }
+    const Vector& z = solver.z();
+    result.theta = z.segment(condenser.input_offset(0) + m, par.n_theta());
+    result.x_s.noalias() = par.M_x() * result.theta;
+    result.u_s.noalias() = par.M_u() * result.theta;
+    result.r_a.noalias() = par.N_theta() * result.theta;
+    if (nd > 0) {
+      result.x_s.noalias() += par.G_x() * d;
+      result.u_s.noalias() += par.G_u() * d;
+      result.r_a.noalias() += par.N_d() * d;
+    }
+    result.x_pred.col(0) = x;
+    double cost = 0.0;
+    for (Index k = 0; k < N; ++k) {
+      result.u_pred.col(k) = z.segment(condenser.input_offset(k), m);
+      auto xk = result.x_pred.col(k);
+      auto uk = result.u_pred.col(k);
+      result.x_pred.col(k + 1).noalias() = model.A() * xk;
+      result.x_pred.col(k + 1).noalias() += model.B() * uk;
+      if (nd > 0) result.x_pred.col(k + 1) += w;
+      e_tmp = xk - result.x_s;
+      u_tmp = uk - result.u_s;
+      cost += e_tmp.dot(settings.Q * e_tmp) + u_tmp.dot(settings.R * u_tmp);
+    }
+    if (settings.terminal == TrackingTerminal::InvariantSet) {
+      e_tmp = result.x_pred.col(N) - result.x_s;
+      cost += e_tmp.dot(settings.P * e_tmp);
+    }
+    double vo = 0.0;
+    switch (settings.offset) {
+      case OffsetCost::StateQuadratic:
+        e_tmp = result.x_s - result.x_t;
+        vo = e_tmp.dot(settings.T * e_tmp);
+        break;
+      case OffsetCost::OutputQuadratic:
+        y_tmp = result.r_a - r;
+        vo = y_tmp.dot(settings.Q_s * y_tmp) + result.u_s.dot(settings.R_s * result.u_s);
+        break;
+      case OffsetCost::StateOneNorm:
+        vo = settings.alpha * (result.x_s - result.x_t).lpNorm<1>();
+        break;
+      case OffsetCost::StateInfNorm:
+        vo = settings.alpha * (result.x_s - result.x_t).lpNorm<Eigen::Infinity>();
+        break;
+    }
+    result.offset_cost = vo;
+    result.cost = cost + vo;
+    result.u = result.u_pred.col(0);
+    result.fallback = Fallback::None;
+    result.plan_age = 0;
+    plan_x = result.x_pred;
+    plan_u = result.u_pred;
+    plan_age = 0;
+    have_plan = true;
+    result.solve_time_us = watch.elapsed_us();
+    return result;
+  }
+
+  Vector d_or_zero(const Vector& d) const {
+    if (d.size() == 0) return zero_d;
+    check_size(d, dist.n_d(), "d_hat");
+    check_finite(d, "d_hat");
+    return d;
+  }
+
+  // {(x, θ)}: the terminal region in (x, θ) at d̂ (Γ's slice, or the steady states for the
+  // equality variant), as rows over (x, θ).
+  sets::Polyhedron terminal_region(const Vector& d) const {
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), nt = par.n_theta(), nd = par.n_d();
+    if (settings.terminal == TrackingTerminal::InvariantSet) {
+      Matrix F(inv->g.size(), n + nt);
+      F << inv->F_x, inv->F_theta;
+      Vector g = inv->g;
+      if (nd > 0) g -= inv->F_d * d;
+      return sets::Polyhedron(F, g);
+    }
+    Matrix Hl;
+    Vector hl;
+    Zl.stacked(Hl, hl);
+    Matrix F = Matrix::Zero(Hl.rows(), n + nt);
+    F.rightCols(nt) = Hl * par.M_theta();
+    Vector g = hl - Hl * par.G_d() * d;
+    Matrix Eq(n, n + nt);
+    Eq << Matrix::Identity(n, n), -par.M_x();
+    return sets::Polyhedron(F, g, Eq, par.G_x() * d);
+  }
+
+  sets::Polyhedron feasible_set_lifted(const Vector& d_in) const {
+    const Vector d = d_or_zero(d_in);
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nt = par.n_theta();
+    Vector wv = Vector::Zero(n);
+    if (par.n_d() > 0) wv = dist.B_d * d;
+    Matrix Phi, Gam;
+    Vector c;
+    detail::LiftedRows rows = detail::stage_rows(model, Z, N, wv, nt, Phi, Gam, c);
+    const Index nv = n + N * m + nt;
+    // (x(N), θ) as an affine map of v = (x, U, θ).
+    Matrix Mw = Matrix::Zero(n + nt, nv);
+    Mw.topLeftCorner(n, n) = Phi;
+    Mw.block(0, n, n, N * m) = Gam;
+    Mw.bottomRightCorner(nt, nt).setIdentity();
+    Vector tw = Vector::Zero(n + nt);
+    tw.head(n) = c;
+    const sets::Polyhedron term = terminal_region(d).affine_preimage(Mw, tw);
+    rows.append(term.H(), term.h());
+    if (term.num_equalities() > 0) rows.append_eq(term.H_eq(), term.h_eq());
+    return sets::Polyhedron(rows.G, rows.h, rows.G_eq, rows.h_eq);
+  }
+
+  model::LinearModel model;
+  Constraints Z, Zl;
+  MpcForTrackingSettings settings;
+  DisturbanceModel dist;
+  SteadyStateTarget target;
+  std::optional<InvariantSetForTracking> inv;
+  Index ne = 0, ke = 0, n_term = 0, term_row = 0, epi_row = 0;
+  double theta_reg = 0.0;
+  std::vector<StageLayout> layout;
+  std::vector<Matrix> lin_d;
+  Matrix lin_ref, Gd_rows;
+  Vector lam_lb, lam_ub;
+  qp::OcpQp ocp;
+  qp::Condenser condenser;
+  qp::DenseQp dense;
+  detail::DenseBackend solver;
+  MpcForTrackingResult result;
+  Matrix plan_x, plan_u;
+  int plan_age = 0;
+  bool have_plan = false;
+  Vector ref_vec, zero_d, w, e_tmp, u_tmp, y_tmp, xt_shift, shift_l;
+  std::vector<Vector> lin_buf, base_r;
+};
+
+MpcForTracking::MpcForTracking(const model::LinearModel& model, const Constraints& constraints,
+                               const MpcForTrackingSettings& settings,
+                               const DisturbanceModel& disturbance)
+    : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
+MpcForTracking::~MpcForTracking() = default;
+MpcForTracking::MpcForTracking(MpcForTracking&&) noexcept = default;
+MpcForTracking& MpcForTracking::operator=(MpcForTracking&&) noexcept = default;
+
+const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x,
+                                                    const VectorCRef& r) noexcept {
+  return impl_->control(x, r, impl_->zero_d);
+}
+const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const VectorCRef& r,
+                                                    const VectorCRef& d_hat) noexcept {
+  return impl_->control(x, r, d_hat);
+}
+const MpcForTrackingResult& MpcForTracking::result() const noexcept { return impl_->result; }
+void MpcForTracking::reset() noexcept {
+  impl_->have_plan = false;
+  impl_->plan_age = 0;
+  impl_->solver.reset_warm_start();
+}
+
+sets::Polyhedron MpcForTracking::feasible_set_lifted(const Vector& d_hat) const {
+  return impl_->feasible_set_lifted(d_hat);
+}
+
+namespace {
+void check_pair(Index i, Index j, Index n) {
+  if (i < 0 || i >= n || j < 0 || j >= n || i == j) {
+    throw InvalidArgument("(i, j)", "expected two different state indices in [0, " +
+                                        std::to_string(n) + ")");
+  }
+}
+}  // namespace
+
+sets::Polygon MpcForTracking::feasible_set(Index i, Index j, const Vector& d_hat) const {
+  check_pair(i, j, impl_->model.n());
+  return impl_->feasible_set_lifted(d_hat).project_2d(i, j);
+}
+
+sets::Polygon MpcForTracking::terminal_projection(Index i, Index j, const Vector& d_hat) const {
+  check_pair(i, j, impl_->model.n());
+  return impl_->terminal_region(impl_->d_or_zero(d_hat)).project_2d(i, j);
+}
+
+sets::Polygon MpcForTracking::steady_state_projection(Index i, Index j) const {
+  check_pair(i, j, impl_->model.n());
+  const SteadyStateParametrisation& par = impl_->target.parametrisation();
+  const Index n = impl_->model.n(), nt = par.n_theta();
+  Matrix Hl;
+  Vector hl;
+  impl_->Zl.stacked(Hl, hl);
+  Matrix F = Matrix::Zero(Hl.rows(), n + nt);
+  F.rightCols(nt) = Hl * par.M_theta();
+  Matrix Eq(n, n + nt);
+  Eq << Matrix::Identity(n, n), -par.M_x();
+  return sets::Polyhedron(F, hl, Eq, Vector::Zero(n)).project_2d(i, j);
+}
+
+bool MpcForTracking::is_feasible(const Vector& x, const Vector& d_hat) const {
+  const Index n = impl_->model.n();
+  check_size(x, n, "x");
+  check_finite(x, "x");
+  const sets::Polyhedron lifted = impl_->feasible_set_lifted(d_hat);
+  const Index nu = lifted.dim() - n;
+  Matrix M = Matrix::Zero(lifted.dim(), nu);
+  M.bottomRows(nu).setIdentity();
+  Vector t = Vector::Zero(lifted.dim());
+  t.head(n) = x;
+  return !lifted.affine_preimage(M, t).is_empty();
+}
+
+Index MpcForTracking::horizon() const noexcept { return impl_->settings.horizon; }
+const Matrix& MpcForTracking::K() const noexcept { return impl_->settings.K; }
+const Matrix& MpcForTracking::P() const noexcept { return impl_->settings.P; }
+const MpcForTrackingSettings& MpcForTracking::settings() const noexcept {
+  return impl_->settings;
+}
+const SteadyStateParametrisation& MpcForTracking::parametrisation() const noexcept {
+  return impl_->target.parametrisation();
+}
+SteadyStateTarget& MpcForTracking::target() noexcept { return impl_->target; }
+const InvariantSetForTracking& MpcForTracking::invariant_set() const {
+  if (!impl_->inv) {
+    throw InvalidArgument("invariant_set", "only TrackingTerminal::InvariantSet computes Γ");
+  }
+  return *impl_->inv;
+}
+Index MpcForTracking::qp_variables() const noexcept { return impl_->dense.nz(); }
+Index MpcForTracking::qp_constraints() const noexcept { return impl_->dense.n_ineq(); }
+
+}  // namespace trackmpc::mpc

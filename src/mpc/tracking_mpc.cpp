@@ -1,0 +1,399 @@
+#include "trackmpc/mpc/tracking_mpc.hpp"
+
+#include <cmath>
+#include <optional>
+
+#include "mpc/common.hpp"
+#include "mpc/qp_backend.hpp"
+#include "trackmpc/core/check.hpp"
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/core/timer.hpp"
+#include "trackmpc/model/riccati.hpp"
+#include "trackmpc/qp/condensing.hpp"
+
+namespace trackmpc::mpc {
+
+const char* to_string(TerminalKind kind) noexcept {
+  switch (kind) {
+    case TerminalKind::InvariantSet: return "invariant set";
+    case TerminalKind::Equality: return "equality";
+    case TerminalKind::None: return "none";
+  }
+  return "unknown";
+}
+
+const char* to_string(Fallback fallback) noexcept {
+  switch (fallback) {
+    case Fallback::None: return "none";
+    case Fallback::ShiftedPlan: return "shifted plan";
+    case Fallback::TerminalLaw: return "terminal law";
+    case Fallback::SteadyInput: return "steady input";
+  }
+  return "unknown";
+}
+
+namespace {
+TargetSettings target_settings_for(const TrackingMpcSettings& s) {
+  TargetSettings t = s.target;
+  t.lambda = s.lambda;
+  t.use_custom_set = false;
+  return t;
+}
+}  // namespace
+
+struct TrackingMpc::Impl {
+  Impl(const model::LinearModel& mdl, const Constraints& z, const TrackingMpcSettings& s,
+       const DisturbanceModel& d)
+      : model(mdl), Z(z), settings(s), dist(d),
+        target(mdl, z, target_settings_for(s), d) {
+    const Index n = model.n(), m = model.m();
+    const Index N = settings.horizon;
+    if (N < 1) {
+      throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
+    }
+    if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
+      throw InvalidArgument("settings.lambda", "expected a value in (0, 1), got " +
+                                                   std::to_string(settings.lambda));
+    }
+    if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
+    if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
+    detail::check_weight(settings.Q, n, "settings.Q");
+    detail::check_weight(settings.R, m, "settings.R");
+    if (settings.K.size() == 0 || settings.P.size() == 0) {
+      const model::LqrResult lq = model::lqr(model.A(), model.B(), settings.Q, settings.R);
+      if (settings.K.size() == 0) settings.K = lq.K;
+      if (settings.P.size() == 0) settings.P = lq.P;
+    }
+    check_shape(settings.K, m, n, "settings.K");
+    check_finite(settings.K, "settings.K");
+    detail::check_weight(settings.P, n, "settings.P");
+    const Index nd = dist.n_d();
+    if (settings.terminal == TerminalKind::InvariantSet) {
+      inv = invariant_set_for_tracking(model, target.parametrisation(), Z, settings.K,
+                                       settings.lambda, dist, settings.max_set_iterations);
+    }
+
+    // The OcpQp of (6) (costs without ½, hence the factors 2).
+    std::vector<qp::StageDims> dims(static_cast<std::size_t>(N + 1));
+    const Index q = Z.n_general();
+    for (Index k = 0; k <= N; ++k) {
+      auto& dk = dims[static_cast<std::size_t>(k)];
+      dk.nx = n;
+      dk.nu = k < N ? m : 0;
+      dk.ng = k < N ? q : 0;
+    }
+    Index ng_term = 0;
+    if (settings.terminal == TerminalKind::InvariantSet) ng_term = inv->g.size();
+    if (settings.terminal == TerminalKind::Equality) ng_term = n;
+    dims.back().ng = ng_term;
+    ocp = qp::OcpQp(dims);
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      if (k < N) {
+        ocp.A[sk] = model.A();
+        ocp.B[sk] = model.B();
+        ocp.Q[sk] = 2.0 * settings.Q;
+        ocp.R[sk] = 2.0 * settings.R;
+        ocp.u_lb[sk] = Z.u_min;
+        ocp.u_ub[sk] = Z.u_max;
+        if (q > 0) {
+          ocp.D[sk] = Z.H_x;
+          ocp.E[sk] = Z.H_u;
+          ocp.g_ub[sk] = Z.h;
+        }
+      }
+      if (k >= 1) {
+        ocp.x_lb[sk] = Z.x_min;
+        ocp.x_ub[sk] = Z.x_max;
+      }
+    }
+    const auto sN = static_cast<std::size_t>(N);
+    if (settings.terminal != TerminalKind::Equality) ocp.Q[sN] = 2.0 * settings.P;
+    if (settings.terminal == TerminalKind::InvariantSet) {
+      ocp.D[sN] = inv->F_x;
+      ocp.g_ub[sN] = inv->g;
+    } else if (settings.terminal == TerminalKind::Equality) {
+      ocp.D[sN] = Matrix::Identity(n, n);
+      ocp.g_lb[sN].setZero();
+      ocp.g_ub[sN].setZero();
+    }
+    ocp.x0 = Vector::Zero(n);
+    ocp.validate();
+    condenser = qp::Condenser(ocp, dense);
+    solver.setup(dense, settings.qp);
+
+    zero_d = Vector::Zero(nd);
+    w = Vector::Zero(n);
+    u_tmp = Vector::Zero(m);
+    e_tmp = Vector::Zero(n);
+    result.u = Vector::Zero(m);
+    result.x_r = Vector::Zero(n);
+    result.u_r = Vector::Zero(m);
+    result.x_pred = Matrix::Zero(n, N + 1);
+    result.u_pred = Matrix::Zero(m, N);
+    plan_x = result.x_pred;
+    plan_u = result.u_pred;
+    // Until a target is solved, the "steady input" fallback uses the centre of Z.
+    const Vector c = Z.center_point();
+    last_x_r = c.head(n);
+    last_u_r = c.tail(m);
+  }
+
+  void fallback(const VectorCRef& x, bool x_valid) noexcept {
+    const Index N = settings.horizon;
+    if (have_plan && plan_age + 1 < N) {
+      ++plan_age;
+      result.u = plan_u.col(plan_age);
+      result.fallback = Fallback::ShiftedPlan;
+      result.x_pred = plan_x;
+      result.u_pred = plan_u;
+      result.plan_age = plan_age;
+      return;
+    }
+    have_plan = false;
+    result.plan_age = 0;
+    if (x_valid) {
+      e_tmp = x - result.x_r;
+      result.u.noalias() = settings.K * e_tmp;
+      result.u += result.u_r;
+      result.fallback = Fallback::TerminalLaw;
+    } else {
+      result.u = result.u_r;
+      result.fallback = Fallback::SteadyInput;
+    }
+    detail::clamp(result.u, Z.u_min, Z.u_max);
+  }
+
+  const TrackingMpcResult& control(const VectorCRef& x, const VectorCRef& r,
+                                   const VectorCRef& d) noexcept {
+    Stopwatch watch;
+    const Index n = model.n(), m = model.m(), N = settings.horizon;
+    result.qp_iterations = 0;
+    result.cost = 0.0;
+    const bool x_valid = x.size() == n && x.allFinite();
+    const bool data_valid = r.size() == model.p() && r.allFinite() && d.size() == dist.n_d() &&
+                            d.allFinite();
+    if (!x_valid || !data_valid) {
+      result.status = Status::InvalidInput;
+      result.x_r = last_x_r;
+      result.u_r = last_u_r;
+      fallback(x, x_valid);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
+    }
+    const TargetResult& tr = target.solve(r, d);
+    result.qp_iterations += tr.iterations;
+    if (tr.status != Status::Optimal) {
+      result.status = tr.status;
+      result.x_r = last_x_r;
+      result.u_r = last_u_r;
+      result.target_admissible = false;
+      fallback(x, true);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
+    }
+    result.x_r = tr.x_s;
+    result.u_r = tr.u_s;
+    last_x_r = tr.x_s;
+    last_u_r = tr.u_s;
+    result.target_admissible = tr.admissible;
+    // (6c) at j = 0: x itself must satisfy the state box (the OcpQp has no stage-0 state bounds).
+    for (Index i = 0; i < n; ++i) {
+      if (x(i) < Z.x_min(i) - settings.tol_state || x(i) > Z.x_max(i) + settings.tol_state) {
+        result.status = Status::PrimalInfeasible;
+        fallback(x, true);
+        result.solve_time_us = watch.elapsed_us();
+        return result;
+      }
+    }
+    // Per-sample data of the OcpQp.
+    ocp.x0 = x;
+    if (dist.n_d() > 0) w.noalias() = dist.B_d * d;
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      if (k < N) {
+        ocp.q[sk].noalias() = -2.0 * settings.Q * result.x_r;
+        ocp.r[sk].noalias() = -2.0 * settings.R * result.u_r;
+        if (dist.n_d() > 0) ocp.b[sk] = w;
+      }
+    }
+    const auto sN = static_cast<std::size_t>(N);
+    if (settings.terminal != TerminalKind::Equality) {
+      ocp.q[sN].noalias() = -2.0 * settings.P * result.x_r;
+    }
+    if (settings.terminal == TerminalKind::InvariantSet) {
+      // X_f(r): F_x x <= g − F_θ θ_r − F_d d̂ (the slice of Γ at the setpoint).
+      ocp.g_ub[sN] = inv->g;
+      ocp.g_ub[sN].noalias() -= inv->F_theta * tr.theta;
+      if (dist.n_d() > 0) ocp.g_ub[sN].noalias() -= inv->F_d * d;
+    } else if (settings.terminal == TerminalKind::Equality) {
+      ocp.g_lb[sN] = result.x_r;
+      ocp.g_ub[sN] = result.x_r;
+    }
+    condenser.update(ocp, dense);
+    const Status st = solver.solve(dense);
+    result.qp_iterations += solver.iterations();
+    result.status = st;
+    if (st != Status::Optimal) {
+      fallback(x, true);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
+    }
+    const Vector& z = solver.z();
+    result.x_pred.col(0) = x;
+    double cost = 0.0;
+    for (Index k = 0; k < N; ++k) {
+      result.u_pred.col(k) = z.segment(condenser.input_offset(k), m);
+      auto xk = result.x_pred.col(k);
+      auto uk = result.u_pred.col(k);
+      result.x_pred.col(k + 1).noalias() = model.A() * xk;
+      result.x_pred.col(k + 1).noalias() += model.B() * uk;
+      if (dist.n_d() > 0) result.x_pred.col(k + 1) += w;
+      e_tmp = xk - result.x_r;
+      u_tmp = uk - result.u_r;
+      cost += e_tmp.dot(settings.Q * e_tmp) + u_tmp.dot(settings.R * u_tmp);
+    }
+    if (settings.terminal != TerminalKind::Equality) {
+      e_tmp = result.x_pred.col(N) - result.x_r;
+      cost += e_tmp.dot(settings.P * e_tmp);
+    }
+    result.cost = cost;
+    result.u = result.u_pred.col(0);
+    result.fallback = Fallback::None;
+    result.plan_age = 0;
+    plan_x = result.x_pred;
+    plan_u = result.u_pred;
+    plan_age = 0;
+    have_plan = true;
+    result.solve_time_us = watch.elapsed_us();
+    return result;
+  }
+
+  Vector d_or_zero(const Vector& d) const {
+    if (d.size() == 0) return zero_d;
+    check_size(d, dist.n_d(), "d_hat");
+    check_finite(d, "d_hat");
+    return d;
+  }
+
+  const TargetResult& setup_target(const Vector& r, const Vector& d) {
+    check_size(r, model.p(), "r");
+    check_finite(r, "r");
+    const TargetResult& tr = target.solve(r, d);
+    if (tr.status != Status::Optimal) {
+      throw InfeasibleError("r: the steady-state target problem (5) has no solution (" +
+                            std::string(trackmpc::to_string(tr.status)) + ")");
+    }
+    return tr;
+  }
+
+  sets::Polyhedron feasible_set_lifted(const Vector& r, const Vector& d_in) {
+    const Vector d = d_or_zero(d_in);
+    const TargetResult& tr = setup_target(r, d);
+    const Index n = model.n(), N = settings.horizon;
+    Vector wv = Vector::Zero(n);
+    if (dist.n_d() > 0) wv = dist.B_d * d;
+    Matrix Phi, Gam;
+    Vector c;
+    detail::LiftedRows rows = detail::stage_rows(model, Z, N, wv, 0, Phi, Gam, c);
+    Matrix XN(n, Phi.cols() + Gam.cols());
+    XN << Phi, Gam;
+    if (settings.terminal == TerminalKind::InvariantSet) {
+      Vector rhs = inv->g - inv->F_theta * tr.theta - inv->F_x * c;
+      if (dist.n_d() > 0) rhs -= inv->F_d * d;
+      rows.append(inv->F_x * XN, rhs);
+    } else if (settings.terminal == TerminalKind::Equality) {
+      rows.append_eq(XN, tr.x_s - c);
+    }
+    return sets::Polyhedron(rows.G, rows.h, rows.G_eq, rows.h_eq);
+  }
+
+  model::LinearModel model;
+  Constraints Z;
+  TrackingMpcSettings settings;
+  DisturbanceModel dist;
+  SteadyStateTarget target;
+  std::optional<InvariantSetForTracking> inv;
+  qp::OcpQp ocp;
+  qp::Condenser condenser;
+  qp::DenseQp dense;
+  detail::DenseBackend solver;
+  TrackingMpcResult result;
+  Matrix plan_x, plan_u;
+  int plan_age = 0;
+  bool have_plan = false;
+  Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r;
+};
+
+TrackingMpc::TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
+                         const TrackingMpcSettings& settings, const DisturbanceModel& disturbance)
+    : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
+TrackingMpc::~TrackingMpc() = default;
+TrackingMpc::TrackingMpc(TrackingMpc&&) noexcept = default;
+TrackingMpc& TrackingMpc::operator=(TrackingMpc&&) noexcept = default;
+
+const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const VectorCRef& r) noexcept {
+  return impl_->control(x, r, impl_->zero_d);
+}
+const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const VectorCRef& r,
+                                              const VectorCRef& d_hat) noexcept {
+  return impl_->control(x, r, d_hat);
+}
+const TrackingMpcResult& TrackingMpc::result() const noexcept { return impl_->result; }
+void TrackingMpc::reset() noexcept {
+  impl_->have_plan = false;
+  impl_->plan_age = 0;
+  impl_->solver.reset_warm_start();
+}
+
+sets::Polyhedron TrackingMpc::terminal_set(const Vector& r, const Vector& d_hat) const {
+  if (!impl_->inv) {
+    throw InvalidArgument("terminal_set", "only TerminalKind::InvariantSet has a terminal set");
+  }
+  const Vector d = impl_->d_or_zero(d_hat);
+  const TargetResult& tr = impl_->setup_target(r, d);
+  Vector rhs = impl_->inv->g - impl_->inv->F_theta * tr.theta;
+  if (impl_->dist.n_d() > 0) rhs -= impl_->inv->F_d * d;
+  return sets::Polyhedron(impl_->inv->F_x, rhs).remove_redundant();
+}
+
+sets::Polyhedron TrackingMpc::feasible_set_lifted(const Vector& r, const Vector& d_hat) const {
+  return impl_->feasible_set_lifted(r, d_hat);
+}
+
+sets::Polygon TrackingMpc::feasible_set(const Vector& r, Index i, Index j,
+                                        const Vector& d_hat) const {
+  const Index n = impl_->model.n();
+  if (i < 0 || i >= n || j < 0 || j >= n || i == j) {
+    throw InvalidArgument("(i, j)", "expected two different state indices in [0, " +
+                                        std::to_string(n) + ")");
+  }
+  return impl_->feasible_set_lifted(r, d_hat).project_2d(i, j);
+}
+
+bool TrackingMpc::is_feasible(const Vector& x, const Vector& r, const Vector& d_hat) const {
+  const Index n = impl_->model.n();
+  check_size(x, n, "x");
+  check_finite(x, "x");
+  const sets::Polyhedron lifted = impl_->feasible_set_lifted(r, d_hat);
+  const Index nu = lifted.dim() - n;
+  Matrix M = Matrix::Zero(lifted.dim(), nu);
+  M.bottomRows(nu).setIdentity();
+  Vector t = Vector::Zero(lifted.dim());
+  t.head(n) = x;
+  return !lifted.affine_preimage(M, t).is_empty();
+}
+
+Index TrackingMpc::horizon() const noexcept { return impl_->settings.horizon; }
+const Matrix& TrackingMpc::K() const noexcept { return impl_->settings.K; }
+const Matrix& TrackingMpc::P() const noexcept { return impl_->settings.P; }
+const TrackingMpcSettings& TrackingMpc::settings() const noexcept { return impl_->settings; }
+SteadyStateTarget& TrackingMpc::target() noexcept { return impl_->target; }
+const InvariantSetForTracking& TrackingMpc::invariant_set() const {
+  if (!impl_->inv) {
+    throw InvalidArgument("invariant_set", "only TerminalKind::InvariantSet computes Γ");
+  }
+  return *impl_->inv;
+}
+
+}  // namespace trackmpc::mpc
