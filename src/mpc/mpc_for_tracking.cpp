@@ -465,12 +465,19 @@ struct MpcForTracking::Impl {
         vo = y_tmp.dot(settings.Q_s * y_tmp) + result.u_s.dot(settings.R_s * result.u_s);
         break;
       case OffsetCost::StateOneNorm:
-        vo = settings.alpha * (result.x_s - result.x_t).lpNorm<1>();
+      case OffsetCost::StateInfNorm: {
+        // The minimised objective: α·Σt + ρ‖t‖² with t = |x_s − x_t| (or its max).
+        const Vector& tz = z;
+        const Index t0 = condenser.input_offset(ke) + layout[static_cast<std::size_t>(ke)].t -
+                         layout[static_cast<std::size_t>(ke)].nx;
+        const double rho = settings.epigraph_regularisation * settings.alpha;
+        for (Index i = 0; i < ne; ++i) {
+          vo += settings.alpha * tz(t0 + i) + rho * tz(t0 + i) * tz(t0 + i);
+        }
         break;
-      case OffsetCost::StateInfNorm:
-        vo = settings.alpha * (result.x_s - result.x_t).lpNorm<Eigen::Infinity>();
-        break;
+      }
     }
+    if (theta_reg > 0.0) vo += theta_reg * result.theta.squaredNorm();
     result.offset_cost = vo;
     result.cost = cost + vo;
     result.u = result.u_pred.col(0);

@@ -1,0 +1,292 @@
+// The real-time contract (zero heap allocations per control() call) and bad inputs (clear
+// errors at set-up, statuses and safe fallbacks at run time).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "support/alloc_counter.hpp"
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/mpc.hpp"
+
+using namespace trackmpc;
+using namespace trackmpc::mpc;
+
+namespace {
+model::LinearModel di() {
+  Matrix A(2, 2), B(2, 2), C(1, 2);
+  A << 1, 1, 0, 1;
+  B << 0, 0.5, 1, 0.5;
+  C << 1, 0;
+  return model::LinearModel(A, B, C);
+}
+Constraints Z() { return Constraints::symmetric_box(2, 5.0, 2, 0.3); }
+Vector v2(double a, double b) { return (Vector(2) << a, b).finished(); }
+Vector v1(double a) { return (Vector(1) << a).finished(); }
+
+template <class F>
+void expect_throw_naming(F f, const std::string& name) {
+  try {
+    f();
+    ADD_FAILURE() << "expected an exception naming " << name;
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+namespace {
+// Runs `calls` closed-loop steps of `step(x) -> u` inside an AllocationCounter.
+template <class Step>
+std::size_t allocations(Vector x, int calls, Step step) {
+  const model::LinearModel m = di();
+  const Matrix A = m.A(), B = m.B();
+  Vector tmp(x.size());
+  test::AllocationCounter counter;
+  for (int k = 0; k < calls; ++k) {
+    const Vector& u = step(k, x);
+    tmp.noalias() = A * x;
+    tmp.noalias() += B * u;
+    x = tmp;
+  }
+  return counter.count();
+}
+}  // namespace
+
+TEST(RealTime, ZeroAllocationsOver1000Calls) {
+  const Vector x0 = v2(2.91, -1.83);
+  const Vector r1 = v1(-2.0), r2 = v1(4.5), d = v1(0.02);
+  auto ref = [&](int k) -> const Vector& { return (k / 40) % 2 == 0 ? r2 : r1; };
+  {
+    MpcForTracking mft(di(), Z());
+    EXPECT_EQ(allocations(x0, 1000, [&](int k, const Vector& x) -> const Vector& {
+                return mft.control(x, ref(k)).u;
+              }),
+              0u);
+    EXPECT_EQ(mft.result().status, Status::Optimal);
+  }
+  {
+    MpcForTrackingSettings s;
+    s.offset = OffsetCost::StateOneNorm;
+    s.terminal = TrackingTerminal::Equality;
+    s.horizon = 10;
+    MpcForTracking mft(di(), Z(), s);
+    EXPECT_EQ(allocations(x0, 1000, [&](int k, const Vector& x) -> const Vector& {
+                return mft.control(x, ref(k)).u;
+              }),
+              0u);
+    EXPECT_EQ(mft.result().status, Status::Optimal);
+  }
+  DisturbanceModel dist;
+  dist.B_d = di().B().col(0);
+  dist.D_d = Matrix::Zero(1, 1);
+  dist.d_max = v1(0.05);
+  {
+    MpcForTracking mft(di(), Z(), {}, dist);
+    EXPECT_EQ(allocations(v2(1, 0), 1000, [&](int k, const Vector& x) -> const Vector& {
+                return mft.control(x, ref(k), d).u;
+              }),
+              0u);
+    EXPECT_EQ(mft.result().status, Status::Optimal);
+  }
+  {
+    TrackingMpc mpc(di(), Z());
+    EXPECT_EQ(allocations(x0, 1000, [&](int, const Vector& x) -> const Vector& {
+                return mpc.control(x, r1).u;
+              }),
+              0u);
+    EXPECT_EQ(mpc.result().status, Status::Optimal);
+    // Infeasible steps (fallbacks) are allocation-free too.
+    EXPECT_EQ(allocations(x0, 1000, [&](int, const Vector& x) -> const Vector& {
+                return mpc.control(x, r2).u;
+              }),
+              0u);
+  }
+  {
+    TrackingMpc mpc(di(), Z(), {}, dist);
+    EXPECT_EQ(allocations(v2(1, 0), 1000, [&](int, const Vector& x) -> const Vector& {
+                return mpc.control(x, r1, d).u;
+              }),
+              0u);
+  }
+  {
+    SteadyStateTarget target(di(), Z());
+    const Vector bad = Vector::Zero(3);
+    test::AllocationCounter counter;
+    for (int k = 0; k < 1000; ++k) {
+      target.solve(ref(k));
+      target.solve(v1(7.0));
+      target.solve(bad);
+    }
+    EXPECT_EQ(counter.count(), 0u);
+  }
+}
+
+TEST(BadInputs, SetUpErrors) {
+  TrackingMpcSettings s;
+  s.horizon = 0;
+  expect_throw_naming([&] { TrackingMpc(di(), Z(), s); }, "settings.horizon");
+  MpcForTrackingSettings m;
+  m.horizon = 0;
+  expect_throw_naming([&] { MpcForTracking(di(), Z(), m); }, "settings.horizon");
+  TrackingMpcSettings q;
+  q.Q = -Matrix::Identity(2, 2);
+  expect_throw_naming([&] { TrackingMpc(di(), Z(), q); }, "settings.Q");
+  MpcForTrackingSettings rr;
+  rr.R = Matrix::Zero(2, 2);
+  expect_throw_naming([&] { MpcForTracking(di(), Z(), rr); }, "settings.R");
+  MpcForTrackingSettings tt;
+  tt.T = Matrix::Identity(3, 3);
+  expect_throw_naming([&] { MpcForTracking(di(), Z(), tt); }, "settings.T");
+  TargetSettings ts;
+  ts.Q_s = Matrix::Zero(1, 1);
+  expect_throw_naming([&] { SteadyStateTarget(di(), Z(), ts); }, "settings.Q_s");
+  ts = TargetSettings();
+  ts.lambda = 1.5;
+  expect_throw_naming([&] { SteadyStateTarget(di(), Z(), ts); }, "settings.lambda");
+  // Empty constraint set.
+  Constraints empty = Z();
+  empty.u_min(1) = 1.0;
+  try {
+    TrackingMpc(di(), empty);
+    ADD_FAILURE();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("empty"), std::string::npos) << e.what();
+  }
+  // (0,0) outside Z without a centre.
+  Constraints shifted = Constraints::box(v2(1, 1), v2(2, 2), v2(-1, -1), v2(1, 1));
+  expect_throw_naming([&] { SteadyStateTarget(di(), shifted); }, "constraints");
+  shifted.center = (Vector(4) << 1.5, 1.5, 0, 0).finished();
+  EXPECT_NO_THROW(SteadyStateTarget(di(), shifted));
+  // Wrong sizes and NaN.
+  Constraints wrong = Z();
+  wrong.x_min = Vector::Constant(3, -1);
+  EXPECT_THROW(TrackingMpc(di(), wrong), DimensionError);
+  Constraints nan = Z();
+  nan.u_max(0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(MpcForTracking(di(), nan), InvalidArgument);
+  // Disturbance without a steady state: B_d outside the range of [A−I, B].
+  Matrix A = Matrix::Identity(2, 2), B = (Matrix(2, 1) << 1, 0).finished();
+  Matrix C = (Matrix(1, 2) << 1, 0).finished();
+  DisturbanceModel bad;
+  bad.B_d = (Matrix(2, 1) << 0, 1).finished();
+  bad.D_d = Matrix::Zero(1, 1);
+  bad.d_max = v1(1.0);
+  expect_throw_naming(
+      [&] {
+        SteadyStateTarget(model::LinearModel(A, B, C), Constraints::symmetric_box(2, 1, 1, 1), {},
+                          bad);
+      },
+      "disturbance.B_d");
+  // Set-up analysis functions validate too.
+  TrackingMpc mpc(di(), Z());
+  EXPECT_THROW(mpc.feasible_set(v2(1, 2)), DimensionError);
+  EXPECT_THROW(mpc.feasible_set(v1(0.0), 0, 0), InvalidArgument);
+  EXPECT_THROW(mpc.is_feasible(v1(0.0), v1(0.0)), DimensionError);
+  TrackingMpcSettings eq;
+  eq.terminal = TerminalKind::Equality;
+  EXPECT_THROW(TrackingMpc(di(), Z(), eq).terminal_set(v1(0.0)), InvalidArgument);
+  EXPECT_THROW(ReferenceSchedule({1}, {v1(0.0)}), InvalidArgument);
+  EXPECT_THROW(ReferenceSchedule({0, 0}, {v1(0.0), v1(1.0)}), InvalidArgument);
+}
+
+TEST(BadInputs, RunTimeStatuses) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  MpcForTracking mft(di(), Z());
+  TrackingMpc mpc(di(), Z());
+  SteadyStateTarget target(di(), Z());
+  // Reference of the wrong size.
+  EXPECT_EQ(target.solve(v2(1, 2)).status, Status::InvalidInput);
+  EXPECT_EQ(target.solve(v1(nan)).status, Status::InvalidInput);
+  const MpcForTrackingResult& a = mft.control(v2(0, 0), v2(1, 2));
+  EXPECT_EQ(a.status, Status::InvalidInput);
+  EXPECT_TRUE(a.u.allFinite());
+  EXPECT_LE(a.u.cwiseAbs().maxCoeff(), 0.3);
+  // NaN state before any plan exists: the steady input (clipped), never NaN.
+  const MpcForTrackingResult& b = mft.control(v2(nan, 0), v1(1.0));
+  EXPECT_EQ(b.status, Status::InvalidInput);
+  EXPECT_EQ(b.fallback, Fallback::SteadyInput);
+  EXPECT_TRUE(b.u.allFinite());
+  const TrackingMpcResult& c = mpc.control(v2(nan, 0), v1(1.0));
+  EXPECT_EQ(c.status, Status::InvalidInput);
+  EXPECT_TRUE(c.u.allFinite());
+  // Wrong state size.
+  EXPECT_EQ(mpc.control(Vector::Zero(3), v1(1.0)).status, Status::InvalidInput);
+  // After a successful solve a NaN state uses the stored plan.
+  ASSERT_EQ(mft.control(v2(1, 0), v1(1.0)).status, Status::Optimal);
+  const Vector next = mft.result().u_pred.col(1);
+  const MpcForTrackingResult& d = mft.control(v2(nan, nan), v1(1.0));
+  EXPECT_EQ(d.fallback, Fallback::ShiftedPlan);
+  EXPECT_LT((d.u - next).norm(), 1e-12);
+  // A state outside X: reported infeasible with a saturated terminal-law input.
+  mft.reset();
+  const MpcForTrackingResult& e = mft.control(v2(7, 0), v1(1.0));
+  EXPECT_EQ(e.status, Status::PrimalInfeasible);
+  EXPECT_EQ(e.fallback, Fallback::TerminalLaw);
+  EXPECT_LE(e.u.cwiseAbs().maxCoeff(), 0.3 + 1e-15);
+  // Wrong disturbance size.
+  EXPECT_EQ(mft.control(v2(0, 0), v1(1.0), v1(0.1)).status, Status::InvalidInput);
+}
+
+TEST(Parametrisation, BasisFactsAndReachability) {
+  // Two outputs but only one "free" steady-state direction in y: y = (x1, x1 + x2) on the double
+  // integrator pins nothing; an output y2 = x2 − u1 (always 0 at steady state) is pinned.
+  Matrix A(2, 2), B(2, 2), C(2, 2), D(2, 2);
+  A << 1, 1, 0, 1;
+  B << 0, 0.5, 1, 0.5;
+  C << 1, 0, 0, 1;
+  D << 0, 0, -1, 0;
+  const SteadyStateParametrisation par(model::LinearModel(A, B, C, D));
+  EXPECT_EQ(par.n_theta(), 2);
+  EXPECT_FALSE(par.every_output_reachable());
+  ASSERT_EQ(par.constrained_outputs().size(), 1u);
+  EXPECT_EQ(par.constrained_outputs()[0], 1);
+  EXPECT_NE(par.reachability_message().find("y[1]"), std::string::npos);
+  TargetSettings ts;
+  ts.require_every_output_reachable = true;
+  expect_throw_naming(
+      [&] { SteadyStateTarget(model::LinearModel(A, B, C, D), Z(), ts); }, "model");
+  // An unreachable y2 ≠ 0 gives the closest admissible steady state, flagged.
+  SteadyStateTarget t(model::LinearModel(A, B, C, D), Z());
+  const TargetResult& res = t.solve(v2(1.0, 0.5));
+  EXPECT_EQ(res.status, Status::Optimal);
+  EXPECT_FALSE(res.admissible);
+  EXPECT_NEAR(res.y_s(1), 0.0, 1e-9);
+  const TargetResult& ok = t.solve(v2(1.0, 0.0));
+  EXPECT_TRUE(ok.admissible);
+  EXPECT_NEAR(ok.y_s(0), 1.0, 1e-7);
+}
+
+TEST(Disturbance, CorrectedTargetAndOffsetFreeSteadyState) {
+  // x+ = Ax + Bu + B_d d with B_d = B[:,0]: the corrected target cancels d exactly.
+  DisturbanceModel dist;
+  dist.B_d = di().B().col(0);
+  dist.D_d = Matrix::Zero(1, 1);
+  dist.d_max = v1(0.05);
+  SteadyStateTarget t(di(), Z(), {}, dist);
+  const TargetResult& res = t.solve(v1(2.0), v1(0.04));
+  ASSERT_EQ(res.status, Status::Optimal);
+  EXPECT_TRUE(res.admissible);
+  const Vector ss = di().A() * res.x_s + di().B() * res.u_s + dist.B_d * v1(0.04) - res.x_s;
+  EXPECT_LT(ss.norm(), 1e-9);
+  EXPECT_NEAR(res.y_s(0), 2.0, 1e-7);
+  // Closed loop of the corrected MPC for tracking on the disturbed plant: y → r exactly.
+  MpcForTracking mft(di(), Z(), {}, dist);
+  Vector x = v2(0, 0);
+  const Vector d = v1(0.04);
+  for (int k = 0; k < 150; ++k) {
+    const MpcForTrackingResult& r = mft.control(x, v1(2.0), d);
+    ASSERT_EQ(r.status, Status::Optimal) << k;
+    x = di().A() * x + di().B() * r.u + dist.B_d * d;
+  }
+  EXPECT_NEAR(x(0), 2.0, 1e-5);
+  // The uncorrected controller leaves an offset on the same plant.
+  MpcForTracking nominal(di(), Z());
+  x = v2(0, 0);
+  for (int k = 0; k < 150; ++k) {
+    const MpcForTrackingResult& r = nominal.control(x, v1(2.0));
+    x = di().A() * x + di().B() * r.u + dist.B_d * d;
+  }
+  EXPECT_GT(std::abs(x(0) - 2.0), 1e-3);
+}
