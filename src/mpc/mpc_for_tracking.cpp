@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "mpc/common.hpp"
+#include "mpc/projection.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
@@ -606,12 +607,12 @@ void check_pair(Index i, Index j, Index n) {
 
 sets::Polygon MpcForTracking::feasible_set(Index i, Index j, const Vector& d_hat) const {
   check_pair(i, j, impl_->model.n());
-  return impl_->feasible_set_lifted(d_hat).project_2d(i, j);
+  return detail::project_2d(impl_->feasible_set_lifted(d_hat), i, j);
 }
 
 sets::Polygon MpcForTracking::terminal_projection(Index i, Index j, const Vector& d_hat) const {
   check_pair(i, j, impl_->model.n());
-  return impl_->terminal_region(impl_->d_or_zero(d_hat)).project_2d(i, j);
+  return detail::project_2d(impl_->terminal_region(impl_->d_or_zero(d_hat)), i, j);
 }
 
 sets::Polygon MpcForTracking::steady_state_projection(Index i, Index j) const {
@@ -625,7 +626,7 @@ sets::Polygon MpcForTracking::steady_state_projection(Index i, Index j) const {
   F.rightCols(nt) = Hl * par.M_theta();
   Matrix Eq(n, n + nt);
   Eq << Matrix::Identity(n, n), -par.M_x();
-  return sets::Polyhedron(F, hl, Eq, Vector::Zero(n)).project_2d(i, j);
+  return detail::project_2d(sets::Polyhedron(F, hl, Eq, Vector::Zero(n)), i, j);
 }
 
 bool MpcForTracking::is_feasible(const Vector& x, const Vector& d_hat) const {
