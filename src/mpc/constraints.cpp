@@ -52,8 +52,7 @@ void Constraints::validate(Index n_expected, Index m_expected) const {
       if (!(lo(i) < hi(i))) {
         std::ostringstream os;
         os << (lo(i) > hi(i) ? "the constraint set is empty: " : "no interior: ")
-           << "expected lower < upper bound, got [" << lo(i) << ", " << hi(i) << "] at index "
-           << i;
+           << "expected lower < upper bound, got [" << lo(i) << ", " << hi(i) << "] at index " << i;
         throw InvalidArgument(name, os.str());
       }
     }

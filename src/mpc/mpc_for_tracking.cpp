@@ -34,7 +34,9 @@ const char* to_string(TrackingTerminal kind) noexcept {
 }
 
 namespace {
-bool uses_state_target(OffsetCost k) { return k != OffsetCost::OutputQuadratic; }
+bool uses_state_target(OffsetCost k) {
+  return k != OffsetCost::OutputQuadratic;
+}
 
 TargetSettings target_settings_for(const MpcForTrackingSettings& s) {
   TargetSettings t = s.target;
@@ -63,12 +65,13 @@ struct MpcForTracking::Impl {
       throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
     }
     if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
-      throw InvalidArgument("settings.lambda", "expected a value in (0, 1), got " +
-                                                   std::to_string(settings.lambda));
+      throw InvalidArgument("settings.lambda",
+                            "expected a value in (0, 1), got " + std::to_string(settings.lambda));
     }
     if (nt == 0) {
-      throw InvalidArgument("model", "the system has no steady state other than (0, 0) "
-                                     "(ker[A−I, B] = {0}): nothing to track");
+      throw InvalidArgument("model",
+                            "the system has no steady state other than (0, 0) "
+                            "(ker[A−I, B] = {0}): nothing to track");
     }
     if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
     if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
@@ -135,8 +138,7 @@ struct MpcForTracking::Impl {
       dims[sk].nu = layout[sk].nu;
       dims[sk].ng = (k < N ? q : 0) + (ne > 0 && k == ke ? 2 * n : 0);
     }
-    n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size()
-                                                                 : n + (n + m) + q;
+    n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size() : n + (n + m) + q;
     dims.back().ng += n_term;
     ocp = qp::OcpQp(dims);
 
@@ -295,7 +297,8 @@ struct MpcForTracking::Impl {
       lin_buf[sk] = Vector::Zero(layout[sk].nx + layout[sk].nu);
     }
     base_r.resize(static_cast<std::size_t>(N + 1));
-    for (Index k = 0; k <= N; ++k) base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
+    for (Index k = 0; k <= N; ++k)
+      base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
     xt_shift = Vector::Zero(n);
     if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     result.u = Vector::Zero(m);
@@ -585,7 +588,9 @@ const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const V
                                                     const VectorCRef& d_hat) noexcept {
   return impl_->control(x, r, d_hat);
 }
-const MpcForTrackingResult& MpcForTracking::result() const noexcept { return impl_->result; }
+const MpcForTrackingResult& MpcForTracking::result() const noexcept {
+  return impl_->result;
+}
 void MpcForTracking::reset() noexcept {
   impl_->have_plan = false;
   impl_->plan_age = 0;
@@ -599,8 +604,8 @@ sets::Polyhedron MpcForTracking::feasible_set_lifted(const Vector& d_hat) const 
 namespace {
 void check_pair(Index i, Index j, Index n) {
   if (i < 0 || i >= n || j < 0 || j >= n || i == j) {
-    throw InvalidArgument("(i, j)", "expected two different state indices in [0, " +
-                                        std::to_string(n) + ")");
+    throw InvalidArgument("(i, j)",
+                          "expected two different state indices in [0, " + std::to_string(n) + ")");
   }
 }
 }  // namespace
@@ -642,23 +647,35 @@ bool MpcForTracking::is_feasible(const Vector& x, const Vector& d_hat) const {
   return !lifted.affine_preimage(M, t).is_empty();
 }
 
-Index MpcForTracking::horizon() const noexcept { return impl_->settings.horizon; }
-const Matrix& MpcForTracking::K() const noexcept { return impl_->settings.K; }
-const Matrix& MpcForTracking::P() const noexcept { return impl_->settings.P; }
+Index MpcForTracking::horizon() const noexcept {
+  return impl_->settings.horizon;
+}
+const Matrix& MpcForTracking::K() const noexcept {
+  return impl_->settings.K;
+}
+const Matrix& MpcForTracking::P() const noexcept {
+  return impl_->settings.P;
+}
 const MpcForTrackingSettings& MpcForTracking::settings() const noexcept {
   return impl_->settings;
 }
 const SteadyStateParametrisation& MpcForTracking::parametrisation() const noexcept {
   return impl_->target.parametrisation();
 }
-SteadyStateTarget& MpcForTracking::target() noexcept { return impl_->target; }
+SteadyStateTarget& MpcForTracking::target() noexcept {
+  return impl_->target;
+}
 const InvariantSetForTracking& MpcForTracking::invariant_set() const {
   if (!impl_->inv) {
     throw InvalidArgument("invariant_set", "only TrackingTerminal::InvariantSet computes Γ");
   }
   return *impl_->inv;
 }
-Index MpcForTracking::qp_variables() const noexcept { return impl_->dense.nz(); }
-Index MpcForTracking::qp_constraints() const noexcept { return impl_->dense.n_ineq(); }
+Index MpcForTracking::qp_variables() const noexcept {
+  return impl_->dense.nz();
+}
+Index MpcForTracking::qp_constraints() const noexcept {
+  return impl_->dense.n_ineq();
+}
 
 }  // namespace trackmpc::mpc

@@ -98,8 +98,8 @@ void record(ClosedLoopTrace& t, const model::LinearModel& plant, Index k, const 
 }
 }  // namespace
 
-ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant,
-                         const Vector& x0, const ReferenceSchedule& reference, Index steps) {
+ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
+                         const ReferenceSchedule& reference, Index steps) {
   check_run(plant, x0, steps);
   ClosedLoopTrace t;
   allocate(t, plant, steps, plant.n());

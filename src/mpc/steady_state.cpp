@@ -69,8 +69,8 @@ SteadyStateParametrisation::SteadyStateParametrisation(const model::LinearModel&
   std::ostringstream os;
   os << "rank[I-A, -B; C, D] = " << rank_ss_ << " (n + p = " << n_ + p_ << ")";
   if (rank_n < p_) {
-    const Matrix W = nt > 0 ? Matrix(svd_n.matrixU().rightCols(p_ - rank_n))
-                            : Matrix(Matrix::Identity(p_, p_));
+    const Matrix W =
+        nt > 0 ? Matrix(svd_n.matrixU().rightCols(p_ - rank_n)) : Matrix(Matrix::Identity(p_, p_));
     for (Index i = 0; i < p_; ++i) {
       if (W.row(i).cwiseAbs().maxCoeff() > 1e-8) unreachable_.push_back(i);
     }

@@ -61,7 +61,8 @@ struct SteadyStateTarget::Impl {
     if (nt > 0) {
       Eigen::SelfAdjointEigenSolver<Matrix> es(H);
       const double lmax = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
-      if (es.eigenvalues().minCoeff() <= 1e-10 * lmax) eps = std::max(settings.regularisation, 1e-12);
+      if (es.eigenvalues().minCoeff() <= 1e-10 * lmax)
+        eps = std::max(settings.regularisation, 1e-12);
     }
     H += 2.0 * eps * Mx.transpose() * Mx;
     // Linear-term maps: g = g_r r + g_d d.
@@ -210,8 +211,7 @@ struct SteadyStateTarget::Impl {
 };
 
 SteadyStateTarget::SteadyStateTarget(const model::LinearModel& model,
-                                     const Constraints& constraints,
-                                     const TargetSettings& settings,
+                                     const Constraints& constraints, const TargetSettings& settings,
                                      const DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 SteadyStateTarget::~SteadyStateTarget() = default;
@@ -225,12 +225,18 @@ const TargetResult& SteadyStateTarget::solve(const VectorCRef& r,
                                              const VectorCRef& d_hat) noexcept {
   return impl_->solve(r, d_hat);
 }
-const TargetResult& SteadyStateTarget::result() const noexcept { return impl_->result; }
+const TargetResult& SteadyStateTarget::result() const noexcept {
+  return impl_->result;
+}
 const SteadyStateParametrisation& SteadyStateTarget::parametrisation() const noexcept {
   return impl_->param;
 }
-const Constraints& SteadyStateTarget::steady_state_set() const noexcept { return impl_->Z_s; }
-const TargetSettings& SteadyStateTarget::settings() const noexcept { return impl_->settings; }
+const Constraints& SteadyStateTarget::steady_state_set() const noexcept {
+  return impl_->Z_s;
+}
+const TargetSettings& SteadyStateTarget::settings() const noexcept {
+  return impl_->settings;
+}
 const std::string& SteadyStateTarget::reachability_message() const noexcept {
   return impl_->param.reachability_message();
 }

@@ -16,8 +16,10 @@ InvariantSetForTracking invariant_set_for_tracking(const model::LinearModel& mod
   check_shape(K, m, n, "K");
   check_finite(K, "K");
   if (!(lambda > 0.0 && lambda < 1.0)) {
-    throw InvalidArgument("lambda", "expected a value in (0, 1) (λ = 1 is not finitely "
-                                    "determined, theory.md A.2), got " + std::to_string(lambda));
+    throw InvalidArgument("lambda",
+                          "expected a value in (0, 1) (λ = 1 is not finitely "
+                          "determined, theory.md A.2), got " +
+                              std::to_string(lambda));
   }
   if (nd > 0) {
     check_size(dist.d_max, nd, "disturbance.d_max");

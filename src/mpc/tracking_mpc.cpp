@@ -45,16 +45,15 @@ TargetSettings target_settings_for(const TrackingMpcSettings& s) {
 struct TrackingMpc::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const TrackingMpcSettings& s,
        const DisturbanceModel& d)
-      : model(mdl), Z(z), settings(s), dist(d),
-        target(mdl, z, target_settings_for(s), d) {
+      : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
     const Index n = model.n(), m = model.m();
     const Index N = settings.horizon;
     if (N < 1) {
       throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
     }
     if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
-      throw InvalidArgument("settings.lambda", "expected a value in (0, 1), got " +
-                                                   std::to_string(settings.lambda));
+      throw InvalidArgument("settings.lambda",
+                            "expected a value in (0, 1), got " + std::to_string(settings.lambda));
     }
     if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
     if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
@@ -172,8 +171,8 @@ struct TrackingMpc::Impl {
     result.qp_iterations = 0;
     result.cost = 0.0;
     const bool x_valid = x.size() == n && x.allFinite();
-    const bool data_valid = r.size() == model.p() && r.allFinite() && d.size() == dist.n_d() &&
-                            d.allFinite();
+    const bool data_valid =
+        r.size() == model.p() && r.allFinite() && d.size() == dist.n_d() && d.allFinite();
     if (!x_valid || !data_valid) {
       result.status = Status::InvalidInput;
       result.x_r = last_x_r;
@@ -340,7 +339,9 @@ const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const VectorC
                                               const VectorCRef& d_hat) noexcept {
   return impl_->control(x, r, d_hat);
 }
-const TrackingMpcResult& TrackingMpc::result() const noexcept { return impl_->result; }
+const TrackingMpcResult& TrackingMpc::result() const noexcept {
+  return impl_->result;
+}
 void TrackingMpc::reset() noexcept {
   impl_->have_plan = false;
   impl_->plan_age = 0;
@@ -366,8 +367,8 @@ sets::Polygon TrackingMpc::feasible_set(const Vector& r, Index i, Index j,
                                         const Vector& d_hat) const {
   const Index n = impl_->model.n();
   if (i < 0 || i >= n || j < 0 || j >= n || i == j) {
-    throw InvalidArgument("(i, j)", "expected two different state indices in [0, " +
-                                        std::to_string(n) + ")");
+    throw InvalidArgument("(i, j)",
+                          "expected two different state indices in [0, " + std::to_string(n) + ")");
   }
   return detail::project_2d(impl_->feasible_set_lifted(r, d_hat), i, j);
 }
@@ -385,11 +386,21 @@ bool TrackingMpc::is_feasible(const Vector& x, const Vector& r, const Vector& d_
   return !lifted.affine_preimage(M, t).is_empty();
 }
 
-Index TrackingMpc::horizon() const noexcept { return impl_->settings.horizon; }
-const Matrix& TrackingMpc::K() const noexcept { return impl_->settings.K; }
-const Matrix& TrackingMpc::P() const noexcept { return impl_->settings.P; }
-const TrackingMpcSettings& TrackingMpc::settings() const noexcept { return impl_->settings; }
-SteadyStateTarget& TrackingMpc::target() noexcept { return impl_->target; }
+Index TrackingMpc::horizon() const noexcept {
+  return impl_->settings.horizon;
+}
+const Matrix& TrackingMpc::K() const noexcept {
+  return impl_->settings.K;
+}
+const Matrix& TrackingMpc::P() const noexcept {
+  return impl_->settings.P;
+}
+const TrackingMpcSettings& TrackingMpc::settings() const noexcept {
+  return impl_->settings;
+}
+SteadyStateTarget& TrackingMpc::target() noexcept {
+  return impl_->target;
+}
 const InvariantSetForTracking& TrackingMpc::invariant_set() const {
   if (!impl_->inv) {
     throw InvalidArgument("invariant_set", "only TerminalKind::InvariantSet computes Γ");

@@ -21,9 +21,15 @@ model::LinearModel di() {
   C << 1, 0;
   return model::LinearModel(A, B, C);
 }
-Constraints Z() { return Constraints::symmetric_box(2, 5.0, 2, 0.3); }
-Vector v2(double a, double b) { return (Vector(2) << a, b).finished(); }
-Vector v1(double a) { return (Vector(1) << a).finished(); }
+Constraints Z() {
+  return Constraints::symmetric_box(2, 5.0, 2, 0.3);
+}
+Vector v2(double a, double b) {
+  return (Vector(2) << a, b).finished();
+}
+Vector v1(double a) {
+  return (Vector(1) << a).finished();
+}
 
 template <class F>
 void expect_throw_naming(F f, const std::string& name) {
@@ -60,9 +66,10 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
   auto ref = [&](int k) -> const Vector& { return (k / 40) % 2 == 0 ? r2 : r1; };
   {
     MpcForTracking mft(di(), Z());
-    EXPECT_EQ(allocations(x0, 1000, [&](int k, const Vector& x) -> const Vector& {
-                return mft.control(x, ref(k)).u;
-              }),
+    EXPECT_EQ(allocations(x0, 1000,
+                          [&](int k, const Vector& x) -> const Vector& {
+                            return mft.control(x, ref(k)).u;
+                          }),
               0u);
     EXPECT_EQ(mft.result().status, Status::Optimal);
   }
@@ -72,9 +79,10 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
     s.terminal = TrackingTerminal::Equality;
     s.horizon = 10;
     MpcForTracking mft(di(), Z(), s);
-    EXPECT_EQ(allocations(x0, 1000, [&](int k, const Vector& x) -> const Vector& {
-                return mft.control(x, ref(k)).u;
-              }),
+    EXPECT_EQ(allocations(x0, 1000,
+                          [&](int k, const Vector& x) -> const Vector& {
+                            return mft.control(x, ref(k)).u;
+                          }),
               0u);
     EXPECT_EQ(mft.result().status, Status::Optimal);
   }
@@ -84,31 +92,32 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
   dist.d_max = v1(0.05);
   {
     MpcForTracking mft(di(), Z(), {}, dist);
-    EXPECT_EQ(allocations(v2(1, 0), 1000, [&](int k, const Vector& x) -> const Vector& {
-                return mft.control(x, ref(k), d).u;
-              }),
+    EXPECT_EQ(allocations(v2(1, 0), 1000,
+                          [&](int k, const Vector& x) -> const Vector& {
+                            return mft.control(x, ref(k), d).u;
+                          }),
               0u);
     EXPECT_EQ(mft.result().status, Status::Optimal);
   }
   {
     TrackingMpc mpc(di(), Z());
-    EXPECT_EQ(allocations(x0, 1000, [&](int, const Vector& x) -> const Vector& {
-                return mpc.control(x, r1).u;
-              }),
-              0u);
+    EXPECT_EQ(
+        allocations(x0, 1000,
+                    [&](int, const Vector& x) -> const Vector& { return mpc.control(x, r1).u; }),
+        0u);
     EXPECT_EQ(mpc.result().status, Status::Optimal);
     // Infeasible steps (fallbacks) are allocation-free too.
-    EXPECT_EQ(allocations(x0, 1000, [&](int, const Vector& x) -> const Vector& {
-                return mpc.control(x, r2).u;
-              }),
-              0u);
+    EXPECT_EQ(
+        allocations(x0, 1000,
+                    [&](int, const Vector& x) -> const Vector& { return mpc.control(x, r2).u; }),
+        0u);
   }
   {
     TrackingMpc mpc(di(), Z(), {}, dist);
-    EXPECT_EQ(allocations(v2(1, 0), 1000, [&](int, const Vector& x) -> const Vector& {
-                return mpc.control(x, r1, d).u;
-              }),
-              0u);
+    EXPECT_EQ(
+        allocations(v2(1, 0), 1000,
+                    [&](int, const Vector& x) -> const Vector& { return mpc.control(x, r1, d).u; }),
+        0u);
   }
   {
     SteadyStateTarget target(di(), Z());
@@ -245,8 +254,7 @@ TEST(Parametrisation, BasisFactsAndReachability) {
   EXPECT_NE(par.reachability_message().find("y[1]"), std::string::npos);
   TargetSettings ts;
   ts.require_every_output_reachable = true;
-  expect_throw_naming(
-      [&] { SteadyStateTarget(model::LinearModel(A, B, C, D), Z(), ts); }, "model");
+  expect_throw_naming([&] { SteadyStateTarget(model::LinearModel(A, B, C, D), Z(), ts); }, "model");
   // An unreachable y2 ≠ 0 gives the closest admissible steady state, flagged.
   SteadyStateTarget t(model::LinearModel(A, B, C, D), Z());
   const TargetResult& res = t.solve(v2(1.0, 0.5));

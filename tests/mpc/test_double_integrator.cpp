@@ -23,7 +23,9 @@ model::LinearModel double_integrator() {
   return model::LinearModel(A, B, C);
 }
 
-Constraints seed_constraints() { return Constraints::symmetric_box(2, 5.0, 2, 0.3); }
+Constraints seed_constraints() {
+  return Constraints::symmetric_box(2, 5.0, 2, 0.3);
+}
 
 Vector vec(std::initializer_list<double> v) {
   Vector out(static_cast<Index>(v.size()));
@@ -43,7 +45,9 @@ TrackingMpc tracking_mpc(Index N, TerminalKind kind = TerminalKind::InvariantSet
   return TrackingMpc(double_integrator(), seed_constraints(), s);
 }
 
-sets::Polyhedron as_polyhedron(const sets::Polygon& p) { return p.to_polyhedron(); }
+sets::Polyhedron as_polyhedron(const sets::Polygon& p) {
+  return p.to_polyhedron();
+}
 
 }  // namespace
 
@@ -93,12 +97,12 @@ TEST(DoubleIntegrator, TargetExistenceAndValues) {
 // equals the set computed directly in error coordinates.
 TEST(DoubleIntegrator, StandardTerminalSets) {
   const model::LinearModel mdl = double_integrator();
-  const model::LqrResult lq = model::lqr(mdl.A(), mdl.B(), Matrix::Identity(2, 2),
-                                         Matrix::Identity(2, 2));
+  const model::LqrResult lq =
+      model::lqr(mdl.A(), mdl.B(), Matrix::Identity(2, 2), Matrix::Identity(2, 2));
   TrackingMpc mpc = tracking_mpc(3);
   for (auto [r, facets] : {std::pair<double, Index>{kR1, 4}, {kR2, 5}}) {
-    const sets::Polyhedron direct = standard_terminal_set(mdl, seed_constraints(), lq.K,
-                                                          vec({r, 0.0}), vec({0.0, 0.0}));
+    const sets::Polyhedron direct =
+        standard_terminal_set(mdl, seed_constraints(), lq.K, vec({r, 0.0}), vec({0.0, 0.0}));
     EXPECT_EQ(direct.num_constraints(), facets) << "r = " << r;
     const sets::Polyhedron slice = mpc.terminal_set(vec({r}));
     EXPECT_EQ(slice.num_constraints(), facets) << "r = " << r;
@@ -124,7 +128,8 @@ TEST(DoubleIntegrator, Fig1Facts) {
   }
   EXPECT_EQ(smallest, 10);
   // x0 lies close to the boundary of X_3(r1) (as drawn): a small step outwards leaves it.
-  EXPECT_FALSE(X3r1.contains(kX0 + vec({0.05, 0.0}), 0.0) && X3r1.contains(kX0 + vec({0.0, -0.05}), 0.0));
+  EXPECT_FALSE(X3r1.contains(kX0 + vec({0.05, 0.0}), 0.0) &&
+               X3r1.contains(kX0 + vec({0.0, -0.05}), 0.0));
   // The controller itself agrees with the set computation.
   EXPECT_EQ(mpc3.control(kX0, vec({kR1})).status, Status::Optimal);
   EXPECT_EQ(mpc3.control(kX0, vec({kR2})).status, Status::PrimalInfeasible);
@@ -208,8 +213,8 @@ TEST(DoubleIntegrator, InvariantSetForTracking) {
   EXPECT_GE(g.iterations, 1);
   EXPECT_LT(g.iterations, 50);
   EXPECT_GT(g.gamma.num_constraints(), 4);
-  std::cout << "[ Gamma ] Gilbert-Tan t* = " << g.iterations << ", "
-            << g.gamma.num_constraints() << " irredundant facets\n";
+  std::cout << "[ Gamma ] Gilbert-Tan t* = " << g.iterations << ", " << g.gamma.num_constraints()
+            << " irredundant facets\n";
   // Γ is invariant under A_w and lies in W_λ.
   EXPECT_TRUE(sets::is_invariant(g.A_w, g.gamma, 1e-7));
   EXPECT_TRUE(g.gamma.is_subset_of(g.W, 1e-7));

@@ -3,8 +3,8 @@
 // references, the Lyapunov decrease of the tracking MPC (6), and X_N(r) ⊆ X_N^t.
 #include <gtest/gtest.h>
 
-#include <iostream>
 #include <Eigen/Eigenvalues>
+#include <iostream>
 #include <random>
 
 #include "trackmpc/core/error.hpp"
@@ -31,7 +31,8 @@ RandomCase random_case(std::mt19937_64& rng) {
   for (;;) {
     const Index n = static_cast<Index>(std::uniform_int_distribution<int>(2, 4)(rng));
     const Index m = static_cast<Index>(std::uniform_int_distribution<int>(1, 2)(rng));
-    const Index p = static_cast<Index>(std::uniform_int_distribution<int>(1, static_cast<int>(m))(rng));
+    const Index p =
+        static_cast<Index>(std::uniform_int_distribution<int>(1, static_cast<int>(m))(rng));
     Matrix A(n, n), B(n, m), C(p, n);
     for (Index i = 0; i < A.size(); ++i) A.data()[i] = uniform(rng, -1.0, 1.0);
     for (Index i = 0; i < B.size(); ++i) B.data()[i] = uniform(rng, -1.0, 1.0);
@@ -128,9 +129,9 @@ TEST(RandomSystems, Theorem1MpcForTracking) {
     for (int seq = 0; seq < 4; ++seq) {
       Vector x;
       const Vector r0 = random_reference(rng, par, c.Z);
-      if (!random_feasible_state(rng, c.Z, [&](const Vector& v) {
-            return mft->control(v, r0).status == Status::Optimal;
-          }, x)) {
+      if (!random_feasible_state(
+              rng, c.Z,
+              [&](const Vector& v) { return mft->control(v, r0).status == Status::Optimal; }, x)) {
         continue;
       }
       mft->reset();
@@ -174,8 +175,9 @@ TEST(RandomSystems, Theorem1MpcForTracking) {
       // Convergence to x_t (the admissible target closest to r, Theorem 1 (2)/(3)).
       const MpcForTrackingResult& fin = mft->control(x, refs.back());
       if (!mft->target().solve(refs.back()).admissible) ++unreachable_refs;
-      const Vector best = s.offset == OffsetCost::OutputQuadratic ? Vector(lt.solve(refs.back()).x_s)
-                                                                  : Vector(fin.x_t);
+      const Vector best = s.offset == OffsetCost::OutputQuadratic
+                              ? Vector(lt.solve(refs.back()).x_s)
+                              : Vector(fin.x_t);
       const double err = (x - best).cwiseAbs().maxCoeff();
       const double gap = (fin.x_s - best).cwiseAbs().maxCoeff();
       EXPECT_LT(err, 1e-3) << "trial " << trial << " seq " << seq;
@@ -220,9 +222,9 @@ TEST(RandomSystems, TrackingMpcLyapunovAndInclusion) {
     for (int rep = 0; rep < 3; ++rep) {
       const Vector r = random_reference(rng, par, c.Z);
       Vector x;
-      if (!random_feasible_state(rng, c.Z, [&](const Vector& v) {
-            return mpc->control(v, r).status == Status::Optimal;
-          }, x)) {
+      if (!random_feasible_state(
+              rng, c.Z,
+              [&](const Vector& v) { return mpc->control(v, r).status == Status::Optimal; }, x)) {
         continue;
       }
       mpc->reset();
@@ -234,8 +236,8 @@ TEST(RandomSystems, TrackingMpcLyapunovAndInclusion) {
         ASSERT_EQ(res.status, Status::Optimal) << "trial " << trial << " k " << k;
         if (k > 0) {
           const Vector dx = prev_x - res.x_r, du = prev_u - res.u_r;
-          ASSERT_LE(res.cost - V_prev, -(dx.dot(Q * dx) + du.dot(R * du)) +
-                                           1e-8 * std::max(1.0, V_prev))
+          ASSERT_LE(res.cost - V_prev,
+                    -(dx.dot(Q * dx) + du.dot(R * du)) + 1e-8 * std::max(1.0, V_prev))
               << "trial " << trial << " k " << k;
           ++checks;
         }

@@ -31,10 +31,10 @@ namespace trackmpc::mpc {
 
 /// The offset cost V_O (theory.md A.3).
 enum class OffsetCost : std::uint8_t {
-  StateQuadratic,  ///< ‖x_s − x_t‖²_T (Limon 2008), x_t = the target calculator's x_r for r
-  OutputQuadratic, ///< the seed's ℓ_t: ‖y_s − r‖²_{Q_s} + ‖u_s‖²_{R_s}
-  StateOneNorm,    ///< α‖x_s − x_t‖₁ (Ferramosca et al. 2009, exact penalty)
-  StateInfNorm,    ///< α‖x_s − x_t‖_∞
+  StateQuadratic,   ///< ‖x_s − x_t‖²_T (Limon 2008), x_t = the target calculator's x_r for r
+  OutputQuadratic,  ///< the seed's ℓ_t: ‖y_s − r‖²_{Q_s} + ‖u_s‖²_{R_s}
+  StateOneNorm,     ///< α‖x_s − x_t‖₁ (Ferramosca et al. 2009, exact penalty)
+  StateInfNorm,     ///< α‖x_s − x_t‖_∞
 };
 const char* to_string(OffsetCost kind) noexcept;
 
@@ -74,17 +74,17 @@ struct MpcForTrackingSettings {
 struct MpcForTrackingResult {
   Status status = Status::NotSetUp;
   Fallback fallback = Fallback::None;
-  Vector u;             ///< input to apply
-  Vector r_a;           ///< artificial reference y_s = N_θθ (+ N_d d̂)
-  Vector x_s, u_s;      ///< artificial steady state
+  Vector u;         ///< input to apply
+  Vector r_a;       ///< artificial reference y_s = N_θθ (+ N_d d̂)
+  Vector x_s, u_s;  ///< artificial steady state
   Vector theta;
-  Vector x_t;           ///< target state used by the state offset costs (else empty-sized 0)
-  Matrix x_pred;        ///< n x (N+1)
-  Matrix u_pred;        ///< m x N
+  Vector x_t;     ///< target state used by the state offset costs (else empty-sized 0)
+  Matrix x_pred;  ///< n x (N+1)
+  Matrix u_pred;  ///< m x N
   int plan_age = 0;
-  double cost = 0.0;          ///< optimal V_N including V_O (without ½)
-  double offset_cost = 0.0;   ///< V_O at the optimum
-  double solve_time_us = 0.0; ///< whole control() call
+  double cost = 0.0;           ///< optimal V_N including V_O (without ½)
+  double offset_cost = 0.0;    ///< V_O at the optimum
+  double solve_time_us = 0.0;  ///< whole control() call
   int qp_iterations = 0;
 };
 
@@ -114,8 +114,7 @@ class MpcForTracking {
   sets::Polygon feasible_set(Index i = 0, Index j = 1, const Vector& d_hat = Vector()) const;
   /// Proj_x Γ onto (x_i, x_j) (InvariantSet), or Proj_x of the admissible steady states
   /// (Equality); at d̂ (default 0).
-  sets::Polygon terminal_projection(Index i = 0, Index j = 1,
-                                    const Vector& d_hat = Vector()) const;
+  sets::Polygon terminal_projection(Index i = 0, Index j = 1, const Vector& d_hat = Vector()) const;
   /// Proj_x Z_s onto (x_i, x_j) (the box of admissible steady states' x).
   sets::Polygon steady_state_projection(Index i = 0, Index j = 1) const;
   bool is_feasible(const Vector& x, const Vector& d_hat = Vector()) const;

@@ -55,13 +55,13 @@ class RedesignedTrackingMpc {
 
 /// A nominal closed-loop run x(k+1) = A x(k) + B u(k) (+ B_d d) of a controller.
 struct ClosedLoopTrace {
-  Matrix x;      ///< n x (steps+1)
-  Matrix u;      ///< m x steps
-  Matrix r;      ///< p x steps, the reference
-  Matrix y;      ///< p x steps, y = C x + D u
-  Matrix r_a;    ///< p x steps: the artificial reference (MPC for tracking) or y_r of the target
-  Matrix x_s;    ///< n x steps: the (artificial) steady state used
-  Vector cost;   ///< optimal cost per step
+  Matrix x;     ///< n x (steps+1)
+  Matrix u;     ///< m x steps
+  Matrix r;     ///< p x steps, the reference
+  Matrix y;     ///< p x steps, y = C x + D u
+  Matrix r_a;   ///< p x steps: the artificial reference (MPC for tracking) or y_r of the target
+  Matrix x_s;   ///< n x steps: the (artificial) steady state used
+  Vector cost;  ///< optimal cost per step
   Vector solve_time_us;
   std::vector<Status> status;
   std::vector<Fallback> fallback;
@@ -70,8 +70,8 @@ struct ClosedLoopTrace {
 
 /// Runs `steps` samples of `controller` on the plant `plant` from x0 with reference schedule.
 /// Allocates the trace once; the loop itself calls the real-time control().
-ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant,
-                         const Vector& x0, const ReferenceSchedule& reference, Index steps);
+ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
+                         const ReferenceSchedule& reference, Index steps);
 ClosedLoopTrace simulate(MpcForTracking& controller, const model::LinearModel& plant,
                          const Vector& x0, const ReferenceSchedule& reference, Index steps);
 ClosedLoopTrace simulate(RedesignedTrackingMpc& controller, const model::LinearModel& plant,

@@ -43,8 +43,8 @@ struct TargetResult {
   Status status = Status::NotSetUp;  ///< Optimal, PrimalInfeasible (Z_s empty for this d̂), ...
   bool admissible = false;           ///< r reached: |y_s − r|_∞ <= tol_reached
   Vector x_s, u_s, y_s, theta;       ///< the steady state (x_r, u_r), its output and θ
-  double cost = 0.0;                 ///< ℓ_t(x_s, u_s, r) = ‖y_s − r‖²_{Q_s} + ‖u_s‖²_{R_s}
-  int iterations = 0;                ///< QP iterations (both stages)
+  double cost = 0.0;   ///< ℓ_t(x_s, u_s, r) = ‖y_s − r‖²_{Q_s} + ‖u_s‖²_{R_s}
+  int iterations = 0;  ///< QP iterations (both stages)
   double solve_time_us = 0.0;
 };
 

@@ -15,11 +15,11 @@ namespace trackmpc::mpc {
 /// w = (x, θ, d) with d constant and |d_i| <= d_max_i, so the set serves every estimate d̂ in
 /// that box (the disturbance-corrected prediction model (11)); without one, w = (x, θ).
 struct InvariantSetForTracking {
-  Matrix K;           ///< m x n terminal gain (u = K(x − x_s) + u_s), A + BK Schur
-  Matrix L;           ///< m x n_θ: u = Kx + Lθ + L_d d, L = [−K  I] M_θ (theory.md A.2)
-  Matrix L_d;         ///< m x n_d: G_u − K G_x
-  Matrix A_w;         ///< extended closed loop [[A+BK, BL, BL_d + B_d], [0, I, 0], [0, 0, I]]
-  sets::Polyhedron W;      ///< W_λ = {(x,Kx+Lθ+L_d d) ∈ Z, M_θθ + G_d d ∈ λZ, |d| <= d_max}
+  Matrix K;            ///< m x n terminal gain (u = K(x − x_s) + u_s), A + BK Schur
+  Matrix L;            ///< m x n_θ: u = Kx + Lθ + L_d d, L = [−K  I] M_θ (theory.md A.2)
+  Matrix L_d;          ///< m x n_d: G_u − K G_x
+  Matrix A_w;          ///< extended closed loop [[A+BK, BL, BL_d + B_d], [0, I, 0], [0, 0, I]]
+  sets::Polyhedron W;  ///< W_λ = {(x,Kx+Lθ+L_d d) ∈ Z, M_θθ + G_d d ∈ λZ, |d| <= d_max}
   sets::Polyhedron gamma;  ///< Γ = O^w_{∞,λ} (irredundant, unit-norm rows)
   int iterations = 0;      ///< Gilbert–Tan t*
   double lambda = 0.99;

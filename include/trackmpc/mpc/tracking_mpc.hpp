@@ -34,8 +34,8 @@ namespace trackmpc::mpc {
 /// Terminal ingredients of eq. (6d).
 enum class TerminalKind : std::uint8_t {
   InvariantSet,  ///< V_f = ‖x(N) − x_r‖²_P and x(N) ∈ X_f(r) = x_r ⊕ O_∞(r) (LQR terminal law)
-  Equality,      ///< V_f = 0 and x(N) = x_r (the seed's "particular case")
-  None,          ///< V_f = ‖x(N) − x_r‖²_P, no terminal constraint (no stability guarantee)
+  Equality,  ///< V_f = 0 and x(N) = x_r (the seed's "particular case")
+  None,      ///< V_f = ‖x(N) − x_r‖²_P, no terminal constraint (no stability guarantee)
 };
 const char* to_string(TerminalKind kind) noexcept;
 
@@ -55,9 +55,9 @@ struct TrackingMpcSettings {
   Matrix K;           ///< m x n terminal gain (u = Kx); empty = LQR(Q, R)
   Matrix P;           ///< n x n terminal cost; empty = the LQR Riccati solution
   TerminalKind terminal = TerminalKind::InvariantSet;
-  double lambda = 0.99;   ///< Z_s = λZ for the target (and the slice of Γ), λ ∈ (0, 1)
-  TargetSettings target;  ///< target calculator; its lambda/use_custom_set are overridden
-  qp::QpSettings qp;      ///< dense active-set solver settings
+  double lambda = 0.99;          ///< Z_s = λZ for the target (and the slice of Γ), λ ∈ (0, 1)
+  TargetSettings target;         ///< target calculator; its lambda/use_custom_set are overridden
+  qp::QpSettings qp;             ///< dense active-set solver settings
   int max_set_iterations = 200;  ///< Gilbert–Tan cap (set-up)
   double tol_state = 1e-9;       ///< x(0) ∈ X is checked with this tolerance
 };
@@ -66,14 +66,14 @@ struct TrackingMpcSettings {
 struct TrackingMpcResult {
   Status status = Status::NotSetUp;  ///< QP status (Optimal, PrimalInfeasible, InvalidInput...)
   Fallback fallback = Fallback::None;
-  Vector u;                  ///< the input to apply (u*(0), or the fallback's)
-  Vector x_r, u_r;           ///< the setpoint used
+  Vector u;                        ///< the input to apply (u*(0), or the fallback's)
+  Vector x_r, u_r;                 ///< the setpoint used
   bool target_admissible = false;  ///< r itself is reachable in Z_s
-  Matrix x_pred;             ///< n x (N+1) predicted states (last optimal plan on fallback)
-  Matrix u_pred;             ///< m x N predicted inputs (last optimal plan on fallback)
-  int plan_age = 0;          ///< steps since x_pred/u_pred were computed (0 when optimal)
-  double cost = 0.0;         ///< V_N of (6) at the optimum, without ½
-  double solve_time_us = 0.0;  ///< whole control() call, µs
+  Matrix x_pred;                   ///< n x (N+1) predicted states (last optimal plan on fallback)
+  Matrix u_pred;                   ///< m x N predicted inputs (last optimal plan on fallback)
+  int plan_age = 0;                ///< steps since x_pred/u_pred were computed (0 when optimal)
+  double cost = 0.0;               ///< V_N of (6) at the optimum, without ½
+  double solve_time_us = 0.0;      ///< whole control() call, µs
   int qp_iterations = 0;
 };
 

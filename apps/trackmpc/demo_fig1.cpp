@@ -1,0 +1,117 @@
+// Demo "fig1": the seed's Fig. 1 (theory.md B.3, B.4). The standard tracking MPC (6) of the
+// double integrator with the LQR terminal set: the terminal regions X_f(r1), X_f(r2), the
+// disjoint feasible sets X_3(r1), X_3(r2), the larger X_10(r2), x0 on the boundary of X_3(r1),
+// the closed loop to r1, the failure when r switches to r2 and the N = 10 redesign.
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+
+#include "demo_mpc_common.hpp"
+#include "demos.hpp"
+
+namespace {
+
+using namespace trackmpc;
+using namespace trackmpc::mpc;
+using namespace trackmpc::apps::mpc_demo;
+
+int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
+  const model::LinearModel mdl = double_integrator();
+  const Constraints Z = seed_constraints();
+  const Vector x0 = vec2(2.91, -1.83);
+  const double r1 = -2.0, r2 = 4.5;
+  TrackingMpcSettings s3;
+  s3.horizon = 3;
+  TrackingMpc mpc3(mdl, Z, s3);
+  TrackingMpcSettings s10;
+  s10.horizon = 10;
+  TrackingMpc mpc10(mdl, Z, s10);
+
+  const sets::Polygon Xf1(mpc3.terminal_set(vec1(r1)).vertices_2d());
+  const sets::Polygon Xf2(mpc3.terminal_set(vec1(r2)).vertices_2d());
+  const sets::Polygon X3r1 = mpc3.feasible_set(vec1(r1));
+  const sets::Polygon X3r2 = mpc3.feasible_set(vec1(r2));
+  const sets::Polygon X10r2 = mpc10.feasible_set(vec1(r2));
+  const bool in31 = mpc3.is_feasible(x0, vec1(r1));
+  const bool in32 = mpc3.is_feasible(x0, vec1(r2));
+  const bool disjoint = X3r1.to_polyhedron().intersect(X3r2.to_polyhedron()).is_empty();
+  int smallest = -1;
+  for (Index N = 1; N <= 15 && smallest < 0; ++N) {
+    TrackingMpcSettings s;
+    s.horizon = N;
+    if (TrackingMpc(mdl, Z, s).is_feasible(x0, vec1(r2))) smallest = static_cast<int>(N);
+  }
+
+  // Closed loop of κ_3(·, r1) from x0, and the switch to r2 at k1 = 10 (infeasible: fallback).
+  const Index steps = 40, k1 = 10;
+  ClosedLoopTrace loop = simulate(mpc3, mdl, x0, ReferenceSchedule(vec1(r1)), steps);
+  TrackingMpc probe(mdl, Z, s3);
+  const TrackingMpcResult& sw = probe.control(loop.x.col(k1), vec1(r2));
+  const bool switch_infeasible = sw.status == Status::PrimalInfeasible;
+  // The redesign: N = 10 and X_f(r2) steer x0 to r2.
+  RedesignedTrackingMpc redesign(mdl, Z, ReferenceSchedule(vec1(r2)), {10});
+  ClosedLoopTrace red = simulate(redesign, mdl, x0, 60);
+
+  std::ofstream csv(dir / "closed_loop_r1.csv");
+  csv << std::setprecision(12) << "k,x1,x2,u1,u2,status\n";
+  for (Index k = 0; k < steps; ++k) {
+    csv << k << "," << loop.x(0, k) << "," << loop.x(1, k) << "," << loop.u(0, k) << ","
+        << loop.u(1, k) << "," << trackmpc::to_string(loop.status[static_cast<std::size_t>(k)])
+        << "\n";
+  }
+  nlohmann::json summary = {
+      {"kind", "fig1"},
+      {"title", "Tracking MPC (6) of the double integrator: feasible sets (seed Fig. 1)"},
+      {"x0", vector_json(x0)},
+      {"r1", r1},
+      {"r2", r2},
+      {"x_r1", vector_json(mpc3.target().solve(vec1(r1)).x_s)},
+      {"x_r2", vector_json(mpc3.target().solve(vec1(r2)).x_s)},
+      {"sets",
+       {{"X_f(r1)", polygon_json(Xf1)},
+        {"X_f(r2)", polygon_json(Xf2)},
+        {"X_3(r1)", polygon_json(X3r1)},
+        {"X_3(r2)", polygon_json(X3r2)},
+        {"X_10(r2)", polygon_json(X10r2)}}},
+      {"terminal_facets",
+       {{"X_f(r1)", mpc3.terminal_set(vec1(r1)).num_constraints()},
+        {"X_f(r2)", mpc3.terminal_set(vec1(r2)).num_constraints()}}},
+      {"trajectory_r1", columns_json(loop.x)},
+      {"trajectory_redesign_r2", columns_json(red.x)},
+      {"facts",
+       {{"x0_in_X3_r1", in31},
+        {"x0_in_X3_r2", in32},
+        {"X3_r1_X3_r2_disjoint", disjoint},
+        {"smallest_N_with_x0_in_XN_r2", smallest},
+        {"switch_step", k1},
+        {"switch_to_r2_infeasible", switch_infeasible},
+        {"switch_fallback", to_string(sw.fallback)},
+        {"closed_loop_r1_failures", loop.failures},
+        {"redesign_failures", red.failures},
+        {"final_state_r1", vector_json(loop.x.col(steps))},
+        {"final_state_redesign", vector_json(red.x.col(red.x.cols() - 1))}}},
+      {"weights", "Q = R = I, LQR K and P, lambda = 0.99 (theory.md B.2)"},
+      {"files", {"closed_loop_r1.csv"}}};
+  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  out << "  X_f(r1) has " << summary["terminal_facets"]["X_f(r1)"] << " facets, X_f(r2) "
+      << summary["terminal_facets"]["X_f(r2)"] << "\n"
+      << "  x0 = (2.91, -1.83): in X_3(r1) " << (in31 ? "yes" : "no") << ", in X_3(r2) "
+      << (in32 ? "yes" : "no") << "; X_3(r1) and X_3(r2) disjoint: " << (disjoint ? "yes" : "no")
+      << "\n"
+      << "  smallest N with x0 in X_N(r2): " << smallest << "\n"
+      << "  closed loop to r1: " << loop.failures << " infeasible steps, final state ("
+      << loop.x(0, steps) << ", " << loop.x(1, steps) << ")\n"
+      << "  switching to r2 at k = " << k1 << ": " << trackmpc::to_string(sw.status)
+      << " (fallback: " << to_string(sw.fallback) << "); redesign N = 10 reaches ("
+      << red.x(0, red.x.cols() - 1) << ", " << red.x(1, red.x.cols() - 1) << ")\n";
+  const bool ok = in31 && !in32 && disjoint && smallest == 10 && switch_infeasible &&
+                  loop.failures == 0 && red.failures == 0;
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+TRACKMPC_REGISTER_DEMO("fig1",
+                       "seed Fig. 1: feasible sets of the tracking MPC (6), N = 3 and 10, and "
+                       "the loss of feasibility when the setpoint changes",
+                       10, run_fig1);
