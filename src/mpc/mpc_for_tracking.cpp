@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "mpc/common.hpp"
+#include "mpc/parametric.hpp"
 #include "mpc/projection.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
@@ -283,24 +284,30 @@ struct MpcForTracking::Impl {
         condenser = qp::Condenser(ocp, dense);
       }
     }
-    solver.setup(dense, settings.qp);
-
     ref_vec = Vector::Zero(lin_ref.cols());
-    zero_d = Vector::Zero(nd);
-    w = Vector::Zero(n);
-    e_tmp = Vector::Zero(n);
-    u_tmp = Vector::Zero(m);
-    y_tmp = Vector::Zero(p);
     lin_buf.resize(static_cast<std::size_t>(N + 1));
     for (Index k = 0; k <= N; ++k) {
       const auto sk = static_cast<std::size_t>(k);
       lin_buf[sk] = Vector::Zero(layout[sk].nx + layout[sk].nu);
     }
     base_r.resize(static_cast<std::size_t>(N + 1));
-    for (Index k = 0; k <= N; ++k)
-      base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
+    for (Index k = 0; k <= N; ++k) base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
     xt_shift = Vector::Zero(n);
     if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
+    {
+      const Index nr = ref_vec.size();
+      pvec = Vector::Zero(n + nr + nd);
+      param.build(ocp, condenser, dense, pvec.size(), [&](const Vector& p) {
+        fill_ocp(p.head(n), p.segment(n, nr), p.tail(nd));
+      });
+    }
+    solver.setup(dense, settings.qp);
+
+    zero_d = Vector::Zero(nd);
+    w = Vector::Zero(n);
+    e_tmp = Vector::Zero(n);
+    u_tmp = Vector::Zero(m);
+    y_tmp = Vector::Zero(p);
     result.u = Vector::Zero(m);
     result.r_a = Vector::Zero(p);
     result.x_s = Vector::Zero(n);
@@ -314,6 +321,58 @@ struct MpcForTracking::Impl {
     const Vector c = Z.center_point();
     result.x_s = c.head(n);
     result.u_s = c.tail(m);
+  }
+
+  // Writes the per-sample data of the OcpQp for x0 = x, reference data `ref` (x_t or r) and
+  // d̂ (used at set-up to read off the parametric update).
+  void fill_ocp(const VectorCRef& x, const VectorCRef& ref, const VectorCRef& d) {
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
+    (void)m;
+    Vector w = Vector::Zero(n);
+    ocp.x0 = x;
+    if (nd > 0) w = dist.B_d * d;
+    for (Index k = 0; k <= N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      const StageLayout& L = layout[sk];
+      if (nd > 0) {
+        lin_buf[sk].noalias() = lin_d[sk] * d;
+      } else {
+        lin_buf[sk].setZero();
+      }
+      if (k == N) lin_buf[sk].segment(L.theta, lin_ref.rows()).noalias() += lin_ref * ref;
+      ocp.q[sk] = lin_buf[sk].head(L.nx);
+      if (L.nu > 0) {
+        ocp.r[sk] = lin_buf[sk].tail(L.nu);
+        ocp.r[sk] += base_r[sk];
+      }
+      if (k < N) {
+        ocp.b[sk].head(n) = w;
+      }
+      if (L.t >= 0) {
+        // Epigraph bounds around x_t − G_x d̂.
+        xt_shift = ref;
+        if (nd > 0) xt_shift.noalias() -= par.G_x() * d;
+        ocp.g_ub[sk].segment(epi_row, n) = xt_shift;
+        ocp.g_lb[sk].segment(epi_row + n, n) = xt_shift;
+      }
+    }
+    if (nd > 0) {
+      const auto sN = static_cast<std::size_t>(N);
+      if (settings.terminal == TrackingTerminal::InvariantSet) {
+        ocp.g_ub[sN].segment(term_row, n_term) = inv->g;
+        ocp.g_ub[sN].segment(term_row, n_term).noalias() -= inv->F_d * d;
+      } else {
+        xt_shift.noalias() = par.G_x() * d;
+        ocp.g_lb[sN].segment(term_row, n) = xt_shift;
+        ocp.g_ub[sN].segment(term_row, n) = xt_shift;
+        shift_l.noalias() = Gd_rows * d;
+        const Index nm = n + m, q = Zl.n_general();
+        ocp.g_lb[sN].segment(term_row + n, nm) = lam_lb - shift_l.head(nm);
+        ocp.g_ub[sN].segment(term_row + n, nm) = lam_ub - shift_l.head(nm);
+        if (q > 0) ocp.g_ub[sN].segment(term_row + n + nm, q) = Zl.h - shift_l.tail(q);
+      }
+    }
   }
 
   void fallback(const VectorCRef& x, bool x_valid) noexcept {
@@ -378,51 +437,12 @@ struct MpcForTracking::Impl {
         return result;
       }
     }
-    // Per-sample data: x0, the dynamics offset B_d d̂, linear terms, bounds.
-    ocp.x0 = x;
+    // Per-sample data p = (x, x_t or r, d̂) → the condensed QP's vectors (parametric.hpp).
     if (nd > 0) w.noalias() = dist.B_d * d;
-    for (Index k = 0; k <= N; ++k) {
-      const auto sk = static_cast<std::size_t>(k);
-      const StageLayout& L = layout[sk];
-      if (nd > 0) {
-        lin_buf[sk].noalias() = lin_d[sk] * d;
-      } else {
-        lin_buf[sk].setZero();
-      }
-      if (k == N) lin_buf[sk].segment(L.theta, lin_ref.rows()).noalias() += lin_ref * ref_vec;
-      ocp.q[sk] = lin_buf[sk].head(L.nx);
-      if (L.nu > 0) {
-        ocp.r[sk] = lin_buf[sk].tail(L.nu);
-        ocp.r[sk] += base_r[sk];
-      }
-      if (k < N) {
-        ocp.b[sk].head(n) = w;
-      }
-      if (L.t >= 0) {
-        // Epigraph bounds around x_t − G_x d̂.
-        xt_shift = result.x_t;
-        if (nd > 0) xt_shift.noalias() -= par.G_x() * d;
-        ocp.g_ub[sk].segment(epi_row, n) = xt_shift;
-        ocp.g_lb[sk].segment(epi_row + n, n) = xt_shift;
-      }
-    }
-    if (nd > 0) {
-      const auto sN = static_cast<std::size_t>(N);
-      if (settings.terminal == TrackingTerminal::InvariantSet) {
-        ocp.g_ub[sN].segment(term_row, n_term) = inv->g;
-        ocp.g_ub[sN].segment(term_row, n_term).noalias() -= inv->F_d * d;
-      } else {
-        xt_shift.noalias() = par.G_x() * d;
-        ocp.g_lb[sN].segment(term_row, n) = xt_shift;
-        ocp.g_ub[sN].segment(term_row, n) = xt_shift;
-        shift_l.noalias() = Gd_rows * d;
-        const Index nm = n + m, q = Zl.n_general();
-        ocp.g_lb[sN].segment(term_row + n, nm) = lam_lb - shift_l.head(nm);
-        ocp.g_ub[sN].segment(term_row + n, nm) = lam_ub - shift_l.head(nm);
-        if (q > 0) ocp.g_ub[sN].segment(term_row + n + nm, q) = Zl.h - shift_l.tail(q);
-      }
-    }
-    condenser.update(ocp, dense);
+    pvec.head(n) = x;
+    pvec.segment(n, ref_vec.size()) = ref_vec;
+    pvec.tail(nd) = d;
+    param.apply(pvec, dense);
     const Status st = solver.solve(dense);
     result.qp_iterations += solver.iterations();
     result.status = st;
@@ -564,6 +584,8 @@ struct MpcForTracking::Impl {
   qp::Condenser condenser;
   qp::DenseQp dense;
   detail::DenseBackend solver;
+  detail::ParametricUpdate param;
+  Vector pvec;
   MpcForTrackingResult result;
   Matrix plan_x, plan_u;
   int plan_age = 0;

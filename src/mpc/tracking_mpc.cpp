@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "mpc/common.hpp"
+#include "mpc/parametric.hpp"
 #include "mpc/projection.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
@@ -122,6 +123,31 @@ struct TrackingMpc::Impl {
     condenser = qp::Condenser(ocp, dense);
     solver.setup(dense, settings.qp);
 
+    // The per-sample data as a function of p = (x0, x_r, u_r, θ_r, d̂), read by the parametric
+    // update at set-up (see parametric.hpp).
+    const Index nt = target.parametrisation().n_theta();
+    pvec = Vector::Zero(2 * n + m + nt + nd);
+    param.build(ocp, condenser, dense, pvec.size(), [&](const Vector& p) {
+      const Vector x_r = p.segment(n, n), u_r = p.segment(2 * n, m);
+      const Vector theta = p.segment(2 * n + m, nt), d = p.tail(nd);
+      ocp.x0 = p.head(n);
+      for (Index k = 0; k < N; ++k) {
+        const auto sk = static_cast<std::size_t>(k);
+        ocp.q[sk] = -2.0 * settings.Q * x_r;
+        ocp.r[sk] = -2.0 * settings.R * u_r;
+        if (nd > 0) ocp.b[sk] = dist.B_d * d;
+      }
+      const auto sN = static_cast<std::size_t>(N);
+      if (settings.terminal != TerminalKind::Equality) ocp.q[sN] = -2.0 * settings.P * x_r;
+      if (settings.terminal == TerminalKind::InvariantSet) {
+        // X_f(r): F_x x <= g − F_θ θ_r − F_d d̂ (the slice of Γ at the setpoint).
+        ocp.g_ub[sN] = inv->g - inv->F_theta * theta;
+        if (nd > 0) ocp.g_ub[sN] -= inv->F_d * d;
+      } else if (settings.terminal == TerminalKind::Equality) {
+        ocp.g_lb[sN] = x_r;
+        ocp.g_ub[sN] = x_r;
+      }
+    });
     zero_d = Vector::Zero(nd);
     w = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
@@ -206,31 +232,14 @@ struct TrackingMpc::Impl {
         return result;
       }
     }
-    // Per-sample data of the OcpQp.
-    ocp.x0 = x;
+    // Per-sample data: p = (x, x_r, u_r, θ_r, d̂) → the condensed QP's vectors.
+    pvec.head(n) = x;
+    pvec.segment(n, n) = result.x_r;
+    pvec.segment(2 * n, m) = result.u_r;
+    pvec.segment(2 * n + m, tr.theta.size()) = tr.theta;
+    pvec.tail(dist.n_d()) = d;
     if (dist.n_d() > 0) w.noalias() = dist.B_d * d;
-    for (Index k = 0; k <= N; ++k) {
-      const auto sk = static_cast<std::size_t>(k);
-      if (k < N) {
-        ocp.q[sk].noalias() = -2.0 * settings.Q * result.x_r;
-        ocp.r[sk].noalias() = -2.0 * settings.R * result.u_r;
-        if (dist.n_d() > 0) ocp.b[sk] = w;
-      }
-    }
-    const auto sN = static_cast<std::size_t>(N);
-    if (settings.terminal != TerminalKind::Equality) {
-      ocp.q[sN].noalias() = -2.0 * settings.P * result.x_r;
-    }
-    if (settings.terminal == TerminalKind::InvariantSet) {
-      // X_f(r): F_x x <= g − F_θ θ_r − F_d d̂ (the slice of Γ at the setpoint).
-      ocp.g_ub[sN] = inv->g;
-      ocp.g_ub[sN].noalias() -= inv->F_theta * tr.theta;
-      if (dist.n_d() > 0) ocp.g_ub[sN].noalias() -= inv->F_d * d;
-    } else if (settings.terminal == TerminalKind::Equality) {
-      ocp.g_lb[sN] = result.x_r;
-      ocp.g_ub[sN] = result.x_r;
-    }
-    condenser.update(ocp, dense);
+    param.apply(pvec, dense);
     const Status st = solver.solve(dense);
     result.qp_iterations += solver.iterations();
     result.status = st;
@@ -318,6 +327,8 @@ struct TrackingMpc::Impl {
   qp::Condenser condenser;
   qp::DenseQp dense;
   detail::DenseBackend solver;
+  detail::ParametricUpdate param;
+  Vector pvec;
   TrackingMpcResult result;
   Matrix plan_x, plan_u;
   int plan_age = 0;
