@@ -8,9 +8,9 @@
 // the whole control() call (target-free here: the data update, the condensed-QP vector update
 // and the dense active-set solve), measured around the call with steady_clock.
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -27,7 +27,8 @@ Matrix matrix(const nlohmann::json& j) {
   const Index r = static_cast<Index>(j.size()), c = static_cast<Index>(j[0].size());
   Matrix M(r, c);
   for (Index i = 0; i < r; ++i) {
-    for (Index k = 0; k < c; ++k) M(i, k) = j[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+    for (Index k = 0; k < c; ++k)
+      M(i, k) = j[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
   }
   return M;
 }
@@ -47,8 +48,8 @@ int run(const std::string& file, int reps) {
   const nlohmann::json d = nlohmann::json::parse(in);
   const Matrix A = matrix(d["A"]), B = matrix(d["B"]), C = matrix(d["C"]);
   const model::LinearModel mdl(A, B, C);
-  const Constraints Z = Constraints::box(vector(d["xmin"]), vector(d["xmax"]), vector(d["umin"]),
-                                         vector(d["umax"]));
+  const Constraints Z =
+      Constraints::box(vector(d["xmin"]), vector(d["xmax"]), vector(d["umin"]), vector(d["umax"]));
   MpcForTrackingSettings s;
   s.horizon = d["N"];
   s.Q = matrix(d["Q"]);
@@ -75,7 +76,8 @@ int run(const std::string& file, int reps) {
       const auto t0 = std::chrono::steady_clock::now();
       const MpcForTrackingResult& res = mft.control(x, ref[static_cast<std::size_t>(k)]);
       const auto t1 = std::chrono::steady_clock::now();
-      t[static_cast<std::size_t>(k)].push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      t[static_cast<std::size_t>(k)].push_back(
+          std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (rep == 0) {
         failures += res.status != Status::Optimal;
         iterations += res.qp_iterations;
@@ -96,12 +98,13 @@ int run(const std::string& file, int reps) {
   std::sort(sorted.begin(), sorted.end());
   const double median = sorted[sorted.size() / 2];
   const auto worst = std::max_element(med.begin(), med.end());
-  std::printf("%-14s N=%-3d QP %ld vars %ld rows | control(): median %.2f us, worst step %.2f us "
-              "(k=%ld) | %d failures, %.1f mean / %d max iterations, final |y-r| %.1e\n",
-              std::string(d["name"]).c_str(), static_cast<int>(s.horizon),
-              static_cast<long>(mft.qp_variables()), static_cast<long>(mft.qp_constraints()),
-              median, *worst, static_cast<long>(worst - med.begin()), failures,
-              static_cast<double>(iterations) / steps, max_iterations, final_err);
+  std::printf(
+      "%-14s N=%-3d QP %ld vars %ld rows | control(): median %.2f us, worst step %.2f us "
+      "(k=%ld) | %d failures, %.1f mean / %d max iterations, final |y-r| %.1e\n",
+      std::string(d["name"]).c_str(), static_cast<int>(s.horizon),
+      static_cast<long>(mft.qp_variables()), static_cast<long>(mft.qp_constraints()), median,
+      *worst, static_cast<long>(worst - med.begin()), failures,
+      static_cast<double>(iterations) / steps, max_iterations, final_err);
   return failures == 0 ? 0 : 1;
 }
 
@@ -114,7 +117,8 @@ int main(int argc, char** argv) {
   int rc = 0;
   rc |= run(dir + "di_track.json", reps);
   rc |= run(dir + "di_track_N10.json", reps);
-  std::printf("goal (DAQP 0.9.1, shared/bench/README.md): di_track 0.38 / 2.1 us, "
-              "di_track_N10 0.83 / 9.7 us\n");
+  std::printf(
+      "goal (DAQP 0.9.1, shared/bench/README.md): di_track 0.38 / 2.1 us, "
+      "di_track_N10 0.83 / 9.7 us\n");
   return rc;
 }

@@ -291,15 +291,15 @@ struct MpcForTracking::Impl {
       lin_buf[sk] = Vector::Zero(layout[sk].nx + layout[sk].nu);
     }
     base_r.resize(static_cast<std::size_t>(N + 1));
-    for (Index k = 0; k <= N; ++k) base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
+    for (Index k = 0; k <= N; ++k)
+      base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
     xt_shift = Vector::Zero(n);
     if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     {
       const Index nr = ref_vec.size();
       pvec = Vector::Zero(n + nr + nd);
-      param.build(ocp, condenser, dense, pvec.size(), [&](const Vector& p) {
-        fill_ocp(p.head(n), p.segment(n, nr), p.tail(nd));
-      });
+      param.build(ocp, condenser, dense, pvec.size(),
+                  [&](const Vector& p) { fill_ocp(p.head(n), p.segment(n, nr), p.tail(nd)); });
     }
     solver.setup(dense, settings.qp);
 
