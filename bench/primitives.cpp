@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #include "trackmpc/multicopter.hpp"
 
 using namespace trackmpc;
@@ -84,8 +86,17 @@ int check_dump(const std::string& path, double& max_diff) {
 
 using Clock = std::chrono::steady_clock;
 
+// CPU time of this thread, ns: on a shared, loaded machine it excludes the time the thread
+// was preempted (wall time is reported too).
+double thread_cpu_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e9 * double(ts.tv_sec) + double(ts.tv_nsec);
+}
+
 struct ModeResult {
-  double ns[3];           // median ns per instance: generate, +input, +input+floor
+  double ns[3];           // median wall ns per instance: generate, +input, +input+floor
+  double cpu_ns[3];       // median thread-CPU ns per instance
   double worst_ns[3];     // slowest repetition
   double input_feasible;  // fraction
   double both_feasible;   // fraction input feasible and above the floor
@@ -109,12 +120,12 @@ ModeResult run_mode(std::uint8_t mask, long n_instances, int reps) {
   std::vector<Instance> buf(chunk);
   std::vector<EndState> ends(chunk);
   ModeResult r{};
-  std::vector<double> times[3];
+  std::vector<double> times[3], cpu_times[3];
   volatile double sink = 0;
   for (int rep = 0; rep < reps; ++rep) {
     for (int level = 0; level < 3; ++level) {
       Workload w(1);
-      double total_ns = 0;
+      double total_ns = 0, total_cpu = 0;
       long n_input = 0, n_both = 0;
       double acc = 0;
       for (long done = 0; done < n_instances; done += chunk) {
@@ -124,6 +135,7 @@ ModeResult run_mode(std::uint8_t mask, long n_instances, int reps) {
           ends[i] = EndState::with_mask(buf[i].pf, buf[i].vf, buf[i].af, mask);
         }
         MotionPrimitive p;
+        const double c0 = thread_cpu_ns();
         const auto t0 = Clock::now();
         if (level == 0) {
           for (long i = 0; i < m; ++i) {
@@ -144,9 +156,11 @@ ModeResult run_mode(std::uint8_t mask, long n_instances, int reps) {
           }
         }
         total_ns += std::chrono::duration<double, std::nano>(Clock::now() - t0).count();
+        total_cpu += thread_cpu_ns() - c0;
       }
       sink = sink + acc;
       times[level].push_back(total_ns / n_instances);
+      cpu_times[level].push_back(total_cpu / n_instances);
       if (rep == 0 && level == 1) r.input_feasible = double(n_input) / n_instances;
       if (rep == 0 && level == 2) r.both_feasible = double(n_both) / n_instances;
     }
@@ -161,6 +175,7 @@ ModeResult run_mode(std::uint8_t mask, long n_instances, int reps) {
   }
   for (int l = 0; l < 3; ++l) {
     r.ns[l] = median(times[l]);
+    r.cpu_ns[l] = median(cpu_times[l]);
     r.worst_ns[l] = *std::max_element(times[l].begin(), times[l].end());
   }
   return r;
@@ -234,8 +249,10 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf("motion primitives: %ld instances, %d repetitions, median (worst) ns per instance\n",
-              n, reps);
+  std::printf(
+      "motion primitives: %ld instances, %d repetitions; ns per instance: median wall (worst wall) "
+      "/ median thread CPU [reference]\n",
+      n, reps);
   struct Ref {
     const char* mode;
     std::uint8_t mask;
@@ -245,16 +262,16 @@ int main(int argc, char** argv) {
   const Ref refs[] = {{"A (p,v,a)", fix::all, {67, 335, 1084}, 93.73},
                       {"B (p,v)", fix::position | fix::velocity, {48, 258, 987}, 96.64},
                       {"C (p)", fix::position, {37, 199, 740}, 97.42}};
-  std::printf("  %-10s %-22s %-22s %-22s %-14s %s\n", "mode", "generate", "+ input",
+  std::printf("  %-10s %-24s %-24s %-24s %-22s %s\n", "mode", "generate", "+ input",
               "+ input + floor", "both feasible", "verdicts F/TH/TL/R/I");
   for (const auto& ref : refs) {
     const ModeResult r = run_mode(ref.mask, n, reps);
     char cols[3][64];
     for (int l = 0; l < 3; ++l) {
-      std::snprintf(cols[l], sizeof cols[l], "%.1f (%.1f) [ref %.0f]", r.ns[l], r.worst_ns[l],
-                    ref.ns[l]);
+      std::snprintf(cols[l], sizeof cols[l], "%.0f (%.0f) / %.0f [%.0f]", r.ns[l], r.worst_ns[l],
+                    r.cpu_ns[l], ref.ns[l]);
     }
-    std::printf("  %-10s %-22s %-22s %-22s %6.2f%% [ref %.2f%%]  %ld/%ld/%ld/%ld/%ld\n", ref.mode,
+    std::printf("  %-10s %-24s %-24s %-24s %6.2f%% [%.2f%%]        %ld/%ld/%ld/%ld/%ld\n", ref.mode,
                 cols[0], cols[1], cols[2], 100 * r.both_feasible, ref.both, r.verdicts[0],
                 r.verdicts[1], r.verdicts[2], r.verdicts[3], r.verdicts[4]);
   }

@@ -92,8 +92,11 @@ bool stays_in_half_space(const MotionPrimitive& primitive, const HalfSpace& half
   double c[6];
   half_space_poly(primitive, half_space, c);
   const double T = primitive.duration();
-  // Cheap exit: an end on the wrong side decides without any root finding (NaN -> false).
-  if (!(c[0] > 0.0) || !(detail::poly_eval(c, 5, T) > 0.0)) return false;
+  // Bernstein enclosure: b_0 = q(0), b_5 = q(T) exact; all b_k > 0 proves q > 0 on [0, T].
+  double b[6];
+  detail::bernstein5(c, T, b);
+  if (!(b[0] > 0.0) || !(b[5] > 0.0)) return false;  // an end on the wrong side (NaN -> false)
+  if (b[1] > 0.0 && b[2] > 0.0 && b[3] > 0.0 && b[4] > 0.0) return true;
   return detail::min_on_interval(c, 5, 0.0, T) > 0.0;
 }
 
@@ -102,6 +105,11 @@ bool stays_inside_box(const MotionPrimitive& primitive, const Box& box) noexcept
   const double T = primitive.duration();
   for (int k = 0; k < 3; ++k) {
     const auto c = primitive.position_coefficients(k);
+    double b[6];
+    detail::bernstein5(c.data(), T, b);
+    if (*std::min_element(b, b + 6) > box.lower[k] && *std::max_element(b, b + 6) < box.upper[k]) {
+      continue;  // the convex hull is strictly inside on this axis
+    }
     double crit[detail::kMaxDegree];
     const int nc = detail::critical_points(c.data(), 5, 0.0, T, crit);
     const double vT = detail::poly_eval(c.data(), 5, T);
@@ -134,16 +142,21 @@ bool avoids_box(const MotionPrimitive& primitive, const Box& box) noexcept {
   const double T = primitive.duration();
   std::array<double, 6> c[3];
   double lo[3], hi[3];
-  // Breakpoints: 0, T and every axis's extrema (at most 4 per axis).
-  double bp[2 + 3 * 4];
-  int nb = 0;
-  bp[nb++] = 0.0;
+  // Quick exact accept: if on some axis the Bernstein hull of s_k misses [lo_k, hi_k], the
+  // path never enters the box.
   for (int k = 0; k < 3; ++k) {
     c[k] = primitive.position_coefficients(k);
     lo[k] = box.lower[k] - 1e-9 * (1.0 + std::abs(box.lower[k]));
     hi[k] = box.upper[k] + 1e-9 * (1.0 + std::abs(box.upper[k]));
-    nb += detail::critical_points(c[k].data(), 5, 0.0, T, bp + nb);
+    double b[6];
+    detail::bernstein5(c[k].data(), T, b);
+    if (*std::min_element(b, b + 6) > hi[k] || *std::max_element(b, b + 6) < lo[k]) return true;
   }
+  // Breakpoints: 0, T and every axis's extrema (at most 4 per axis).
+  double bp[2 + 3 * 4];
+  int nb = 0;
+  bp[nb++] = 0.0;
+  for (int k = 0; k < 3; ++k) nb += detail::critical_points(c[k].data(), 5, 0.0, T, bp + nb);
   bp[nb++] = T;
   for (int i = 2; i < nb - 1; ++i) {  // insertion sort of the (few) interior breakpoints
     const double x = bp[i];

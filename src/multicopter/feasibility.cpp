@@ -44,16 +44,17 @@ FeasibilityChecker::FeasibilityChecker(const Vehicle& vehicle, double min_sectio
 
 namespace {
 
-// Everything the recursion needs, computed once per primitive.
+// Everything the recursion needs, computed once per primitive (theory F.1 steps 1–5).
 struct InputProblem {
   double alpha[3], beta[3], gamma[3], a0[3];
   double g[3];
   double f_min2, f_max2, omega_max2, min_section;
-  // Roots of the jerk j_k (the acceleration's extrema) in (0, T) and the jerk's vertex.
-  double jerk_root[3][2];
-  int n_jerk_root[3];
-  double vertex[3];
-  bool has_vertex[3];
+  // Interior extrema of each thrust component f_k = a_k − g_k: at the roots of the jerk j_k
+  // in (0, T). Their times and values do not depend on the section, so they are computed once.
+  double extremum_t[3][2], extremum_f[3][2];
+  int n_extrema[3];
+  // Vertex of the jerk parabola j_k (where j_k² may peak inside a section) and j_k² there.
+  double vertex_t[3], vertex_j2[3];
 
   double acc(int k, double t) const noexcept {
     return a0[k] + t * (gamma[k] + t * (0.5 * beta[k] + t * alpha[k] * (1.0 / 6.0)));
@@ -63,16 +64,21 @@ struct InputProblem {
   }
 };
 
-// Exact thrust and body rate at time t (F.1 step 2 plus the rate check of this library).
-// Writes the thrust vector and jerk for reuse.
-inline InputFeasibility check_point(const InputProblem& P, double t, double* thrust_vector,
-                                    double* jerk) noexcept {
+// The exact thrust vector and jerk at one time, shared by the two sections meeting there.
+struct Point {
+  double t;
+  double f[3];  // thrust vector s̈ − g
+  double j[3];  // jerk
+};
+
+// Exact thrust and body rate at p.t (F.1 step 2 plus this library's exact rate check).
+inline InputFeasibility evaluate_point(const InputProblem& P, Point& p) noexcept {
   double f2 = 0.0, j2 = 0.0, fj = 0.0;
   for (int k = 0; k < 3; ++k) {
-    const double fk = P.acc(k, t) - P.g[k];
-    const double jk = P.jerk(k, t);
-    thrust_vector[k] = fk;
-    jerk[k] = jk;
+    const double fk = P.acc(k, p.t) - P.g[k];
+    const double jk = P.jerk(k, p.t);
+    p.f[k] = fk;
+    p.j[k] = jk;
     f2 += fk * fk;
     j2 += jk * jk;
     fj += fk * jk;
@@ -86,50 +92,46 @@ inline InputFeasibility check_point(const InputProblem& P, double t, double* thr
   return InputFeasibility::Feasible;
 }
 
-InputFeasibility check_section(const InputProblem& P, double t1, double t2) noexcept {
-  double f1[3], j1[3], f2v[3], j2v[3];
-  InputFeasibility r = check_point(P, t1, f1, j1);
-  if (r != InputFeasibility::Feasible) return r;
-  r = check_point(P, t2, f2v, j2v);
-  if (r != InputFeasibility::Feasible) return r;
+// One section [a.t, b.t] whose end points have been evaluated (and passed) already.
+InputFeasibility check_section(const InputProblem& P, const Point& a, const Point& b) noexcept {
   // Step 1 (after the exact end checks: see the header).
-  if (t2 - t1 < P.min_section) return InputFeasibility::Indeterminable;
+  if (b.t - a.t < P.min_section) return InputFeasibility::Indeterminable;
 
   // Step 3: per-axis bounds of the thrust vector f_k = a_k − g_k over [t1, t2].
   double f_lo2 = 0.0, f_hi2 = 0.0, j_max2 = 0.0;
   for (int k = 0; k < 3; ++k) {
-    double lo = std::min(f1[k], f2v[k]), hi = std::max(f1[k], f2v[k]);
-    for (int i = 0; i < P.n_jerk_root[k]; ++i) {
-      const double tr = P.jerk_root[k][i];
-      if (tr > t1 && tr < t2) {
-        const double v = P.acc(k, tr) - P.g[k];
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
+    double lo = std::min(a.f[k], b.f[k]), hi = std::max(a.f[k], b.f[k]);
+    for (int i = 0; i < P.n_extrema[k]; ++i) {
+      if (P.extremum_t[k][i] > a.t && P.extremum_t[k][i] < b.t) {
+        lo = std::min(lo, P.extremum_f[k][i]);
+        hi = std::max(hi, P.extremum_f[k][i]);
       }
     }
     const double lo2 = lo * lo, hi2 = hi * hi;
     const double big2 = std::max(lo2, hi2);
-    // f_k reaches ±√big2 inside the section, so f ≥ |f_k| exceeds f_max: exact.
+    // f_k reaches ±√big2 inside the section, so f ≥ |f_k| exceeds f_max there: exact.
     if (big2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
     if (lo > 0.0 || hi < 0.0) f_lo2 += std::min(lo2, hi2);  // no sign change
     f_hi2 += big2;
-    double jm = std::max(j1[k] * j1[k], j2v[k] * j2v[k]);
-    if (P.has_vertex[k] && P.vertex[k] > t1 && P.vertex[k] < t2) {
-      const double jv = P.jerk(k, P.vertex[k]);
-      jm = std::max(jm, jv * jv);
-    }
+    double jm = std::max(a.j[k] * a.j[k], b.j[k] * b.j[k]);
+    if (P.vertex_t[k] > a.t && P.vertex_t[k] < b.t) jm = std::max(jm, P.vertex_j2[k]);
     j_max2 += jm;
   }
   // Step 5: the whole section outside the thrust limits.
   if (f_hi2 < P.f_min2) return InputFeasibility::InfeasibleThrustLow;
   if (f_lo2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
   // Step 4: ω̄² = j_max²/f_lo² bounds ω1² + ω2² = (‖j‖² − ḟ²)/f² ≤ ‖j‖²/f².
-  const bool rates_ok = j_max2 <= P.omega_max2 * f_lo2;
-  if (f_lo2 >= P.f_min2 && f_hi2 <= P.f_max2 && rates_ok) return InputFeasibility::Feasible;
-  const double tm = 0.5 * (t1 + t2);
-  r = check_section(P, t1, tm);
+  if (f_lo2 >= P.f_min2 && f_hi2 <= P.f_max2 && j_max2 <= P.omega_max2 * f_lo2) {
+    return InputFeasibility::Feasible;
+  }
+  // Split at the midpoint: first half, then second half (F.1 step 5).
+  Point m;
+  m.t = 0.5 * (a.t + b.t);
+  InputFeasibility r = evaluate_point(P, m);
   if (r != InputFeasibility::Feasible) return r;
-  return check_section(P, tm, t2);
+  r = check_section(P, a, m);
+  if (r != InputFeasibility::Feasible) return r;
+  return check_section(P, m, b);
 }
 
 }  // namespace
@@ -144,16 +146,56 @@ InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitiv
     P.gamma[k] = primitive.gamma()[k];
     P.a0[k] = primitive.initial_acceleration()[k];
     P.g[k] = vehicle_.gravity[k];
-    P.n_jerk_root[k] =
-        detail::quadratic_roots(P.gamma[k], P.beta[k], 0.5 * P.alpha[k], 0.0, T, P.jerk_root[k]);
-    P.has_vertex[k] = P.alpha[k] != 0.0;
-    P.vertex[k] = P.has_vertex[k] ? -P.beta[k] / P.alpha[k] : 0.0;
+  }
+  for (int k = 0; k < 3; ++k) {
+    // Roots of j_k(t) = A t² + B t + C (A = α/2): the extrema of the thrust component f_k.
+    // Stable form q = −(B + sign(B)√disc)/2, roots q/A and C/q; their mean is the parabola's
+    // vertex, where j_k² can peak inside a section only if j_k changes sign (real roots).
+    const double A = 0.5 * P.alpha[k], B = P.beta[k], C = P.gamma[k];
+    int n = 0;
+    P.vertex_t[k] = -1.0;  // never inside a section
+    P.vertex_j2[k] = 0.0;
+    double r[2];
+    if (A != 0.0) {
+      const double disc = B * B - 4.0 * A * C;
+      if (disc >= 0.0) {
+        const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+        if (q != 0.0) {
+          r[0] = q / A;
+          r[1] = C / q;
+        } else {  // B = 0 and C = 0: a double root at 0
+          r[0] = r[1] = 0.0;
+        }
+        const double tv = 0.5 * (r[0] + r[1]);
+        P.vertex_t[k] = tv;
+        const double jv = P.jerk(k, tv);
+        P.vertex_j2[k] = jv * jv;
+        n = 2;
+      }
+    } else if (B != 0.0) {
+      r[0] = -C / B;
+      n = 1;
+    }
+    P.n_extrema[k] = 0;
+    for (int i = 0; i < n; ++i) {
+      if (r[i] > 0.0 && r[i] < T) {
+        P.extremum_t[k][P.n_extrema[k]] = r[i];
+        P.extremum_f[k][P.n_extrema[k]++] = P.acc(k, r[i]) - P.g[k];
+      }
+    }
   }
   P.f_min2 = vehicle_.f_min * vehicle_.f_min;
   P.f_max2 = vehicle_.f_max * vehicle_.f_max;
   P.omega_max2 = vehicle_.omega_max * vehicle_.omega_max;
   P.min_section = min_section_;
-  return check_section(P, 0.0, T);
+  Point a, b;
+  a.t = 0.0;
+  b.t = T;
+  InputFeasibility r = evaluate_point(P, a);
+  if (r != InputFeasibility::Feasible) return r;
+  r = evaluate_point(P, b);
+  if (r != InputFeasibility::Feasible) return r;
+  return check_section(P, a, b);
 }
 
 double max_speed(const MotionPrimitive& primitive) noexcept {

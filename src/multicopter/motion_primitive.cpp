@@ -34,58 +34,48 @@ EndState EndState::with_mask(const Vector3& p, const Vector3& v, const Vector3& 
 
 namespace {
 
-// Per-axis closed forms of theory.md F.1 (Mueller et al. 2015, Sec. III and the appendix's
-// partially-free cases). dp, dv, da are the end-state errors of the jerk-free motion:
-//   Δp = p_f − p0 − v0 T − a0 T²/2,  Δv = v_f − v0 − a0 T,  Δa = a_f − a0.
-// A free component's difference is never read (it may be NaN).
-inline void solve_axis(std::uint8_t mask, double dp, double dv, double da, double T, double& a,
-                       double& b, double& c) noexcept {
-  const double T2 = T * T, T3 = T2 * T;
+// Per-axis closed forms of theory.md F.1 (Mueller et al. 2015, Sec. III and the partially
+// free cases). dp, dv, da are the end-state errors of the jerk-free motion:
+//   Δp = p_f − p0 − v0 T − a0 T²/2,  Δv = v_f − v0 − a0 T,  Δa = a_f − a0,
+// and i[n] = T⁻ⁿ (one division per primitive, not per axis). A free component's difference is
+// never read (it may be NaN).
+inline void solve_axis(std::uint8_t mask, double dp, double dv, double da, const double* i,
+                       double& a, double& b, double& c) noexcept {
   switch (mask) {
-    case fix::all: {  // [[720, −360T, 60T²], [−360T, 168T², −24T³], [60T², −24T³, 3T⁴]] / T⁵
-      const double i5 = 1.0 / (T3 * T2);
-      a = (720.0 * dp - 360.0 * T * dv + 60.0 * T2 * da) * i5;
-      b = (-360.0 * T * dp + 168.0 * T2 * dv - 24.0 * T3 * da) * i5;
-      c = (60.0 * T2 * dp - 24.0 * T3 * dv + 3.0 * T3 * T * da) * i5;
+    case fix::all:  // T⁻⁵ [[720, −360T, 60T²], [−360T, 168T², −24T³], [60T², −24T³, 3T⁴]]
+      a = 720.0 * dp * i[5] - 360.0 * dv * i[4] + 60.0 * da * i[3];
+      b = -360.0 * dp * i[4] + 168.0 * dv * i[3] - 24.0 * da * i[2];
+      c = 60.0 * dp * i[3] - 24.0 * dv * i[2] + 3.0 * da * i[1];
       return;
-    }
-    case fix::position | fix::velocity: {
-      const double i5 = 1.0 / (T3 * T2);
-      a = (320.0 * dp - 120.0 * T * dv) * i5;
-      b = (-200.0 * T * dp + 72.0 * T2 * dv) * i5;
-      c = (40.0 * T2 * dp - 12.0 * T3 * dv) * i5;
+    case fix::position | fix::velocity:
+      a = 320.0 * dp * i[5] - 120.0 * dv * i[4];
+      b = -200.0 * dp * i[4] + 72.0 * dv * i[3];
+      c = 40.0 * dp * i[3] - 12.0 * dv * i[2];
       return;
-    }
-    case fix::position | fix::acceleration: {
-      const double i5 = 0.5 / (T3 * T2);
-      a = (90.0 * dp - 15.0 * T2 * da) * i5;
-      b = (-90.0 * T * dp + 15.0 * T3 * da) * i5;
-      c = (30.0 * T2 * dp - 3.0 * T3 * T * da) * i5;
+    case fix::position | fix::acceleration:
+      a = 45.0 * dp * i[5] - 7.5 * da * i[3];
+      b = -45.0 * dp * i[4] + 7.5 * da * i[2];
+      c = 15.0 * dp * i[3] - 1.5 * da * i[1];
       return;
-    }
-    case fix::velocity | fix::acceleration: {
-      const double i3 = 1.0 / T3;
+    case fix::velocity | fix::acceleration:
       a = 0.0;
-      b = (6.0 * T * da - 12.0 * dv) * i3;
-      c = (-2.0 * T2 * da + 6.0 * T * dv) * i3;
+      b = 6.0 * da * i[2] - 12.0 * dv * i[3];
+      c = -2.0 * da * i[1] + 6.0 * dv * i[2];
       return;
-    }
-    case fix::position: {
-      const double i3 = 1.0 / T3;
-      a = 20.0 * dp * i3 / T2;
-      b = -20.0 * dp * i3 / T;
-      c = 10.0 * dp * i3;
+    case fix::position:
+      a = 20.0 * dp * i[5];
+      b = -20.0 * dp * i[4];
+      c = 10.0 * dp * i[3];
       return;
-    }
     case fix::velocity:
       a = 0.0;
-      b = -3.0 * dv / T3;
-      c = 3.0 * dv / T2;
+      b = -3.0 * dv * i[3];
+      c = 3.0 * dv * i[2];
       return;
     case fix::acceleration:
       a = 0.0;
       b = 0.0;
-      c = da / T;
+      c = da * i[1];
       return;
     default:  // nothing fixed: zero jerk is optimal (and J = 0)
       a = b = c = 0.0;
@@ -114,12 +104,16 @@ Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vec
   a0_ = a0;
   T_ = T;
   const double T2 = T * T, T3 = T2 * T;
+  double inv[6];
+  inv[0] = 1.0;
+  inv[1] = 1.0 / T;
+  for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
   for (int k = 0; k < 3; ++k) {
     const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
     const double dv = end.velocity[k] - v0[k] - a0[k] * T;
     const double da = end.acceleration[k] - a0[k];
     double a, b, c;
-    solve_axis(end.fixed[k], dp, dv, da, T, a, b, c);
+    solve_axis(end.fixed[k], dp, dv, da, inv, a, b, c);
     alpha_[k] = a;
     beta_[k] = b;
     gamma_[k] = c;

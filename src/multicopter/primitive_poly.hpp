@@ -114,6 +114,22 @@ inline int roots_in_interval(const double* c, int deg, double lo, double hi,
   return n;
 }
 
+/// Bernstein coefficients b[0..5] of the quintic c[0..5] on [0, T] (u = t/T, a_i = c_i T^i):
+/// b_k = Σ_{i<=k} C(k,i)/C(5,i) a_i. b[0] = p(0) and b[5] = p(T); by the convex-hull property
+/// min_k b_k <= p(t) <= max_k b_k on [0, T], a cheap and exact enclosure used to decide most
+/// position tests without root finding.
+inline void bernstein5(const double* c, double T, double* b) noexcept {
+  double a[6];
+  double Ti = 1.0;
+  for (int i = 0; i < 6; ++i, Ti *= T) a[i] = c[i] * Ti;
+  b[0] = a[0];
+  b[1] = a[0] + 0.2 * a[1];
+  b[2] = a[0] + 0.4 * a[1] + 0.1 * a[2];
+  b[3] = a[0] + 0.6 * a[1] + 0.3 * a[2] + 0.1 * a[3];
+  b[4] = a[0] + 0.8 * a[1] + 0.6 * a[2] + 0.4 * a[3] + 0.2 * a[4];
+  b[5] = a[0] + a[1] + a[2] + a[3] + a[4] + a[5];
+}
+
 /// The critical points of p (roots of p') in (lo, hi), ascending: the candidates, with lo and
 /// hi, for p's extrema on [lo, hi].
 inline int critical_points(const double* c, int deg, double lo, double hi, double* out) noexcept {

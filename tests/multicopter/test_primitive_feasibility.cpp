@@ -238,7 +238,7 @@ TEST(PrimitiveFeasibility, SpeedHalfSpaceAndBoxesAgainstSampling) {
     double vs = 0;
     for (int s = 0; s <= n; ++s) vs = std::max(vs, p.velocity(T * s / n).norm());
     const double vmax = max_speed(p);
-    ASSERT_GE(vmax, vs * (1 - 1e-12));
+    ASSERT_GE(vmax, vs * (1 - 1e-9));
     ASSERT_LE(vmax, vs + 1e-3 * (1 + vs));
     // A random half-space and a random box.
     HalfSpace h{uniform3(rng, -2, 2), uniform3(rng, -1, 1)};

@@ -35,7 +35,9 @@ struct Box {
 
 /// normalᵀ(s(t) − point) > 0 for all t in [0, T] (F.1 "position/plane test"): the minimum of
 /// the quintic nᵀ(s − p) at t = 0, T and the real roots of its derivative (the quartic
-/// nᵀṡ) is positive. Real-time safe. False for an invalid primitive or non-finite data.
+/// nᵀṡ) is positive. Most cases are decided first, exactly, by the Bernstein enclosure of the
+/// quintic on [0, T] (all Bernstein coefficients positive proves it). Real-time safe. False
+/// for an invalid primitive or non-finite data.
 bool stays_in_half_space(const MotionPrimitive& primitive, const HalfSpace& half_space) noexcept;
 
 /// The minimum over [0, T] of normalᵀ(s(t) − point) (NaN if the primitive is invalid).
@@ -46,7 +48,8 @@ double min_half_space_distance(const MotionPrimitive& primitive,
 /// the extrema of every axis into pieces on which each axis is monotone; on such a piece the
 /// times with s_k in [lower_k, upper_k] form one interval per axis (bracketed roots), and the
 /// pieces collide iff the three intervals intersect. The box is inflated by 1e-9 (1 + |bound|)
-/// m so that a grazing contact lost to rounding still counts. Real-time safe.
+/// m so that a grazing contact lost to rounding still counts. A Bernstein enclosure per axis
+/// accepts most far-away boxes without root finding. Real-time safe.
 bool avoids_box(const MotionPrimitive& primitive, const Box& box) noexcept;
 
 /// True if lower < s(t) < upper on every axis for all t in [0, T] (per-axis extrema). Real-time
