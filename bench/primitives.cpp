@@ -199,7 +199,8 @@ void bench_replanner(int reps) {
        Goal::region_at_rest(Box{Vector3(2, 1, 0.5), Vector3(3, 2, 1.5)}), true},
   };
   std::printf("\nReplanner::plan (from random states near (-1.5, 0, 1), floor + 1 box obstacle)\n");
-  std::printf("  %-44s %10s %10s %8s %8s\n", "case", "median us", "worst us", "tested", "feasible");
+  std::printf("  %-44s %10s %10s %10s %8s %8s\n", "case", "median us", "worst us", "cpu us",
+              "tested", "feasible");
   for (const auto& c : cases) {
     ReplannerSettings s;
     s.test_all = c.test_all;
@@ -208,20 +209,22 @@ void bench_replanner(int reps) {
     ReplannerResult r;
     std::mt19937_64 rng(5);
     std::uniform_real_distribution<double> u(-0.5, 0.5);
-    std::vector<double> us;
+    std::vector<double> us, cpu_us;
     long tested = 0, feasible = 0;
     const int calls = 2000 * reps;
     for (int i = 0; i < calls; ++i) {
       const Vector3 p0 = Vector3(-1.5, 0, 1) + Vector3(u(rng), u(rng), u(rng));
       const Vector3 v0 = 2 * Vector3(u(rng), u(rng), u(rng));
+      const double c0 = thread_cpu_ns();
       const auto t0 = Clock::now();
       planner.plan(p0, v0, Vector3::Zero(), c.goal, r);
       us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      cpu_us.push_back(1e-3 * (thread_cpu_ns() - c0));
       tested += r.candidates_tested;
       feasible += r.candidates_feasible;
     }
-    std::printf("  %-44s %10.2f %10.2f %8.1f %8.1f\n", c.name, median(us),
-                *std::max_element(us.begin(), us.end()), double(tested) / calls,
+    std::printf("  %-44s %10.2f %10.2f %10.2f %8.1f %8.1f\n", c.name, median(us),
+                *std::max_element(us.begin(), us.end()), median(cpu_us), double(tested) / calls,
                 double(feasible) / calls);
   }
 }
