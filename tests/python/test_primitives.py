@@ -116,3 +116,30 @@ def test_replanner():
     bad.max_duration = 0.1
     with pytest.raises(tm.InvalidArgument, match="max_duration"):
         tm.Replanner(v, env, bad)
+
+
+def test_replanning_demo_and_figure(tmp_path):
+    """Runs `trackmpc demo --only replanning` and draws its figure."""
+    import json
+    import os
+    import subprocess
+
+    build = os.environ.get("TRACKMPC_BUILD_DIR")
+    cli = os.path.join(build, "bin", "trackmpc") if build else None
+    if not cli or not os.path.exists(cli):
+        pytest.skip("trackmpc CLI not built")
+    subprocess.run([cli, "demo", "--only", "replanning", "--out", str(tmp_path)], check=True,
+                   capture_output=True)
+    out = tmp_path / "replanning"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["kind"] == "replanning"
+    lim = summary["limits"]
+    assert summary["max_thrust"] <= lim["f_max"] and summary["min_thrust"] >= lim["f_min"]
+    assert summary["max_rate"] <= lim["omega_max"] + 1e-9
+    assert summary["min_height"] > 0 and summary["final_speed"] < 1e-3
+    traj = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    assert len(traj) == 5 * summary["replans"]
+    from trackmpc.figures import primitives
+
+    written = primitives.KINDS["replanning"](str(out), summary)
+    assert all(os.path.getsize(p) > 1000 for p in written)
