@@ -47,21 +47,19 @@ namespace {
 // Everything the recursion needs, computed once per primitive (theory F.1 steps 1–5).
 struct InputProblem {
   double alpha[3], beta[3], gamma[3], a0[3];
+  double beta_2[3], alpha_6[3], alpha_2[3];  // β/2, α/6, α/2: polynomial coefficients
   double g[3];
   double f_min2, f_max2, omega_max2, min_section;
   // Interior extrema of each thrust component f_k = a_k − g_k: at the roots of the jerk j_k
   // in (0, T). Their times and values do not depend on the section, so they are computed once.
-  double extremum_t[3][2], extremum_f[3][2];
-  int n_extrema[3];
+  double extremum_t[3][2], extremum_f[3][2];  // unused slots: t = −1
   // Vertex of the jerk parabola j_k (where j_k² may peak inside a section) and j_k² there.
   double vertex_t[3], vertex_j2[3];
 
   double acc(int k, double t) const noexcept {
-    return a0[k] + t * (gamma[k] + t * (0.5 * beta[k] + t * alpha[k] * (1.0 / 6.0)));
+    return a0[k] + t * (gamma[k] + t * (beta_2[k] + t * alpha_6[k]));
   }
-  double jerk(int k, double t) const noexcept {
-    return gamma[k] + t * (beta[k] + 0.5 * alpha[k] * t);
-  }
+  double jerk(int k, double t) const noexcept { return gamma[k] + t * (beta[k] + alpha_2[k] * t); }
 };
 
 // The exact thrust vector and jerk at one time, shared by the two sections meeting there.
@@ -101,11 +99,12 @@ InputFeasibility check_section(const InputProblem& P, const Point& a, const Poin
   double f_lo2 = 0.0, f_hi2 = 0.0, j_max2 = 0.0;
   for (int k = 0; k < 3; ++k) {
     double lo = std::min(a.f[k], b.f[k]), hi = std::max(a.f[k], b.f[k]);
-    for (int i = 0; i < P.n_extrema[k]; ++i) {
-      if (P.extremum_t[k][i] > a.t && P.extremum_t[k][i] < b.t) {
-        lo = std::min(lo, P.extremum_f[k][i]);
-        hi = std::max(hi, P.extremum_f[k][i]);
-      }
+    // Both slots always hold a time (−1 when unused, never inside a section): branch-free.
+    for (int i = 0; i < 2; ++i) {
+      const bool inside = P.extremum_t[k][i] > a.t && P.extremum_t[k][i] < b.t;
+      const double v = P.extremum_f[k][i];
+      lo = inside && v < lo ? v : lo;
+      hi = inside && v > hi ? v : hi;
     }
     const double lo2 = lo * lo, hi2 = hi * hi;
     const double big2 = std::max(lo2, hi2);
@@ -114,7 +113,8 @@ InputFeasibility check_section(const InputProblem& P, const Point& a, const Poin
     if (lo > 0.0 || hi < 0.0) f_lo2 += std::min(lo2, hi2);  // no sign change
     f_hi2 += big2;
     double jm = std::max(a.j[k] * a.j[k], b.j[k] * b.j[k]);
-    if (P.vertex_t[k] > a.t && P.vertex_t[k] < b.t) jm = std::max(jm, P.vertex_j2[k]);
+    const bool vertex_inside = P.vertex_t[k] > a.t && P.vertex_t[k] < b.t;
+    jm = vertex_inside && P.vertex_j2[k] > jm ? P.vertex_j2[k] : jm;
     j_max2 += jm;
   }
   // Step 5: the whole section outside the thrust limits.
@@ -146,6 +146,9 @@ InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitiv
     P.gamma[k] = primitive.gamma()[k];
     P.a0[k] = primitive.initial_acceleration()[k];
     P.g[k] = vehicle_.gravity[k];
+    P.beta_2[k] = 0.5 * P.beta[k];
+    P.alpha_6[k] = P.alpha[k] * (1.0 / 6.0);
+    P.alpha_2[k] = 0.5 * P.alpha[k];
   }
   for (int k = 0; k < 3; ++k) {
     // Roots of j_k(t) = A t² + B t + C (A = α/2): the extrema of the thrust component f_k.
@@ -176,12 +179,10 @@ InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitiv
       r[0] = -C / B;
       n = 1;
     }
-    P.n_extrema[k] = 0;
-    for (int i = 0; i < n; ++i) {
-      if (r[i] > 0.0 && r[i] < T) {
-        P.extremum_t[k][P.n_extrema[k]] = r[i];
-        P.extremum_f[k][P.n_extrema[k]++] = P.acc(k, r[i]) - P.g[k];
-      }
+    for (int i = 0; i < 2; ++i) {
+      const bool use = i < n && r[i] > 0.0 && r[i] < T;
+      P.extremum_t[k][i] = use ? r[i] : -1.0;
+      P.extremum_f[k][i] = use ? P.acc(k, r[i]) - P.g[k] : 0.0;
     }
   }
   P.f_min2 = vehicle_.f_min * vehicle_.f_min;
