@@ -1,0 +1,130 @@
+// Demo "offset_free": offset-free control with a disturbance model (seed eqs. (10)–(11),
+// theory.md D) on the nonlinear CSTR of Pannocchia & Rawlings (AIChE J. 2003). The plant is the
+// nonlinear reactor (RK4), the controller is linear (exact target for the controlled outputs c
+// and h, LQR regulator) around the steady state, the unmeasured inlet flow F0 steps up by 10 %
+// at t = 10 min. Two loops on identical plants:
+//   * the paper's disturbance model, n_d = p = 3 (output disturbances on c and h and an input
+//     disturbance entering like the outlet flow F): offset-free;
+//   * output disturbances on c and h only (n_d = 2 < p): the level (and c) keep an offset.
+// Writes cstr.csv and summary.json, prints the final offsets.
+#include <Eigen/LU>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "demos.hpp"
+#include "trackmpc/estimation.hpp"
+#include "trackmpc/model.hpp"
+#include "trackmpc/sim/plant.hpp"
+
+namespace {
+
+using namespace trackmpc;
+
+// One closed loop of the CSTR; writes columns prefix_* per sample into `rows`.
+struct CstrRun {
+  std::vector<Vector> y, u, d_hat;  // deviation outputs, deviation inputs, estimates
+  double offset_c = 0, offset_h = 0;
+};
+
+CstrRun run_cstr(const estimation::DisturbanceModel& dm, Index steps, Index disturbance_at) {
+  const sim::CstrParameters p;
+  const sim::CstrSteadyState ss = sim::cstr_steady_state(p);
+  const sim::CstrLinearisation lin = sim::cstr_linearise(p, ss, 1.0);
+  const model::LinearModel& m = lin.model;
+  const Matrix Q = ss.x.cwiseAbs2().cwiseInverse().asDiagonal();
+  const Matrix R = ss.u.cwiseAbs2().cwiseInverse().asDiagonal();
+  const model::LqrResult lq = model::lqr(m.A(), m.B(), Q, R);
+  Matrix H = Matrix::Zero(2, 3);  // controlled outputs c and h
+  H(0, 0) = 1;
+  H(1, 2) = 1;
+  Matrix G(5, 5);
+  G << Matrix::Identity(3, 3) - m.A(), -m.B(), H * m.C(), Matrix::Zero(2, 2);
+  const Eigen::PartialPivLU<Matrix> Glu(G);
+  estimation::KalmanSettings ks;
+  ks.Qx = 1e-5 * Matrix::Identity(3, 3);
+  ks.Qd = 1e-5 * Matrix::Identity(dm.nd(), dm.nd());
+  ks.Qd(dm.nd() - 1, dm.nd() - 1) = 1.0;
+  ks.Rv = (5e-4 * ss.x).cwiseAbs2().asDiagonal();
+  estimation::OffsetFreeEstimator est(m, dm, ks);
+  sim::CstrPlant plant(p);
+  plant.add_inlet_flow_disturbance(
+      sim::DisturbanceSignal::step(Vector::Constant(1, 0.1 * p.F0), disturbance_at));
+  CstrRun run;
+  Vector u = Vector::Zero(2), rhs(5);
+  for (Index k = 0; k < steps; ++k) {
+    const Vector y = plant.output() - ss.x;
+    est.update(u, y);
+    rhs << dm.Bd * est.d_hat(), -H * dm.Dd * est.d_hat();
+    const Vector target = Glu.solve(rhs);
+    u = lq.K * (est.x_hat() - target.head(3)) + target.tail(2);
+    run.y.push_back(y);
+    run.u.push_back(u);
+    run.d_hat.push_back(est.d_hat());
+    plant.step(ss.u + u);
+  }
+  const Vector dx = plant.state() - ss.x;
+  run.offset_c = std::abs(dx[0]);
+  run.offset_h = std::abs(dx[2]);
+  return run;
+}
+
+int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
+  const sim::CstrParameters p;
+  const sim::CstrSteadyState ss = sim::cstr_steady_state(p);
+  const sim::CstrLinearisation lin = sim::cstr_linearise(p, ss, 1.0);
+  estimation::DisturbanceModel good{Matrix::Zero(3, 3), Matrix::Zero(3, 3)};
+  good.Bd.col(2) = lin.model.B().col(1);
+  good.Dd(0, 0) = 1;
+  good.Dd(2, 1) = 1;
+  estimation::DisturbanceModel bad{Matrix::Zero(3, 2), Matrix::Zero(3, 2)};
+  bad.Dd(0, 0) = 1;
+  bad.Dd(2, 1) = 1;
+  const Index steps = 60, at = 10;
+  const CstrRun a = run_cstr(good, steps, at), b = run_cstr(bad, steps, at);
+
+  std::ofstream csv(dir / "cstr.csv");
+  csv << std::setprecision(12);
+  csv << "t,F0,c_with,T_with,h_with,c_without,T_without,h_without,Tc_with,F_with,Tc_without,"
+         "F_without,d1_with,d2_with,d3_with,d1_without,d2_without\n";
+  for (Index k = 0; k < steps; ++k) {
+    const std::size_t i = std::size_t(k);
+    csv << double(k) << "," << (k >= at ? 1.1 : 1.0) * p.F0;
+    for (Index j = 0; j < 3; ++j) csv << "," << a.y[i][j] + ss.x[j];
+    for (Index j = 0; j < 3; ++j) csv << "," << b.y[i][j] + ss.x[j];
+    for (Index j = 0; j < 2; ++j) csv << "," << a.u[i][j] + ss.u[j];
+    for (Index j = 0; j < 2; ++j) csv << "," << b.u[i][j] + ss.u[j];
+    for (Index j = 0; j < 3; ++j) csv << "," << a.d_hat[i][j];
+    for (Index j = 0; j < 2; ++j) csv << "," << b.d_hat[i][j];
+    csv << "\n";
+  }
+  csv.close();
+  nlohmann::json summary = {
+      {"kind", "offset_free"},
+      {"description",
+       "nonlinear CSTR (Pannocchia & Rawlings 2003), inlet flow +10% at t=10 min; linear "
+       "target + LQR with the offset-free Kalman estimator; disturbance model n_d=3 (paper) vs "
+       "n_d=2 (output disturbances on c and h only)"},
+      {"steady_state",
+       {{"c", ss.x[0]}, {"T", ss.x[1]}, {"h", ss.x[2]}, {"Tc", ss.u[0]}, {"F", ss.u[1]}}},
+      {"cstr",
+       {{"offset_c_with", a.offset_c},
+        {"offset_h_with", a.offset_h},
+        {"offset_c_without", b.offset_c},
+        {"offset_h_without", b.offset_h}}},
+      {"files", {"cstr.csv"}}};
+  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  out << std::scientific << std::setprecision(2);
+  out << "offset_free (CSTR): final |c - c_s|, |h - h_s| with n_d = 3: " << a.offset_c << ", "
+      << a.offset_h << "; with n_d = 2: " << b.offset_c << ", " << b.offset_h << "\n";
+  return a.offset_c < 1e-6 && a.offset_h < 1e-6 && b.offset_h > 1e-3 ? 0 : 1;
+}
+
+}  // namespace
+
+TRACKMPC_REGISTER_DEMO("offset_free",
+                       "offset-free control of the nonlinear CSTR of Pannocchia & Rawlings "
+                       "(2003) with and without an adequate disturbance model",
+                       40, run_offset_free);
