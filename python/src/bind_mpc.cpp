@@ -47,7 +47,7 @@ void bind_mpc(py::module_& m) {
       .def("scaled", &Constraints::scaled, py::arg("lam"))
       .def("contains", &Constraints::contains, py::arg("x"), py::arg("u"), py::arg("tol") = 1e-9);
 
-  py::class_<DisturbanceModel>(m, "DisturbanceModel",
+  py::class_<DisturbanceModel>(m, "BoundedDisturbanceModel",
                                "x+ = Ax + Bu + B_d d, y = Cx + Du + D_d d (seed eq. (10)); "
                                "|d_i| <= d_max_i for the invariant set.")
       .def(py::init([](const Matrix& B_d, const Matrix& D_d, const Vector& d_max) {

@@ -176,9 +176,6 @@ void LpSolver::load(MatrixCRef A, VectorCRef b, MatrixCRef A_eq, VectorCRef b_eq
   model.loadProblem(static_cast<int>(n), static_cast<int>(m + me), start.data(), index.data(),
                     value.data(), col_lo.data(), col_hi.data(), impl_->objective.data(),
                     row_lo.data(), row_hi.data());
-  // Keep Clp's arrays between solves (re-allocated only when a bigger one is needed); see the
-  // note on startFinishOptions in minimize().
-  model.setPersistenceFlag(1);
   impl_->m_load = m;
   n_ = n;
   m_ineq_ = m;
@@ -250,14 +247,12 @@ LpResult LpSolver::minimize(VectorCRef c) {
 
   // Warm start: after only an objective change the old basis stays primal feasible (primal
   // simplex); after a bound or row change it stays dual feasible (dual simplex).
-  // Bit 1 of Clp's startFinishOptions keeps the work areas and the factorization between
-  // solves: without it every solve re-allocates (and glibc returns to the OS) Clp's
-  // factorization areas, which dominated the cost of the small LPs of set computations.
-  constexpr int kKeepWorkAreas = 1;
-  if (impl_->solved_once && impl_->bounds_changed) {
-    model.dual(0, kKeepWorkAreas);
+  if (!impl_->solved_once) {
+    model.primal();
+  } else if (impl_->bounds_changed) {
+    model.dual();
   } else {
-    model.primal(0, kKeepWorkAreas);
+    model.primal();
   }
   int clp_status = model.status();
   if (clp_status != 0) {
@@ -266,7 +261,7 @@ LpResult LpSolver::minimize(VectorCRef c) {
     // with free variables as infeasible, and a wrong "infeasible" or "unbounded" would corrupt
     // a set computation silently.
     model.allSlackBasis(true);
-    model.primal(0, kKeepWorkAreas);
+    model.primal();
     clp_status = model.status();
   }
   impl_->solved_once = true;

@@ -77,7 +77,7 @@ def test_offset_costs_and_disturbance():
         mft = t.MpcForTracking(di(), Z(), s)
         res = mft.control(np.zeros(2), np.array([1.0]))
         assert res.status == t.Status.Optimal
-    dist = t.DisturbanceModel(di().B[:, :1], np.zeros((1, 1)), np.array([0.05]))
+    dist = t.BoundedDisturbanceModel(di().B[:, :1], np.zeros((1, 1)), np.array([0.05]))
     mft = t.MpcForTracking(di(), Z(), t.MpcForTrackingSettings(), dist)
     x = np.zeros(2)
     d = np.array([0.04])
