@@ -42,5 +42,7 @@ bool stderr_is_terminal();
 
 void add_check_command(CLI::App& app);
 void add_plan_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_sets_command(CLI::App& app);
 
 }  // namespace trackmpc::apps

@@ -51,6 +51,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  trackmpc check examples/fig2_mpc_for_tracking.yaml\n"
+      "  trackmpc run examples/fig2_mpc_for_tracking.yaml --out out/fig2\n"
+      "  trackmpc sets examples/fig1_tracking_mpc.yaml --out out/fig1_sets\n"
       "  trackmpc plan examples/plan_waypoints.yaml --out out/plan_waypoints\n"
       "  trackmpc demo --out out\n"
       "Exit codes:\n"
@@ -75,6 +77,8 @@ int main(int argc, char** argv) {
 
   add_check_command(app);
   add_plan_command(app);
+  add_run_command(app);
+  add_sets_command(app);
 
   try {
     app.parse(argc, argv);

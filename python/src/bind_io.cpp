@@ -68,6 +68,38 @@ void bind_io(py::module_& m) {
       py::arg("path"), py::arg("text"),
       "Writes text via a temporary file and a rename: never a partial file.");
 
+  py::class_<io::TraceStatistics>(m, "TraceStatistics", "Statistics of a closed-loop run.")
+      .def_readonly("steps", &io::TraceStatistics::steps)
+      .def_readonly("failed_steps", &io::TraceStatistics::failed_steps)
+      .def_readonly("max_constraint_violation", &io::TraceStatistics::max_constraint_violation)
+      .def_readonly("final_tracking_error", &io::TraceStatistics::final_tracking_error)
+      .def_readonly("solve_time_median_us", &io::TraceStatistics::solve_time_median_us)
+      .def_readonly("solve_time_max_us", &io::TraceStatistics::solve_time_max_us);
+  py::class_<io::RunResult>(m, "RunResult", "What run_scenario returns.")
+      .def_readonly("trace", &io::RunResult::trace)
+      .def_readonly("statistics", &io::RunResult::statistics)
+      .def_readonly("controller_json", &io::RunResult::controller_json,
+                    "set-up facts of the controller (JSON text)");
+  m.def(
+      "run_scenario",
+      [](const Scenario& s, const std::string& out_dir) {
+        py::gil_scoped_release release;
+        io::RunResult r = io::run_scenario(s);
+        if (!out_dir.empty()) io::write_run(out_dir, s, r);
+        return r;
+      },
+      py::arg("scenario"), py::arg("out_dir") = "",
+      "Builds the scenario's controller and plant and simulates it (the GIL is released); with "
+      "out_dir, also writes trace.csv and summary.json there.");
+  m.def(
+      "compute_sets_json",
+      [](const Scenario& s) {
+        py::gil_scoped_release release;
+        return io::compute_sets_json(s);
+      },
+      py::arg("scenario"),
+      "The controller's sets in the (x1, x2) plane as JSON text (kind 'sets').");
+
   py::class_<io::PlanSpec>(m, "PlanSpec", "A parsed plan file (multicopter trajectory).")
       .def_readonly("name", &io::PlanSpec::name)
       .def_readonly("file", &io::PlanSpec::file)

@@ -133,3 +133,36 @@ def test_plan_infeasible_exit_1_and_write_failure_exit_5(tmp_path):
     blocker.write_text("x")
     res = trackmpc("plan", SOURCE / "examples" / "plan_primitive.yaml", "--out", blocker / "sub")
     assert res.returncode == 5, res.stdout + res.stderr
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
+def test_run_every_scenario(path, tmp_path):
+    out = tmp_path / path.stem
+    res = trackmpc("run", path, "--out", out)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["kind"] == "closed_loop"
+    assert summary["statistics"]["failed_steps"] == 0
+    assert summary["statistics"]["max_constraint_violation"] <= 1e-6
+    rows = (out / "trace.csv").read_text().splitlines()
+    assert len(rows) == summary["scenario"]["steps"] + 1
+    assert "\r" not in res.stderr  # no progress bar when stderr is not a terminal
+
+
+def test_sets_fig1(tmp_path):
+    out = tmp_path / "sets"
+    res = trackmpc("sets", SOURCE / "examples" / "fig1_tracking_mpc.yaml", "--out", out)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    names = {s["name"] for s in summary["sets"]}
+    assert {"X_f(-2)", "X_3(-2)", "X_3(4.5)", "X_10(4.5)"} <= names
+    assert "X_3(-2): " in res.stdout
+
+
+def test_run_setup_failure_exit_4(tmp_path):
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    bad = tmp_path / "unbounded.yaml"
+    bad.write_text(text.replace("x: {min: -5, max: 5}", "x: {min: -5, max: .inf}"))
+    res = trackmpc("run", bad, "--out", tmp_path / "o")
+    assert res.returncode == 4, res.stdout + res.stderr
+    assert "unbounded.yaml:" in res.stderr

@@ -66,3 +66,16 @@ def test_run_plan_from_python(tmp_path):
     assert r.samples.shape[1] == 15
     np.testing.assert_allclose(r.samples[-1, 1:4], [1, 0, 1], atol=1e-12)
     assert (tmp_path / "plan" / "trajectory.csv").exists()
+
+
+def test_run_scenario_from_python(tmp_path):
+    s = trackmpc.load_scenario(str(SOURCE / "examples" / "fig2_mpc_for_tracking.yaml"))
+    r = trackmpc.run_scenario(s, str(tmp_path / "fig2"))
+    assert r.statistics.steps == 60 and r.statistics.failed_steps == 0
+    x = r.trace.x
+    assert x.shape == (60, 2)
+    np.testing.assert_allclose(x[-1], [-2.0, 0.0], atol=1e-3)
+    assert r.trace.r_a[0, 0] < 0  # theory.md B.5
+    assert np.all(np.abs(r.trace.u) <= 0.3 + 1e-7)
+    summary = json.loads((tmp_path / "fig2" / "summary.json").read_text())
+    assert summary["statistics"]["steps"] == 60

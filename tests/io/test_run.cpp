@@ -1,0 +1,116 @@
+// Running scenarios end to end: the seed's Fig. 1 / Fig. 2 closed loops through io::run_scenario.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/io.hpp"
+
+namespace fs = std::filesystem;
+using namespace trackmpc;
+
+namespace {
+io::Scenario example(const char* name) {
+  return io::load_scenario(fs::path(TRACKMPC_SOURCE_DIR) / "examples" / name);
+}
+}  // namespace
+
+TEST(Run, Fig2MpcForTrackingIsFeasibleAcrossTheSwitch) {
+  const io::Scenario s = example("fig2_mpc_for_tracking.yaml");
+  const io::RunResult r = io::run_scenario(s);
+  ASSERT_EQ(r.trace.size(), 60);
+  EXPECT_EQ(r.statistics.failed_steps, 0);
+  EXPECT_LE(r.statistics.max_constraint_violation, 1e-7);
+  // theory.md B.5: r^a(0) < 0 (the state moving at -1.83 can only stop near -1), and the loop
+  // ends at (-2, 0).
+  EXPECT_LT(r.trace.r_a(0, 0), 0.0);
+  EXPECT_NEAR(r.trace.x(59, 0), -2.0, 1e-3);
+  EXPECT_NEAR(r.trace.x(59, 1), 0.0, 1e-3);
+  EXPECT_LT(r.statistics.final_tracking_error, 1e-3);
+  // V* is non-increasing while the target is constant (after the first samples of each phase).
+  for (Index k = 32; k < 60; ++k) EXPECT_LE(r.trace.cost(k), r.trace.cost(k - 1) + 1e-6) << k;
+  const nlohmann::json facts = nlohmann::json::parse(r.controller_json);
+  EXPECT_EQ(facts["n_theta"], 2);
+}
+
+TEST(Run, Fig1TrackingMpcReachesR1) {
+  const io::Scenario s = example("fig1_tracking_mpc.yaml");
+  const io::RunResult r = io::run_scenario(s);
+  EXPECT_EQ(r.statistics.failed_steps, 0);
+  EXPECT_LE(r.statistics.max_constraint_violation, 1e-7);
+  EXPECT_NEAR(r.trace.x(r.trace.size() - 1, 0), -2.0, 1e-3);
+}
+
+TEST(Run, WritesTraceAndSummary) {
+  const io::Scenario s = example("fig2_mpc_for_tracking.yaml");
+  const io::RunResult r = io::run_scenario(s);
+  const fs::path dir = fs::temp_directory_path() / "trackmpc_test_run";
+  fs::remove_all(dir);
+  io::write_run(dir, s, r);
+  EXPECT_TRUE(fs::exists(dir / "trace.csv"));
+  std::ifstream f(dir / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["kind"], "closed_loop");
+  EXPECT_EQ(j["statistics"]["steps"], 60);
+  EXPECT_EQ(j["controller"]["kind"], "mpc_for_tracking");
+  fs::remove_all(dir);
+}
+
+TEST(Run, SetupFailureNamesTheFile) {
+  // An unbounded state box: the controllers need a compact Z.
+  io::Scenario s = example("fig2_mpc_for_tracking.yaml");
+  s.constraints.x_max(0) = std::numeric_limits<double>::infinity();
+  try {
+    io::run_scenario(s);
+    FAIL();
+  } catch (const ParseError&) {
+    FAIL() << "a set-up failure is not a ParseError";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fig2_mpc_for_tracking.yaml:"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Run, PlantWithDisturbanceAndNoiseIsReproducible) {
+  io::Scenario s = example("fig2_mpc_for_tracking.yaml");
+  s.plant.measurement_noise.setConstant(0.01);
+  s.plant.process_noise.setConstant(0.001);
+  s.plant.seed = 42;
+  const io::RunResult a = io::run_scenario(s);
+  const io::RunResult b = io::run_scenario(s);
+  EXPECT_EQ(a.trace.y, b.trace.y);
+  s.plant.seed = 43;
+  const io::RunResult c = io::run_scenario(s);
+  EXPECT_NE(a.trace.y, c.trace.y);
+}
+
+TEST(Sets, Fig1SetsAndMemberships) {
+  const io::Scenario s = example("fig1_tracking_mpc.yaml");
+  const nlohmann::json j = nlohmann::json::parse(io::compute_sets_json(s));
+  EXPECT_EQ(j["kind"], "sets");
+  std::map<std::string, bool> contains;
+  for (const auto& f : j["facts"]) contains[f["set"]] = f["contains_x0"];
+  // theory.md G.4: x0 ∈ X_3(-2), x0 ∉ X_3(4.5), x0 ∈ X_10(4.5).
+  EXPECT_TRUE(contains.at("X_3(-2)"));
+  EXPECT_FALSE(contains.at("X_3(4.5)"));
+  EXPECT_TRUE(contains.at("X_10(4.5)"));
+  for (const auto& set : j["sets"]) {
+    if (set["name"] == "X_f(-2)") EXPECT_EQ(set["facets"], 4);  // G.3
+    if (set["name"] == "X_f(4.5)") EXPECT_EQ(set["facets"], 5);
+    EXPECT_GE(set["vertices"].size(), 3u) << set["name"];
+  }
+}
+
+TEST(Sets, Fig2TrackingSetsContainX0) {
+  const io::Scenario s = example("fig2_mpc_for_tracking.yaml");
+  const nlohmann::json j = nlohmann::json::parse(io::compute_sets_json(s));
+  bool found = false;
+  for (const auto& f : j["facts"]) {
+    if (f["set"] == "X_3^t") {
+      EXPECT_TRUE(f["contains_x0"].get<bool>());
+      found = true;
+    }
+  }
+  EXPECT_TRUE(found);
+}
