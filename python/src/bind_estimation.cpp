@@ -6,9 +6,10 @@ namespace trackmpc::python {
 
 void bind_estimation(py::module_& m) {
   using namespace trackmpc::estimation;
-  py::class_<DisturbanceModel>(m, "DisturbanceModel",
+  // Named EstimatorDisturbanceModel in Python: mpc binds its own DisturbanceModel (with d_max).
+  py::class_<DisturbanceModel>(m, "EstimatorDisturbanceModel",
                                "B_d, D_d of the augmented model (10): x+ = Ax + Bu + B_d d, "
-                               "y = Cx + D_d d.")
+                               "y = Cx + D_d d (estimation::DisturbanceModel).")
       .def(py::init([](Matrix Bd, Matrix Dd) {
              return DisturbanceModel{std::move(Bd), std::move(Dd)};
            }),
