@@ -1,0 +1,114 @@
+// Demo "offset_free_mpc": offset-free tracking (seed eqs. (10)–(11), theory.md D) on the seed's
+// double integrator. The plant has 10 % less input gain than the model and an unmeasured
+// constant disturbance on its first input from t = 20; the reference steps from 2 to −1.5 at
+// t = 120. Two loops run on identical plants:
+//   * with the disturbance model B_d = B[:,0] (the output disturbance is rejected by the rank
+//     test), the offset-free Kalman estimator and the corrected MPC for tracking (8)+(11);
+//   * without: the nominal MPC for tracking fed the true state.
+// Writes offset_free.csv (t, r, y, d̂ and u of both loops, the true disturbance) and prints the
+// final offsets.
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "demos.hpp"
+#include "trackmpc/core.hpp"
+#include "trackmpc/estimation.hpp"
+#include "trackmpc/model.hpp"
+#include "trackmpc/mpc.hpp"
+#include "trackmpc/sim/plant.hpp"
+
+namespace {
+
+using namespace trackmpc;
+
+int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
+  Matrix A(2, 2), B(2, 2), C(1, 2);
+  A << 1, 1, 0, 1;
+  B << 0, 0.5, 1, 0.5;
+  C << 1, 0;
+  const model::LinearModel m(A, B, C);
+  const mpc::Constraints Z = mpc::Constraints::symmetric_box(2, 5.0, 2, 0.3);
+  const double w = 0.03, gain = 0.9;
+  const Index w_start = 20, r_switch = 120, steps = 250;
+  auto make_plant = [&] {
+    sim::LtiPlant plant(model::LinearModel(A, gain * B, C));
+    plant.add_disturbance(sim::DisturbanceSignal::step(Vector::Constant(1, w), w_start),
+                          gain * B.col(0));
+    return plant;
+  };
+
+  // Why not the seed's default output disturbance: record the rank test's verdict.
+  std::string rejected;
+  try {
+    estimation::check_detectable(m, estimation::output_disturbance(m));
+  } catch (const InvalidArgument& e) {
+    rejected = e.what();
+  }
+  const estimation::DisturbanceModel dm = estimation::input_disturbance(m, {0});
+  estimation::check_detectable(m, dm);
+  estimation::OffsetFreeEstimator est(m, dm);
+  mpc::DisturbanceModel md;
+  md.B_d = dm.Bd;
+  md.D_d = dm.Dd;
+  md.d_max = Vector::Constant(1, 0.1);
+  mpc::MpcForTracking with(m, Z, {}, md);
+  mpc::MpcForTracking without(m, Z);
+
+  sim::LtiPlant p1 = make_plant(), p2 = make_plant();
+  std::ofstream csv(dir / "offset_free.csv");
+  csv << std::setprecision(12);
+  csv << "t,r,y_with,y_without,dhat,d_true,ra_with,ra_without,u1_with,u2_with,u1_without,"
+         "u2_without,status_with,status_without\n";
+  Vector u1 = Vector::Zero(2), r(1);
+  int failures = 0;
+  double y1 = 0, y2 = 0;
+  for (Index k = 0; k < steps; ++k) {
+    r[0] = k < r_switch ? 2.0 : -1.5;
+    y1 = p1.output()[0];
+    y2 = p2.output()[0];
+    est.update(u1, p1.output());
+    const mpc::MpcForTrackingResult& a = with.control(est.x_hat(), r, est.d_hat());
+    const mpc::MpcForTrackingResult& b = without.control(p2.state(), r);
+    failures += !is_success(a.status) + !is_success(b.status);
+    // The disturbance the model sees: B_d d = B_p[:,0] w and the gain error (B_p − B) u
+    // together; d_true is the disturbance part alone (in the model's input units).
+    const double d_true = k >= w_start ? gain * w : 0.0;
+    csv << double(k) * m.sample_time() << "," << r[0] << "," << y1 << "," << y2 << ","
+        << est.d_hat()[0] << "," << d_true << "," << a.r_a[0] << "," << b.r_a[0] << "," << a.u[0]
+        << "," << a.u[1] << "," << b.u[0] << "," << b.u[1] << "," << to_string(a.status) << ","
+        << to_string(b.status) << "\n";
+    u1 = a.u;
+    p1.step(a.u);
+    p2.step(b.u);
+  }
+  csv.close();
+  const double off_with = std::abs(y1 - r[0]), off_without = std::abs(y2 - r[0]);
+  nlohmann::json summary = {
+      {"kind", "offset_free_mpc"},
+      {"description",
+       "seed double integrator, plant input gain 0.9x, unmeasured input disturbance 0.03 on u1 "
+       "from t=20, reference 2 -> -1.5 at t=120; MPC for tracking with and without the "
+       "disturbance model B_d = B[:,0]"},
+      {"offset_with", off_with},
+      {"offset_without", off_without},
+      {"final_dhat", est.d_hat()[0]},
+      {"failed_steps", failures},
+      {"output_disturbance_rejected", rejected},
+      {"files", {"offset_free.csv"}}};
+  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  out << "offset_free_mpc: final |y - r| with disturbance model " << std::scientific
+      << std::setprecision(2) << off_with << ", without " << off_without << "\n";
+  out << "offset_free_mpc: output disturbance model rejected by the rank test (" << rejected.size()
+      << "-character message in summary.json)\n";
+  return failures == 0 && off_with < 1e-6 && off_without > 1e-3 ? 0 : 1;
+}
+
+}  // namespace
+
+TRACKMPC_REGISTER_DEMO("offset_free_mpc",
+                       "offset-free MPC for tracking under plant mismatch and a constant "
+                       "unmeasured disturbance, with and without a disturbance model",
+                       41, run_offset_free);
