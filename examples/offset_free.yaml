@@ -25,6 +25,7 @@ estimator:
   Qx: 1.0e-4
   Qd: 1.0e-2
   Rv: 1.0e-3
+  d_max: [0.1]       # |d| <= 0.1: the terminal set covers every estimate in this box
 plant:
   model:
     A: [[1, 1], [0, 1]]

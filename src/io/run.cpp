@@ -68,6 +68,7 @@ mpc::DisturbanceModel to_disturbance(const EstimatorSpec& e) {
   if (e.enabled) {
     d.B_d = e.Bd;
     d.D_d = e.Cd;
+    d.d_max = e.d_max;
   }
   return d;
 }

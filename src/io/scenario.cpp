@@ -284,7 +284,7 @@ EstimatorSpec parse_estimator(const YamlReader& in, const YAML::Node& node, cons
   EstimatorSpec e;
   const Index nx = model.nx(), nu = model.nu(), ny = model.ny();
   if (!node.IsDefined()) return e;
-  in.expect_map(node, path, {"kind", "disturbance", "Bd", "Cd", "Qx", "Qd", "Rv", "x0", "d0"});
+  in.expect_map(node, path, {"kind", "disturbance", "Bd", "Cd", "Qx", "Qd", "Rv", "x0", "d0", "d_max"});
   const std::string kind = in.choice(in.required(node, path, "kind"),
                                      YamlReader::join(path, "kind"), {"none", "offset_free"});
   if (kind == "none") return e;
@@ -345,6 +345,17 @@ EstimatorSpec parse_estimator(const YamlReader& in, const YAML::Node& node, cons
                                 : Vector::Zero(nx);
   e.d0 = node["d0"].IsDefined() ? in.vector(node["d0"], YamlReader::join(path, "d0"), nd)
                                 : Vector::Zero(nd);
+  // Bound |d_i| <= d_max_i over which the MPC controllers' terminal set is computed (mpc layer:
+  // the invariant set covers every constant estimate in that box). Required by the MPC
+  // controllers when a disturbance model is used; no default, so no silent choice.
+  if (node["d_max"].IsDefined()) {
+    e.d_max = in.vector(node["d_max"], YamlReader::join(path, "d_max"), nd);
+    for (Index i = 0; i < e.d_max.size(); ++i) {
+      if (!(e.d_max[i] > 0.0)) {
+        in.fail(node["d_max"], YamlReader::join(path, "d_max"), "expected positive bounds");
+      }
+    }
+  }
   (void)nu;
   return e;
 }

@@ -123,6 +123,7 @@ struct EstimatorSpec {
   Matrix Rv;  ///< ny x ny measurement-noise covariance (default 1e-3·I)
   Vector x0;  ///< initial state estimate (default 0)
   Vector d0;  ///< initial disturbance estimate (default 0)
+  Vector d_max;  ///< bound |d_i| <= d_max_i for the MPC controllers' terminal set (required there)
   Index nd() const { return Bd.cols(); }
 };
 
