@@ -4,3 +4,4 @@
 #include "trackmpc/qp/condensing.hpp"
 #include "trackmpc/qp/dense_solver.hpp"
 #include "trackmpc/qp/riccati_ipm.hpp"
+#include "trackmpc/qp/ocp_solver.hpp"
