@@ -8,6 +8,7 @@
 
 #include "demo_mpc_common.hpp"
 #include "demos.hpp"
+#include "trackmpc/model/riccati.hpp"
 
 namespace {
 
@@ -93,6 +94,12 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
       {"weights", "Q = R = I, LQR K and P, lambda = 0.99 (theory.md B.2)"},
       {"files", {"closed_loop_r1.csv"}}};
   std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  // The terminal ingredients of theory.md B.2: LQR with Q = R = I (u = K x).
+  const model::LqrResult lq =
+      model::lqr(mdl.A(), mdl.B(), Matrix::Identity(2, 2), Matrix::Identity(2, 2));
+  const Eigen::IOFormat row_format(6, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]");
+  out << "  LQR (Q = R = I): K = " << lq.K.format(row_format) << ", P = " << lq.P.format(row_format)
+      << "\n";
   out << "  X_f(r1) has " << summary["terminal_facets"]["X_f(r1)"] << " facets, X_f(r2) "
       << summary["terminal_facets"]["X_f(r2)"] << "\n"
       << "  x0 = (2.91, -1.83): in X_3(r1) " << (in31 ? "yes" : "no") << ", in X_3(r2) "
