@@ -33,6 +33,6 @@ bool register_demo(Demo demo);
 #define TRACKMPC_DEMO_CONCAT2(a, b) a##b
 #define TRACKMPC_DEMO_CONCAT(a, b) TRACKMPC_DEMO_CONCAT2(a, b)
 /// TRACKMPC_REGISTER_DEMO("fig1", "the seed's Fig. 1 ...", 10, run_fig1);
-#define TRACKMPC_REGISTER_DEMO(name, description, order, fn)                      \
+#define TRACKMPC_REGISTER_DEMO(name, description, order, fn)                    \
   static const bool TRACKMPC_DEMO_CONCAT(trackmpc_demo_registered_, __LINE__) = \
       ::trackmpc::apps::register_demo({name, description, order, fn})

@@ -284,7 +284,8 @@ EstimatorSpec parse_estimator(const YamlReader& in, const YAML::Node& node, cons
   EstimatorSpec e;
   const Index nx = model.nx(), nu = model.nu(), ny = model.ny();
   if (!node.IsDefined()) return e;
-  in.expect_map(node, path, {"kind", "disturbance", "Bd", "Cd", "Qx", "Qd", "Rv", "x0", "d0", "d_max"});
+  in.expect_map(node, path,
+                {"kind", "disturbance", "Bd", "Cd", "Qx", "Qd", "Rv", "x0", "d0", "d_max"});
   const std::string kind = in.choice(in.required(node, path, "kind"),
                                      YamlReader::join(path, "kind"), {"none", "offset_free"});
   if (kind == "none") return e;

@@ -11,13 +11,13 @@ void Vehicle::validate() const {
   check_positive(mass, "Vehicle.mass");
   check_positive_definite(inertia, "Vehicle.inertia");
   if (!std::isfinite(f_min) || f_min < 0.0) {
-    throw InvalidArgument("Vehicle.f_min", "expected a finite value >= 0, got " +
-                                               std::to_string(f_min));
+    throw InvalidArgument("Vehicle.f_min",
+                          "expected a finite value >= 0, got " + std::to_string(f_min));
   }
   if (!std::isfinite(f_max) || !(f_max > f_min)) {
-    throw InvalidArgument("Vehicle.f_max", "expected a finite value > f_min = " +
-                                               std::to_string(f_min) + ", got " +
-                                               std::to_string(f_max));
+    throw InvalidArgument("Vehicle.f_max",
+                          "expected a finite value > f_min = " + std::to_string(f_min) + ", got " +
+                              std::to_string(f_max));
   }
   check_positive(omega_max, "Vehicle.omega_max");
   check_finite(gravity, "Vehicle.gravity");

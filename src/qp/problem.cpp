@@ -14,8 +14,8 @@ std::string item(const char* name, std::size_t k) {
 
 OcpQp::OcpQp(const std::vector<StageDims>& d) : dims(d) {
   if (dims.size() < 2) {
-    throw InvalidArgument("dims", "expected at least 2 stages (horizon N >= 1), got " +
-                                      std::to_string(dims.size()));
+    throw InvalidArgument(
+        "dims", "expected at least 2 stages (horizon N >= 1), got " + std::to_string(dims.size()));
   }
   const std::size_t n_stages = dims.size();
   for (std::size_t k = 0; k < n_stages; ++k) {
@@ -24,9 +24,9 @@ OcpQp::OcpQp(const std::vector<StageDims>& d) : dims(d) {
     }
   }
   if (dims.back().nu != 0) {
-    throw InvalidArgument(item("dims", n_stages - 1),
-                          "the last stage has no input: expected nu = 0, got " +
-                              std::to_string(dims.back().nu));
+    throw InvalidArgument(
+        item("dims", n_stages - 1),
+        "the last stage has no input: expected nu = 0, got " + std::to_string(dims.back().nu));
   }
   A.resize(n_stages - 1);
   B.resize(n_stages - 1);
@@ -73,8 +73,8 @@ void OcpQp::validate() const {
   if (n_stages < 2) throw InvalidArgument("dims", "expected at least 2 stages (horizon N >= 1)");
   auto count = [&](std::size_t got, std::size_t want, const char* name) {
     if (got != want) {
-      throw DimensionError(name, "expected " + std::to_string(want) + " stages, got " +
-                                     std::to_string(got));
+      throw DimensionError(
+          name, "expected " + std::to_string(want) + " stages, got " + std::to_string(got));
     }
   };
   count(A.size(), n_stages - 1, "A");

@@ -1,6 +1,6 @@
 // Running scenarios end to end: the seed's Fig. 1 / Fig. 2 closed loops through io::run_scenario.
-#include <fstream>
 #include <gtest/gtest.h>
+#include <fstream>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -22,16 +22,16 @@ TEST(DenseDocsExample, CondenseSolveExpand) {
   ocp.x0 << 5, 0;
 
   DenseQp dense;
-  Condenser condenser(ocp, dense);      // set-up: allocates
-  DenseActiveSetSolver solver(dense);   // set-up: Cholesky of H, Gram matrix
+  Condenser condenser(ocp, dense);     // set-up: allocates
+  DenseActiveSetSolver solver(dense);  // set-up: Cholesky of H, Gram matrix
   OcpQpSolution sol;
   sol.resize(ocp);
 
   for (int step = 0; step < 20; ++step) {  // real-time loop: no allocation
-    condenser.update(ocp, dense);           // new x0 -> new g and bounds
+    condenser.update(ocp, dense);          // new x0 -> new g and bounds
     if (solver.solve(dense) != Status::Optimal) break;
     condenser.expand(ocp, solver.solution(), sol);
-    ocp.x0 = sol.x[1];                      // plant = model
+    ocp.x0 = sol.x[1];  // plant = model
   }
   // --- docs/qp.md example ends ---
   EXPECT_EQ(solver.info().status, Status::Optimal);

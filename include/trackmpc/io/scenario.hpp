@@ -118,11 +118,11 @@ struct EstimatorSpec {
   std::string disturbance = "custom";  ///< "input", "output" or "custom" (as the file said)
   Matrix Bd;                           ///< nx x nd
   Matrix Cd;                           ///< ny x nd
-  Matrix Qx;  ///< nx x nx process-noise covariance of the state (default 1e-4·I)
-  Matrix Qd;  ///< nd x nd covariance of the disturbance random walk (default 1e-2·I)
-  Matrix Rv;  ///< ny x ny measurement-noise covariance (default 1e-3·I)
-  Vector x0;  ///< initial state estimate (default 0)
-  Vector d0;  ///< initial disturbance estimate (default 0)
+  Matrix Qx;     ///< nx x nx process-noise covariance of the state (default 1e-4·I)
+  Matrix Qd;     ///< nd x nd covariance of the disturbance random walk (default 1e-2·I)
+  Matrix Rv;     ///< ny x ny measurement-noise covariance (default 1e-3·I)
+  Vector x0;     ///< initial state estimate (default 0)
+  Vector d0;     ///< initial disturbance estimate (default 0)
   Vector d_max;  ///< bound |d_i| <= d_max_i for the MPC controllers' terminal set (required there)
   Index nd() const { return Bd.cols(); }
 };

@@ -44,15 +44,15 @@ struct OcpQp {
   Index horizon() const { return static_cast<Index>(dims.size()) - 1; }
 
   std::vector<StageDims> dims;
-  std::vector<Matrix> A, B;                   ///< k = 0..N-1
-  std::vector<Vector> b;                      ///< k = 0..N-1
-  std::vector<Matrix> Q, S, R;                ///< k = 0..N (S_k is nu_k x nx_k)
-  std::vector<Vector> q, r;                   ///< k = 0..N
-  std::vector<Vector> x_lb, x_ub;             ///< k = 0..N
-  std::vector<Vector> u_lb, u_ub;             ///< k = 0..N
-  std::vector<Matrix> D, E;                   ///< k = 0..N (ng_k x nx_k, ng_k x nu_k)
-  std::vector<Vector> g_lb, g_ub;             ///< k = 0..N
-  Vector x0;                                  ///< size dims[0].nx
+  std::vector<Matrix> A, B;        ///< k = 0..N-1
+  std::vector<Vector> b;           ///< k = 0..N-1
+  std::vector<Matrix> Q, S, R;     ///< k = 0..N (S_k is nu_k x nx_k)
+  std::vector<Vector> q, r;        ///< k = 0..N
+  std::vector<Vector> x_lb, x_ub;  ///< k = 0..N
+  std::vector<Vector> u_lb, u_ub;  ///< k = 0..N
+  std::vector<Matrix> D, E;        ///< k = 0..N (ng_k x nx_k, ng_k x nu_k)
+  std::vector<Vector> g_lb, g_ub;  ///< k = 0..N
+  Vector x0;                       ///< size dims[0].nx
 
   /// Set-up check: shapes, finiteness of matrices, symmetric PSD stage Hessians, lb <= ub.
   /// Throws InvalidArgument/DimensionError naming the item, e.g. "Q[2]".
