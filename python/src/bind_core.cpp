@@ -18,8 +18,9 @@ void bind_core(py::module_& m) {
       .value("NotSetUp", Status::NotSetUp)
       .value("Singular", Status::Singular)
       .def_property_readonly("text", [](Status s) { return std::string(to_string(s)); });
-  m.def("to_string", [](Status s) { return std::string(to_string(s)); },
-        "A short human-readable name of a Status, e.g. 'primal infeasible'.");
+  m.def(
+      "to_string", [](Status s) { return std::string(to_string(s)); },
+      "A short human-readable name of a Status, e.g. 'primal infeasible'.");
   m.def("is_success", &is_success, "True for Status.Ok and Status.Optimal.");
 
   // Exceptions: trackmpc.Error (a RuntimeError) is the base of all; InvalidArgument is also a

@@ -7,7 +7,9 @@
 
 namespace trackmpc {
 
-const char* version() noexcept { return "0.1.0"; }
+const char* version() noexcept {
+  return "0.1.0";
+}
 
 const char* to_string(Status status) noexcept {
   switch (status) {

@@ -30,6 +30,8 @@ void check_positive(double value, const std::string& name);
 void check_bounds(VectorCRef lower, VectorCRef upper, const std::string& name);
 
 /// True if every entry is finite (real-time safe, no allocation).
-inline bool all_finite(MatrixCRef M) noexcept { return M.allFinite(); }
+inline bool all_finite(MatrixCRef M) noexcept {
+  return M.allFinite();
+}
 
 }  // namespace trackmpc

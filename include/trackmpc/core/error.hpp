@@ -47,7 +47,9 @@ class ParseError : public Error {
  public:
   ParseError(const std::string& file, int line, int column, const std::string& what)
       : Error(file + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + what),
-        file_(file), line_(line), column_(column) {}
+        file_(file),
+        line_(line),
+        column_(column) {}
   const std::string& file() const noexcept { return file_; }
   int line() const noexcept { return line_; }
   int column() const noexcept { return column_; }
