@@ -6,7 +6,6 @@
 
 #include "mpc/common.hpp"
 #include "mpc/parametric.hpp"
-#include "mpc/projection.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
@@ -634,12 +633,12 @@ void check_pair(Index i, Index j, Index n) {
 
 sets::Polygon MpcForTracking::feasible_set(Index i, Index j, const Vector& d_hat) const {
   check_pair(i, j, impl_->model.n());
-  return detail::project_2d(impl_->feasible_set_lifted(d_hat), i, j);
+  return impl_->feasible_set_lifted(d_hat).project_2d(i, j);
 }
 
 sets::Polygon MpcForTracking::terminal_projection(Index i, Index j, const Vector& d_hat) const {
   check_pair(i, j, impl_->model.n());
-  return detail::project_2d(impl_->terminal_region(impl_->d_or_zero(d_hat)), i, j);
+  return impl_->terminal_region(impl_->d_or_zero(d_hat)).project_2d(i, j);
 }
 
 sets::Polygon MpcForTracking::steady_state_projection(Index i, Index j) const {
@@ -653,7 +652,7 @@ sets::Polygon MpcForTracking::steady_state_projection(Index i, Index j) const {
   F.rightCols(nt) = Hl * par.M_theta();
   Matrix Eq(n, n + nt);
   Eq << Matrix::Identity(n, n), -par.M_x();
-  return detail::project_2d(sets::Polyhedron(F, hl, Eq, Vector::Zero(n)), i, j);
+  return sets::Polyhedron(F, hl, Eq, Vector::Zero(n)).project_2d(i, j);
 }
 
 bool MpcForTracking::is_feasible(const Vector& x, const Vector& d_hat) const {

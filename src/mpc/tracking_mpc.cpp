@@ -5,7 +5,6 @@
 
 #include "mpc/common.hpp"
 #include "mpc/parametric.hpp"
-#include "mpc/projection.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
@@ -381,7 +380,7 @@ sets::Polygon TrackingMpc::feasible_set(const Vector& r, Index i, Index j,
     throw InvalidArgument("(i, j)",
                           "expected two different state indices in [0, " + std::to_string(n) + ")");
   }
-  return detail::project_2d(impl_->feasible_set_lifted(r, d_hat), i, j);
+  return impl_->feasible_set_lifted(r, d_hat).project_2d(i, j);
 }
 
 bool TrackingMpc::is_feasible(const Vector& x, const Vector& r, const Vector& d_hat) const {

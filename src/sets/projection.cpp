@@ -18,6 +18,14 @@ double cross(const Vec2& o, const Vec2& a, const Vec2& b) {
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
 }
 
+// Euclidean distance from p to the segment [a, b] (to the point a when a == b).
+double segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 e = b - a;
+  const double len2 = e.squaredNorm();
+  const double s = len2 > 0 ? std::clamp((p - a).dot(e) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + s * e)).norm();
+}
+
 }  // namespace
 
 Polygon::Polygon(MatrixCRef vertices) {
@@ -57,29 +65,57 @@ Polygon Polygon::convex_hull(MatrixCRef points, double tol) {
     }
     if (!dup) q.push_back(v);
   }
+  // Andrew's monotone chain with the exact orientation test: a point is kept only where the
+  // chain turns strictly left, so exactly collinear points are dropped. A tolerance here would be
+  // wrong: the test "a is within tol of the line (o, b)" also holds when the chain doubles back
+  // (o on the segment a–b), and it dropped the true corner of a thin rectangle whose edge
+  // midpoint had an x larger by 1e-15 (Proj_x Z_s of the seed's example, area 2.205 not 2.940).
+  std::vector<Vec2> hull;
   if (q.size() <= 2) {
-    Matrix V(2, static_cast<Index>(q.size()));
-    for (size_t k = 0; k < q.size(); ++k) V.col(static_cast<Index>(k)) = q[k];
-    return Polygon(V);
+    hull = q;
+  } else {
+    hull.resize(2 * q.size());
+    size_t k = 0;
+    for (size_t i = 0; i < q.size(); ++i) {
+      while (k >= 2 && !(cross(hull[k - 2], hull[k - 1], q[i]) > 0)) --k;
+      hull[k++] = q[i];
+    }
+    for (size_t i = q.size() - 1, t = k + 1; i-- > 0;) {
+      while (k >= t && !(cross(hull[k - 2], hull[k - 1], q[i]) > 0)) --k;
+      hull[k++] = q[i];
+    }
+    hull.resize(k - 1);
   }
-  // Andrew's monotone chain; a point b is dropped when it lies within tol of the line (o, a)
-  // or makes a clockwise turn, so collinear points do not become vertices.
-  std::vector<Vec2> hull(2 * q.size());
-  size_t k = 0;
-  auto keep_turn = [&](const Vec2& o, const Vec2& a, const Vec2& b) {
-    return cross(o, a, b) > tol * (b - o).norm();
-  };
-  for (size_t i = 0; i < q.size(); ++i) {
-    while (k >= 2 && !keep_turn(hull[k - 2], hull[k - 1], q[i])) --k;
-    hull[k++] = q[i];
+  // Near-collinear points: a vertex within tol of the segment joining its two neighbours is
+  // removed, the closest one first, until every vertex is farther than tol from that segment. A
+  // strict vertex farther than tol from the rest of the hull is never removed.
+  while (hull.size() > 2) {
+    size_t worst = hull.size();
+    double worst_dist = tol;
+    for (size_t k = 0; k < hull.size(); ++k) {
+      const Vec2& o = hull[(k + hull.size() - 1) % hull.size()];
+      const Vec2& b = hull[(k + 1) % hull.size()];
+      const double d = segment_distance(hull[k], o, b);
+      if (d <= worst_dist) {
+        worst = k;
+        worst_dist = d;
+      }
+    }
+    if (worst == hull.size()) break;
+    hull.erase(hull.begin() + static_cast<std::ptrdiff_t>(worst));
   }
-  for (size_t i = q.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && !keep_turn(hull[k - 2], hull[k - 1], q[i])) --k;
-    hull[k++] = q[i];
+  // Start with the lowest vertex (the leftmost of the lowest ones), as vertices() documents.
+  size_t first = 0;
+  for (size_t k = 1; k < hull.size(); ++k) {
+    if (hull[k].y() < hull[first].y() ||
+        (hull[k].y() == hull[first].y() && hull[k].x() < hull[first].x())) {
+      first = k;
+    }
   }
-  hull.resize(k - 1);
   Matrix V(2, static_cast<Index>(hull.size()));
-  for (size_t i = 0; i < hull.size(); ++i) V.col(static_cast<Index>(i)) = hull[i];
+  for (size_t i = 0; i < hull.size(); ++i) {
+    V.col(static_cast<Index>(i)) = hull[(first + i) % hull.size()];
+  }
   return Polygon(V);
 }
 
@@ -109,10 +145,7 @@ bool Polygon::contains(VectorCRef x, double tol) const {
   const Vec2 p = x;
   if (K == 1) return (p - Vec2(vertices_.col(0))).norm() <= tol;
   if (K == 2) {
-    const Vec2 a = vertices_.col(0), b = vertices_.col(1);
-    const double len2 = (b - a).squaredNorm();
-    const double s = len2 > 0 ? std::clamp((p - a).dot(b - a) / len2, 0.0, 1.0) : 0.0;
-    return (p - (a + s * (b - a))).norm() <= tol;
+    return segment_distance(p, vertices_.col(0), vertices_.col(1)) <= tol;
   }
   for (Index k = 0; k < K; ++k) {
     const Vec2 a = vertices_.col(k), b = vertices_.col((k + 1) % K);

@@ -120,8 +120,11 @@ class Polygon {
   /// Takes vertices already in counter-clockwise convex position (not checked beyond shape and
   /// finiteness); use convex_hull() for arbitrary points.
   explicit Polygon(MatrixCRef vertices);
-  /// Convex hull of the columns of `points` (2xK), counter-clockwise, collinear points dropped
-  /// (Andrew's monotone chain). Points closer than `tol` are merged.
+  /// Convex hull of the columns of `points` (2xK), counter-clockwise, starting with the lowest
+  /// (then leftmost) vertex; only strict vertices are kept (Andrew's monotone chain with an exact
+  /// orientation test). Points closer than `tol` are merged, and a vertex within `tol` of the
+  /// segment joining its neighbours is dropped (the closest first); a vertex farther than `tol`
+  /// from that segment is always kept. Duplicates and points on edges are allowed.
   static Polygon convex_hull(MatrixCRef points, double tol = 1e-9);
 
   /// 2xK, counter-clockwise, starting with the lowest-leftmost vertex.
