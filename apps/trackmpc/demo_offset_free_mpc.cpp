@@ -47,14 +47,12 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
   } catch (const InvalidArgument& e) {
     rejected = e.what();
   }
-  const estimation::DisturbanceModel dm = estimation::input_disturbance(m, {0});
+  // One disturbance model for the estimator and the controller; |d| <= 0.1 bounds the terminal set.
+  estimation::DisturbanceModel dm = estimation::input_disturbance(m, {0});
+  dm.d_max = Vector::Constant(1, 0.1);
   estimation::check_detectable(m, dm);
   estimation::OffsetFreeEstimator est(m, dm);
-  mpc::DisturbanceModel md;
-  md.B_d = dm.Bd;
-  md.D_d = dm.Dd;
-  md.d_max = Vector::Constant(1, 0.1);
-  mpc::MpcForTracking with(m, Z, {}, md);
+  mpc::MpcForTracking with(m, Z, {}, dm);
   mpc::MpcForTracking without(m, Z);
 
   sim::LtiPlant p1 = make_plant(), p2 = make_plant();

@@ -6,16 +6,19 @@ namespace trackmpc::python {
 
 void bind_estimation(py::module_& m) {
   using namespace trackmpc::estimation;
-  // Named EstimatorDisturbanceModel in Python: mpc binds its own DisturbanceModel (with d_max).
-  py::class_<DisturbanceModel>(m, "EstimatorDisturbanceModel",
-                               "B_d, D_d of the augmented model (10): x+ = Ax + Bu + B_d d, "
-                               "y = Cx + D_d d (estimation::DisturbanceModel).")
-      .def(py::init([](Matrix Bd, Matrix Dd) {
-             return DisturbanceModel{std::move(Bd), std::move(Dd)};
+  // One type for the estimators and the MPC controllers (bound before bind_mpc, whose default
+  // arguments are DisturbanceModel{}).
+  py::class_<DisturbanceModel>(m, "DisturbanceModel",
+                               "B_d, D_d of (10): x+ = Ax + Bu + B_d d, y = Cx + Du + D_d d, and "
+                               "the bound |d_i| <= d_max_i (empty: none) that the MPC "
+                               "controllers need for their terminal set; the estimators ignore it.")
+      .def(py::init([](Matrix Bd, Matrix Dd, Vector d_max) {
+             return DisturbanceModel{std::move(Bd), std::move(Dd), std::move(d_max)};
            }),
-           py::arg("Bd"), py::arg("Dd"))
+           py::arg("Bd"), py::arg("Dd"), py::arg("d_max") = Vector())
       .def_readwrite("Bd", &DisturbanceModel::Bd)
       .def_readwrite("Dd", &DisturbanceModel::Dd)
+      .def_readwrite("d_max", &DisturbanceModel::d_max)
       .def_property_readonly("nd", &DisturbanceModel::nd);
   m.def("output_disturbance", &output_disturbance, py::arg("model"),
         "B_d = 0, D_d = I_p (the seed's default).");

@@ -10,6 +10,7 @@ namespace trackmpc::python {
 
 namespace {
 using namespace trackmpc::mpc;
+using trackmpc::estimation::DisturbanceModel;
 
 Vector or_empty(const std::optional<Vector>& v) {
   return v ? *v : Vector();
@@ -46,17 +47,6 @@ void bind_mpc(py::module_& m) {
       .def("validate", &Constraints::validate, py::arg("n"), py::arg("m"))
       .def("scaled", &Constraints::scaled, py::arg("lam"))
       .def("contains", &Constraints::contains, py::arg("x"), py::arg("u"), py::arg("tol") = 1e-9);
-
-  py::class_<DisturbanceModel>(m, "BoundedDisturbanceModel",
-                               "x+ = Ax + Bu + B_d d, y = Cx + Du + D_d d (seed eq. (10)); "
-                               "|d_i| <= d_max_i for the invariant set.")
-      .def(py::init([](const Matrix& B_d, const Matrix& D_d, const Vector& d_max) {
-             return DisturbanceModel{B_d, D_d, d_max};
-           }),
-           py::arg("B_d"), py::arg("D_d"), py::arg("d_max"))
-      .def_readwrite("B_d", &DisturbanceModel::B_d)
-      .def_readwrite("D_d", &DisturbanceModel::D_d)
-      .def_readwrite("d_max", &DisturbanceModel::d_max);
 
   py::class_<SteadyStateParametrisation>(m, "SteadyStateParametrisation",
                                          "(x_s, u_s) = M_theta theta (theory.md A.1).")

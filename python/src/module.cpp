@@ -7,8 +7,8 @@ PYBIND11_MODULE(_trackmpc, m) {
   trackmpc::python::bind_model(m);
   trackmpc::python::bind_sets(m);
   trackmpc::python::bind_qp(m);
+  trackmpc::python::bind_estimation(m);  // before mpc: DisturbanceModel is used there
   trackmpc::python::bind_mpc(m);
-  trackmpc::python::bind_estimation(m);
   trackmpc::python::bind_multicopter(m);
   trackmpc::python::bind_sim(m);
   trackmpc::python::bind_io(m);

@@ -63,11 +63,13 @@ qp::QpSettings to_qp(const SolverSpec& s) {
   return q;
 }
 
-mpc::DisturbanceModel to_disturbance(const EstimatorSpec& e) {
-  mpc::DisturbanceModel d;
+// The scenario's disturbance model (empty when the estimator is off); the estimator ignores
+// d_max, the MPC controllers need it for their terminal set.
+estimation::DisturbanceModel to_disturbance(const EstimatorSpec& e) {
+  estimation::DisturbanceModel d;
   if (e.enabled) {
-    d.B_d = e.Bd;
-    d.D_d = e.Cd;
+    d.Bd = e.Bd;
+    d.Dd = e.Cd;
     d.d_max = e.d_max;
   }
   return d;
@@ -150,7 +152,7 @@ struct Controller {
 Controller make_controller(const Scenario& s) {
   const model::LinearModel lm = to_model(s.model);
   const mpc::Constraints z = to_constraints(s.constraints);
-  const mpc::DisturbanceModel dm = to_disturbance(s.estimator);
+  const estimation::DisturbanceModel dm = to_disturbance(s.estimator);
   const bool with_d = s.estimator.enabled;
   Controller out;
   out.facts["kind"] = to_string(s.controller.kind);
@@ -248,9 +250,7 @@ Controller make_controller(const Scenario& s) {
 // augmented model (10), started at the file's x0, d0.
 sim::EstimateFn make_estimator(const Scenario& s) {
   const EstimatorSpec& e = s.estimator;
-  estimation::DisturbanceModel dm;
-  dm.Bd = e.Bd;
-  dm.Dd = e.Cd;
+  const estimation::DisturbanceModel dm = to_disturbance(e);
   estimation::KalmanSettings ks;
   ks.Qx = e.Qx;
   ks.Qd = e.Qd;

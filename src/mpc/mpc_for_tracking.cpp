@@ -55,7 +55,7 @@ struct StageLayout {
 
 struct MpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const MpcForTrackingSettings& s,
-       const DisturbanceModel& d)
+       const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
     const Index n = model.n(), m = model.m(), p = model.p();
     const Index N = settings.horizon;
@@ -330,7 +330,7 @@ struct MpcForTracking::Impl {
     (void)m;
     Vector w = Vector::Zero(n);
     ocp.x0 = x;
-    if (nd > 0) w = dist.B_d * d;
+    if (nd > 0) w = dist.Bd * d;
     for (Index k = 0; k <= N; ++k) {
       const auto sk = static_cast<std::size_t>(k);
       const StageLayout& L = layout[sk];
@@ -437,7 +437,7 @@ struct MpcForTracking::Impl {
       }
     }
     // Per-sample data p = (x, x_t or r, d̂) → the condensed QP's vectors (parametric.hpp).
-    if (nd > 0) w.noalias() = dist.B_d * d;
+    if (nd > 0) w.noalias() = dist.Bd * d;
     pvec.head(n) = x;
     pvec.segment(n, ref_vec.size()) = ref_vec;
     pvec.tail(nd) = d;
@@ -516,7 +516,7 @@ struct MpcForTracking::Impl {
 
   Vector d_or_zero(const Vector& d) const {
     if (d.size() == 0) return zero_d;
-    check_size(d, dist.n_d(), "d_hat");
+    check_size(d, dist.nd(), "d_hat");
     check_finite(d, "d_hat");
     return d;
   }
@@ -549,7 +549,7 @@ struct MpcForTracking::Impl {
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), m = model.m(), N = settings.horizon, nt = par.n_theta();
     Vector wv = Vector::Zero(n);
-    if (par.n_d() > 0) wv = dist.B_d * d;
+    if (par.n_d() > 0) wv = dist.Bd * d;
     Matrix Phi, Gam;
     Vector c;
     detail::LiftedRows rows = detail::stage_rows(model, Z, N, wv, nt, Phi, Gam, c);
@@ -570,7 +570,7 @@ struct MpcForTracking::Impl {
   model::LinearModel model;
   Constraints Z, Zl;
   MpcForTrackingSettings settings;
-  DisturbanceModel dist;
+  estimation::DisturbanceModel dist;
   SteadyStateTarget target;
   std::optional<InvariantSetForTracking> inv;
   Index ne = 0, ke = 0, n_term = 0, term_row = 0, epi_row = 0;
@@ -595,7 +595,7 @@ struct MpcForTracking::Impl {
 
 MpcForTracking::MpcForTracking(const model::LinearModel& model, const Constraints& constraints,
                                const MpcForTrackingSettings& settings,
-                               const DisturbanceModel& disturbance)
+                               const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 MpcForTracking::~MpcForTracking() = default;
 MpcForTracking::MpcForTracking(MpcForTracking&&) noexcept = default;

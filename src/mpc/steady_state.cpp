@@ -20,7 +20,8 @@ Index rank_of(const Eigen::JacobiSVD<Matrix>& svd, double tol) {
 }  // namespace
 
 SteadyStateParametrisation::SteadyStateParametrisation(const model::LinearModel& model,
-                                                       const DisturbanceModel& dist, double tol)
+                                                       const estimation::DisturbanceModel& dist,
+                                                       double tol)
     : n_(model.n()), m_(model.m()), p_(model.p()) {
   const Matrix& A = model.A();
   const Matrix& B = model.B();
@@ -39,21 +40,21 @@ SteadyStateParametrisation::SteadyStateParametrisation(const model::LinearModel&
   N_theta_ = CD * M_theta_;
 
   // Disturbance: minimum-norm steady state of [A−I, B] z = −B_d d per unit d (eq. (11a)).
-  const Index nd = dist.B_d.cols();
+  const Index nd = dist.Bd.cols();
   if (nd > 0) {
-    check_shape(dist.B_d, n_, nd, "disturbance.B_d");
-    check_shape(dist.D_d, p_, nd, "disturbance.D_d");
-    check_finite(dist.B_d, "disturbance.B_d");
-    check_finite(dist.D_d, "disturbance.D_d");
-    G_d_ = -svd.solve(dist.B_d);
-    const double res = (E * G_d_ + dist.B_d).cwiseAbs().maxCoeff();
-    if (res > 1e-8 * std::max(1.0, dist.B_d.cwiseAbs().maxCoeff())) {
-      throw InvalidArgument("disturbance.B_d",
+    check_shape(dist.Bd, n_, nd, "disturbance.Bd");
+    check_shape(dist.Dd, p_, nd, "disturbance.Dd");
+    check_finite(dist.Bd, "disturbance.Bd");
+    check_finite(dist.Dd, "disturbance.Dd");
+    G_d_ = -svd.solve(dist.Bd);
+    const double res = (E * G_d_ + dist.Bd).cwiseAbs().maxCoeff();
+    if (res > 1e-8 * std::max(1.0, dist.Bd.cwiseAbs().maxCoeff())) {
+      throw InvalidArgument("disturbance.Bd",
                             "a constant disturbance B_d d must admit a steady state (B_d d in the "
                             "range of [A−I, B]); the residual of [A−I, B] z = −B_d is " +
                                 std::to_string(res));
     }
-    N_d_ = CD * G_d_ + dist.D_d;
+    N_d_ = CD * G_d_ + dist.Dd;
   } else {
     G_d_ = Matrix::Zero(n_ + m_, 0);
     N_d_ = Matrix::Zero(p_, 0);

@@ -14,7 +14,7 @@ namespace trackmpc::mpc {
 
 struct SteadyStateTarget::Impl {
   Impl(const model::LinearModel& model, const Constraints& z, const TargetSettings& s,
-       const DisturbanceModel& dist)
+       const estimation::DisturbanceModel& dist)
       : settings(s), param(model, dist) {
     const Index n = model.n(), m = model.m(), p = model.p();
     z.validate(n, m);
@@ -212,7 +212,7 @@ struct SteadyStateTarget::Impl {
 
 SteadyStateTarget::SteadyStateTarget(const model::LinearModel& model,
                                      const Constraints& constraints, const TargetSettings& settings,
-                                     const DisturbanceModel& disturbance)
+                                     const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 SteadyStateTarget::~SteadyStateTarget() = default;
 SteadyStateTarget::SteadyStateTarget(SteadyStateTarget&&) noexcept = default;

@@ -6,11 +6,9 @@
 
 namespace trackmpc::mpc {
 
-InvariantSetForTracking invariant_set_for_tracking(const model::LinearModel& model,
-                                                   const SteadyStateParametrisation& param,
-                                                   const Constraints& z, const Matrix& K,
-                                                   double lambda, const DisturbanceModel& dist,
-                                                   int max_iterations) {
+InvariantSetForTracking invariant_set_for_tracking(
+    const model::LinearModel& model, const SteadyStateParametrisation& param, const Constraints& z,
+    const Matrix& K, double lambda, const estimation::DisturbanceModel& dist, int max_iterations) {
   const Index n = model.n(), m = model.m(), nt = param.n_theta(), nd = param.n_d();
   z.validate(n, m);
   check_shape(K, m, n, "K");
@@ -45,7 +43,7 @@ InvariantSetForTracking invariant_set_for_tracking(const model::LinearModel& mod
   out.A_w = Matrix::Zero(nw, nw);
   out.A_w.block(0, 0, n, n) = A + B * K;
   out.A_w.block(0, n, n, nt) = B * out.L;
-  if (nd > 0) out.A_w.block(0, n + nt, n, nd) = B * out.L_d + dist.B_d;
+  if (nd > 0) out.A_w.block(0, n + nt, n, nd) = B * out.L_d + dist.Bd;
   out.A_w.block(n, n, nt + nd, nt + nd).setIdentity();
 
   Matrix Hz;

@@ -44,7 +44,7 @@ TargetSettings target_settings_for(const TrackingMpcSettings& s) {
 
 struct TrackingMpc::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const TrackingMpcSettings& s,
-       const DisturbanceModel& d)
+       const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
     const Index n = model.n(), m = model.m();
     const Index N = settings.horizon;
@@ -67,7 +67,7 @@ struct TrackingMpc::Impl {
     check_shape(settings.K, m, n, "settings.K");
     check_finite(settings.K, "settings.K");
     detail::check_weight(settings.P, n, "settings.P");
-    const Index nd = dist.n_d();
+    const Index nd = dist.nd();
     if (settings.terminal == TerminalKind::InvariantSet) {
       inv = invariant_set_for_tracking(model, target.parametrisation(), Z, settings.K,
                                        settings.lambda, dist, settings.max_set_iterations);
@@ -134,7 +134,7 @@ struct TrackingMpc::Impl {
         const auto sk = static_cast<std::size_t>(k);
         ocp.q[sk] = -2.0 * settings.Q * x_r;
         ocp.r[sk] = -2.0 * settings.R * u_r;
-        if (nd > 0) ocp.b[sk] = dist.B_d * d;
+        if (nd > 0) ocp.b[sk] = dist.Bd * d;
       }
       const auto sN = static_cast<std::size_t>(N);
       if (settings.terminal != TerminalKind::Equality) ocp.q[sN] = -2.0 * settings.P * x_r;
@@ -197,7 +197,7 @@ struct TrackingMpc::Impl {
     result.cost = 0.0;
     const bool x_valid = x.size() == n && x.allFinite();
     const bool data_valid =
-        r.size() == model.p() && r.allFinite() && d.size() == dist.n_d() && d.allFinite();
+        r.size() == model.p() && r.allFinite() && d.size() == dist.nd() && d.allFinite();
     if (!x_valid || !data_valid) {
       result.status = Status::InvalidInput;
       result.x_r = last_x_r;
@@ -236,8 +236,8 @@ struct TrackingMpc::Impl {
     pvec.segment(n, n) = result.x_r;
     pvec.segment(2 * n, m) = result.u_r;
     pvec.segment(2 * n + m, tr.theta.size()) = tr.theta;
-    pvec.tail(dist.n_d()) = d;
-    if (dist.n_d() > 0) w.noalias() = dist.B_d * d;
+    pvec.tail(dist.nd()) = d;
+    if (dist.nd() > 0) w.noalias() = dist.Bd * d;
     param.apply(pvec, dense);
     const Status st = solver.solve(dense);
     result.qp_iterations += solver.iterations();
@@ -256,7 +256,7 @@ struct TrackingMpc::Impl {
       auto uk = result.u_pred.col(k);
       result.x_pred.col(k + 1).noalias() = model.A() * xk;
       result.x_pred.col(k + 1).noalias() += model.B() * uk;
-      if (dist.n_d() > 0) result.x_pred.col(k + 1) += w;
+      if (dist.nd() > 0) result.x_pred.col(k + 1) += w;
       e_tmp = xk - result.x_r;
       u_tmp = uk - result.u_r;
       cost += e_tmp.dot(settings.Q * e_tmp) + u_tmp.dot(settings.R * u_tmp);
@@ -279,7 +279,7 @@ struct TrackingMpc::Impl {
 
   Vector d_or_zero(const Vector& d) const {
     if (d.size() == 0) return zero_d;
-    check_size(d, dist.n_d(), "d_hat");
+    check_size(d, dist.nd(), "d_hat");
     check_finite(d, "d_hat");
     return d;
   }
@@ -300,7 +300,7 @@ struct TrackingMpc::Impl {
     const TargetResult& tr = setup_target(r, d);
     const Index n = model.n(), N = settings.horizon;
     Vector wv = Vector::Zero(n);
-    if (dist.n_d() > 0) wv = dist.B_d * d;
+    if (dist.nd() > 0) wv = dist.Bd * d;
     Matrix Phi, Gam;
     Vector c;
     detail::LiftedRows rows = detail::stage_rows(model, Z, N, wv, 0, Phi, Gam, c);
@@ -308,7 +308,7 @@ struct TrackingMpc::Impl {
     XN << Phi, Gam;
     if (settings.terminal == TerminalKind::InvariantSet) {
       Vector rhs = inv->g - inv->F_theta * tr.theta - inv->F_x * c;
-      if (dist.n_d() > 0) rhs -= inv->F_d * d;
+      if (dist.nd() > 0) rhs -= inv->F_d * d;
       rows.append(inv->F_x * XN, rhs);
     } else if (settings.terminal == TerminalKind::Equality) {
       rows.append_eq(XN, tr.x_s - c);
@@ -319,7 +319,7 @@ struct TrackingMpc::Impl {
   model::LinearModel model;
   Constraints Z;
   TrackingMpcSettings settings;
-  DisturbanceModel dist;
+  estimation::DisturbanceModel dist;
   SteadyStateTarget target;
   std::optional<InvariantSetForTracking> inv;
   qp::OcpQp ocp;
@@ -336,7 +336,8 @@ struct TrackingMpc::Impl {
 };
 
 TrackingMpc::TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
-                         const TrackingMpcSettings& settings, const DisturbanceModel& disturbance)
+                         const TrackingMpcSettings& settings,
+                         const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 TrackingMpc::~TrackingMpc() = default;
 TrackingMpc::TrackingMpc(TrackingMpc&&) noexcept = default;
@@ -365,7 +366,7 @@ sets::Polyhedron TrackingMpc::terminal_set(const Vector& r, const Vector& d_hat)
   const Vector d = impl_->d_or_zero(d_hat);
   const TargetResult& tr = impl_->setup_target(r, d);
   Vector rhs = impl_->inv->g - impl_->inv->F_theta * tr.theta;
-  if (impl_->dist.n_d() > 0) rhs -= impl_->inv->F_d * d;
+  if (impl_->dist.nd() > 0) rhs -= impl_->inv->F_d * d;
   return sets::Polyhedron(impl_->inv->F_x, rhs).remove_redundant();
 }
 

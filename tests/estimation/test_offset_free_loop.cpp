@@ -33,12 +33,9 @@ sim::LtiPlant mismatched_plant(const model::LinearModel& m) {
   return plant;
 }
 
-mpc::DisturbanceModel mpc_disturbance(const estimation::DisturbanceModel& dm, double d_max) {
-  mpc::DisturbanceModel d;
-  d.B_d = dm.Bd;
-  d.D_d = dm.Dd;
-  d.d_max = Vector::Constant(dm.nd(), d_max);
-  return d;
+estimation::DisturbanceModel bounded(estimation::DisturbanceModel dm, double d_max) {
+  dm.d_max = Vector::Constant(dm.nd(), d_max);
+  return dm;
 }
 
 struct LoopResult {
@@ -82,7 +79,7 @@ TEST(OffsetFreeLoop, MpcForTrackingRemovesOffsetUnderMismatchAndDisturbance) {
   // With the disturbance model: estimator + corrected MPC for tracking (8) with (11).
   sim::LtiPlant plant = mismatched_plant(m);
   estimation::OffsetFreeEstimator est(m, dm);
-  mpc::MpcForTracking mft(m, Z, {}, mpc_disturbance(dm, 0.1));
+  mpc::MpcForTracking mft(m, Z, {}, bounded(dm, 0.1));
   const LoopResult with = run_loop(plant, &est, [&](const Vector&, const Vector& r, Status& s) {
     const mpc::MpcForTrackingResult& res = mft.control(est.x_hat(), r, est.d_hat());
     s = res.status;
@@ -116,7 +113,7 @@ TEST(OffsetFreeLoop, TrackingMpcWithPredictorFormEstimator) {
   sim::LtiPlant plant = mismatched_plant(m);
   estimation::OffsetFreeEstimator est(m, dm, estimation::KalmanSettings{},
                                       estimation::EstimatorForm::Predictor);
-  mpc::TrackingMpc ctrl(m, Z, s, mpc_disturbance(dm, 0.1));
+  mpc::TrackingMpc ctrl(m, Z, s, bounded(dm, 0.1));
   const LoopResult with = run_loop(plant, &est, [&](const Vector&, const Vector& r, Status& st) {
     const mpc::TrackingMpcResult& res = ctrl.control(est.x_hat(), r, est.d_hat());
     st = res.status;

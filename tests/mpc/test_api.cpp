@@ -86,9 +86,9 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
               0u);
     EXPECT_EQ(mft.result().status, Status::Optimal);
   }
-  DisturbanceModel dist;
-  dist.B_d = di().B().col(0);
-  dist.D_d = Matrix::Zero(1, 1);
+  estimation::DisturbanceModel dist;
+  dist.Bd = di().B().col(0);
+  dist.Dd = Matrix::Zero(1, 1);
   dist.d_max = v1(0.05);
   {
     MpcForTracking mft(di(), Z(), {}, dist);
@@ -178,16 +178,16 @@ TEST(BadInputs, SetUpErrors) {
   // Disturbance without a steady state: B_d outside the range of [A−I, B].
   Matrix A = Matrix::Identity(2, 2), B = (Matrix(2, 1) << 1, 0).finished();
   Matrix C = (Matrix(1, 2) << 1, 0).finished();
-  DisturbanceModel bad;
-  bad.B_d = (Matrix(2, 1) << 0, 1).finished();
-  bad.D_d = Matrix::Zero(1, 1);
+  estimation::DisturbanceModel bad;
+  bad.Bd = (Matrix(2, 1) << 0, 1).finished();
+  bad.Dd = Matrix::Zero(1, 1);
   bad.d_max = v1(1.0);
   expect_throw_naming(
       [&] {
         SteadyStateTarget(model::LinearModel(A, B, C), Constraints::symmetric_box(2, 1, 1, 1), {},
                           bad);
       },
-      "disturbance.B_d");
+      "disturbance.Bd");
   // Set-up analysis functions validate too.
   TrackingMpc mpc(di(), Z());
   EXPECT_THROW(mpc.feasible_set(v2(1, 2)), DimensionError);
@@ -268,15 +268,15 @@ TEST(Parametrisation, BasisFactsAndReachability) {
 
 TEST(Disturbance, CorrectedTargetAndOffsetFreeSteadyState) {
   // x+ = Ax + Bu + B_d d with B_d = B[:,0]: the corrected target cancels d exactly.
-  DisturbanceModel dist;
-  dist.B_d = di().B().col(0);
-  dist.D_d = Matrix::Zero(1, 1);
+  estimation::DisturbanceModel dist;
+  dist.Bd = di().B().col(0);
+  dist.Dd = Matrix::Zero(1, 1);
   dist.d_max = v1(0.05);
   SteadyStateTarget t(di(), Z(), {}, dist);
   const TargetResult& res = t.solve(v1(2.0), v1(0.04));
   ASSERT_EQ(res.status, Status::Optimal);
   EXPECT_TRUE(res.admissible);
-  const Vector ss = di().A() * res.x_s + di().B() * res.u_s + dist.B_d * v1(0.04) - res.x_s;
+  const Vector ss = di().A() * res.x_s + di().B() * res.u_s + dist.Bd * v1(0.04) - res.x_s;
   EXPECT_LT(ss.norm(), 1e-9);
   EXPECT_NEAR(res.y_s(0), 2.0, 1e-7);
   // Closed loop of the corrected MPC for tracking on the disturbed plant: y → r exactly.
@@ -286,7 +286,7 @@ TEST(Disturbance, CorrectedTargetAndOffsetFreeSteadyState) {
   for (int k = 0; k < 150; ++k) {
     const MpcForTrackingResult& r = mft.control(x, v1(2.0), d);
     ASSERT_EQ(r.status, Status::Optimal) << k;
-    x = di().A() * x + di().B() * r.u + dist.B_d * d;
+    x = di().A() * x + di().B() * r.u + dist.Bd * d;
   }
   EXPECT_NEAR(x(0), 2.0, 1e-5);
   // The uncorrected controller leaves an offset on the same plant.
@@ -294,7 +294,7 @@ TEST(Disturbance, CorrectedTargetAndOffsetFreeSteadyState) {
   x = v2(0, 0);
   for (int k = 0; k < 150; ++k) {
     const MpcForTrackingResult& r = nominal.control(x, v1(2.0));
-    x = di().A() * x + di().B() * r.u + dist.B_d * d;
+    x = di().A() * x + di().B() * r.u + dist.Bd * d;
   }
   EXPECT_GT(std::abs(x(0) - 2.0), 1e-3);
 }

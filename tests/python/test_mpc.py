@@ -77,14 +77,14 @@ def test_offset_costs_and_disturbance():
         mft = t.MpcForTracking(di(), Z(), s)
         res = mft.control(np.zeros(2), np.array([1.0]))
         assert res.status == t.Status.Optimal
-    dist = t.BoundedDisturbanceModel(di().B[:, :1], np.zeros((1, 1)), np.array([0.05]))
+    dist = t.DisturbanceModel(di().B[:, :1], np.zeros((1, 1)), np.array([0.05]))
     mft = t.MpcForTracking(di(), Z(), t.MpcForTrackingSettings(), dist)
     x = np.zeros(2)
     d = np.array([0.04])
     for _ in range(150):
         res = mft.control(x, np.array([2.0]), d)
         assert res.status == t.Status.Optimal
-        x = di().A @ x + di().B @ res.u + dist.B_d @ d
+        x = di().A @ x + di().B @ res.u + dist.Bd @ d
     assert abs(x[0] - 2.0) < 1e-5
 
 

@@ -9,10 +9,17 @@
 
 namespace trackmpc::estimation {
 
-/// The matrices B_d (n x n_d) and D_d (p x n_d) of (10) (D_d is C_d in Pannocchia–Rawlings).
+/// The disturbance model of (10)/(11), used by the estimators and by the MPC controllers:
+/// the matrices B_d (n x n_d) and D_d (p x n_d) (D_d is C_d in Pannocchia–Rawlings) and an
+/// optional bound |d_i| <= d_max_i. The estimators ignore d_max; the MPC controllers need it
+/// (size n_d, finite, >= 0) for their invariant terminal set, which is computed for every d in
+/// that box so that one set serves every estimate d̂ (mpc/terminal.hpp). An empty model
+/// (n_d = 0) is the nominal model.
 struct DisturbanceModel {
-  Matrix Bd;
-  Matrix Dd;
+  Matrix Bd;  ///< n x n_d
+  Matrix Dd;  ///< p x n_d
+  Vector d_max =
+      Vector();  ///< empty, or size n_d: the MPC terminal set holds for every |d| <= d_max
   Index nd() const noexcept { return Bd.cols(); }  ///< number of disturbance states n_d
 };
 

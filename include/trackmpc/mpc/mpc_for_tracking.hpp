@@ -94,7 +94,7 @@ class MpcForTracking {
   /// invalid data (argument named).
   MpcForTracking(const model::LinearModel& model, const Constraints& constraints,
                  const MpcForTrackingSettings& settings = {},
-                 const DisturbanceModel& disturbance = {});
+                 const estimation::DisturbanceModel& disturbance = {});
   ~MpcForTracking();
   MpcForTracking(MpcForTracking&&) noexcept;
   MpcForTracking& operator=(MpcForTracking&&) noexcept;

@@ -6,30 +6,21 @@
 #include <vector>
 
 #include "trackmpc/core/types.hpp"
+#include "trackmpc/estimation/disturbance_model.hpp"
 #include "trackmpc/model/linear_model.hpp"
 
 namespace trackmpc::mpc {
-
-/// The disturbance model of the seed's eq. (10)/(11): x+ = Ax + Bu + B_d d, y = Cx + Du + D_d d,
-/// with d constant. `d_max` bounds |d_i| (needed only by the invariant set for tracking, which is
-/// computed for every d in that box so that one set serves every estimate d̂; see
-/// invariant_set.hpp). An empty DisturbanceModel (n_d = 0) is the nominal model.
-struct DisturbanceModel {
-  Matrix B_d;    ///< n x n_d
-  Matrix D_d;    ///< p x n_d
-  Vector d_max;  ///< size n_d, > 0: the terminal set is valid for every |d| <= d_max
-  Index n_d() const { return B_d.cols(); }
-};
 
 /// M_θ spans ker[A−I, B] (right singular vectors of zero singular values; theory.md A.1):
 /// every steady state is (x_s, u_s) = M_θ θ (+ G_d d under a disturbance), y_s = N_θ θ (+ N_d d)
 /// with N_θ = [C D] M_θ. Also carries the structural facts of theory.md C.
 class SteadyStateParametrisation {
  public:
-  /// Throws InvalidArgument naming "disturbance.B_d" if some B_d column has no steady state
+  /// Throws InvalidArgument naming "disturbance.Bd" if some B_d column has no steady state
   /// (B_d d is not in the range of [A−I, B]), DimensionError for wrong shapes.
   explicit SteadyStateParametrisation(const model::LinearModel& model,
-                                      const DisturbanceModel& disturbance = {}, double tol = 1e-9);
+                                      const estimation::DisturbanceModel& disturbance = {},
+                                      double tol = 1e-9);
 
   Index n() const { return n_; }
   Index m() const { return m_; }

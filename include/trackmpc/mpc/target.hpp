@@ -55,7 +55,8 @@ class SteadyStateTarget {
   /// Throws InvalidArgument / DimensionError naming the argument (Q_s not PD, λ outside (0,1],
   /// empty constraints, ...). The rank condition of theory.md C is checked here.
   SteadyStateTarget(const model::LinearModel& model, const Constraints& constraints,
-                    const TargetSettings& settings = {}, const DisturbanceModel& disturbance = {});
+                    const TargetSettings& settings = {},
+                    const estimation::DisturbanceModel& disturbance = {});
   ~SteadyStateTarget();
   SteadyStateTarget(SteadyStateTarget&&) noexcept;
   SteadyStateTarget& operator=(SteadyStateTarget&&) noexcept;
@@ -63,7 +64,8 @@ class SteadyStateTarget {
   /// Eq. (5) for reference r (size p). Real-time safe. NaN or wrong size → InvalidInput.
   const TargetResult& solve(const VectorCRef& r) noexcept;
   /// Eq. (5) with the disturbance-corrected model (11): B_d d̂ in the steady-state equation and
-  /// D_d d̂ in the output. d_hat has size n_d of the DisturbanceModel given at construction.
+  /// D_d d̂ in the output. d_hat has size n_d of the estimation::DisturbanceModel given at
+  /// construction.
   const TargetResult& solve(const VectorCRef& r, const VectorCRef& d_hat) noexcept;
   const TargetResult& result() const noexcept;
 

@@ -31,12 +31,10 @@ struct InvariantSetForTracking {
 
 /// Γ = O^w_{∞,λ} by the Gilbert–Tan iteration (sets::maximal_invariant_set on A_w and W_λ).
 /// Throws NumericalError if it is not finitely determined within `max_iterations`.
-InvariantSetForTracking invariant_set_for_tracking(const model::LinearModel& model,
-                                                   const SteadyStateParametrisation& param,
-                                                   const Constraints& constraints, const Matrix& K,
-                                                   double lambda,
-                                                   const DisturbanceModel& disturbance = {},
-                                                   int max_iterations = 200);
+InvariantSetForTracking invariant_set_for_tracking(
+    const model::LinearModel& model, const SteadyStateParametrisation& param,
+    const Constraints& constraints, const Matrix& K, double lambda,
+    const estimation::DisturbanceModel& disturbance = {}, int max_iterations = 200);
 
 /// The standard terminal set of the seed's eq. (6d), computed directly in the error coordinates
 /// e = x − x_r: O_∞(r) = maximal invariant set of e⁺ = (A+BK)e under (e + x_r, Ke + u_r) ∈ Z,

@@ -83,7 +83,8 @@ class TrackingMpc {
   /// weights not positive definite, empty constraint set, ...; NumericalError if O_∞ is not
   /// finitely determined).
   TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
-              const TrackingMpcSettings& settings = {}, const DisturbanceModel& disturbance = {});
+              const TrackingMpcSettings& settings = {},
+              const estimation::DisturbanceModel& disturbance = {});
   ~TrackingMpc();
   TrackingMpc(TrackingMpc&&) noexcept;
   TrackingMpc& operator=(TrackingMpc&&) noexcept;
