@@ -2,6 +2,7 @@
 
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/model/riccati.hpp"
 
 namespace trackmpc::mpc::detail {
 
@@ -79,6 +80,78 @@ void check_weight(const Matrix& M, Index n, const char* name, bool definite) {
 
 void clamp(VectorRef u, const Vector& lo, const Vector& hi) noexcept {
   for (Index i = 0; i < u.size(); ++i) u(i) = std::min(std::max(u(i), lo(i)), hi(i));
+}
+
+bool has_completion(const sets::Polyhedron& lifted, const Vector& x) {
+  const Index n = x.size(), nu = lifted.dim() - n;
+  Matrix M = Matrix::Zero(lifted.dim(), nu);
+  M.bottomRows(nu).setIdentity();
+  Vector t = Vector::Zero(lifted.dim());
+  t.head(n) = x;
+  return !lifted.affine_preimage(M, t).is_empty();
+}
+
+void check_horizon_lambda(Index horizon, double lambda) {
+  if (horizon < 1) {
+    throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(horizon));
+  }
+  if (!(lambda > 0.0 && lambda < 1.0)) {
+    throw InvalidArgument("settings.lambda",
+                          "expected a value in (0, 1), got " + std::to_string(lambda));
+  }
+}
+
+void resolve_lqr_weights(const model::LinearModel& model, Matrix& Q, Matrix& R, Matrix& K,
+                         Matrix& P) {
+  const Index n = model.n(), m = model.m();
+  if (Q.size() == 0) Q = Matrix::Identity(n, n);
+  if (R.size() == 0) R = Matrix::Identity(m, m);
+  check_weight(Q, n, "settings.Q");
+  check_weight(R, m, "settings.R");
+  if (K.size() == 0 || P.size() == 0) {
+    const model::LqrResult lq = model::lqr(model.A(), model.B(), Q, R);
+    if (K.size() == 0) K = lq.K;
+    if (P.size() == 0) P = lq.P;
+  }
+  check_shape(K, m, n, "settings.K");
+  check_finite(K, "settings.K");
+  check_weight(P, n, "settings.P");
+}
+
+Vector disturbance_or_zero(const Vector& d, const Vector& zero) {
+  if (d.size() == 0) return zero;
+  check_size(d, zero.size(), "d_hat");
+  check_finite(d, "d_hat");
+  return d;
+}
+
+bool in_state_box(const VectorCRef& x, const Constraints& Z, double tol) noexcept {
+  for (Index i = 0; i < x.size(); ++i) {
+    if (x(i) < Z.x_min(i) - tol || x(i) > Z.x_max(i) + tol) return false;
+  }
+  return true;
+}
+
+double rollout_stage_cost(const model::LinearModel& model, const qp::Condenser& condenser,
+                          const Vector& z, const VectorCRef& x, bool with_w, const Vector& w,
+                          const Vector& x_ref, const Vector& u_ref, const Matrix& Q,
+                          const Matrix& R, Matrix& x_pred, Matrix& u_pred, Vector& e_tmp,
+                          Vector& u_tmp) noexcept {
+  const Index m = model.m(), N = u_pred.cols();
+  x_pred.col(0) = x;
+  double cost = 0.0;
+  for (Index k = 0; k < N; ++k) {
+    u_pred.col(k) = z.segment(condenser.input_offset(k), m);
+    auto xk = x_pred.col(k);
+    auto uk = u_pred.col(k);
+    x_pred.col(k + 1).noalias() = model.A() * xk;
+    x_pred.col(k + 1).noalias() += model.B() * uk;
+    if (with_w) x_pred.col(k + 1) += w;
+    e_tmp = xk - x_ref;
+    u_tmp = uk - u_ref;
+    cost += e_tmp.dot(Q * e_tmp) + u_tmp.dot(R * u_tmp);
+  }
+  return cost;
 }
 
 }  // namespace trackmpc::mpc::detail

@@ -5,6 +5,9 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/tracking_mpc.hpp"
+#include "trackmpc/qp/condensing.hpp"
+#include "trackmpc/sets/polyhedron.hpp"
 
 namespace trackmpc::mpc::detail {
 
@@ -27,5 +30,98 @@ void check_weight(const Matrix& M, Index n, const char* name, bool definite = tr
 
 /// Clamp u into [lo, hi] in place (real-time safe).
 void clamp(VectorRef u, const Vector& lo, const Vector& hi) noexcept;
+
+/// True if the lifted feasible set {v = (x, rest)} has a point with these first coordinates x,
+/// i.e. x lies in its projection (one LP; set-up code).
+bool has_completion(const sets::Polyhedron& lifted, const Vector& x);
+
+/// Throws unless the horizon N >= 1 and λ ∈ (0, 1) (errors name "settings.horizon/lambda").
+void check_horizon_lambda(Index horizon, double lambda);
+
+/// The weights both controllers share: Q = I and R = I when empty, K and P from the LQR of
+/// (A, B, Q, R) when empty; all validated, errors naming "settings.<field>".
+void resolve_lqr_weights(const model::LinearModel& model, Matrix& Q, Matrix& R, Matrix& K,
+                         Matrix& P);
+
+/// d̂ of the set-up analysis functions: `zero` when d is empty, else d checked (size, finite;
+/// errors name "d_hat").
+Vector disturbance_or_zero(const Vector& d, const Vector& zero);
+
+/// x within tol of the state box of Z: (6c)/(8c) at j = 0, which the OcpQp does not carry
+/// (it has no stage-0 state bounds). Real-time safe.
+bool in_state_box(const VectorCRef& x, const Constraints& Z, double tol) noexcept;
+
+/// Reads u(0..N−1) off the condensed QP's solution z, rolls out x(k+1) = A x(k) + B u(k) (+ w
+/// when `with_w`) from x(0) = x into x_pred, u_pred (preallocated) and returns the stage cost
+/// Σ_k ‖x(k) − x_ref‖²_Q + ‖u(k) − u_ref‖²_R. e_tmp, u_tmp are n- and m-workspaces. Real-time safe.
+double rollout_stage_cost(const model::LinearModel& model, const qp::Condenser& condenser,
+                          const Vector& z, const VectorCRef& x, bool with_w, const Vector& w,
+                          const Vector& x_ref, const Vector& u_ref, const Matrix& Q,
+                          const Matrix& R, Matrix& x_pred, Matrix& u_pred, Vector& e_tmp,
+                          Vector& u_tmp) noexcept;
+
+/// The last optimal plan of a controller and the documented fallback (tracking_mpc.hpp
+/// `Fallback`): the shifted plan while it lasts, then the terminal law u = K(x − x_ref) + u_ref,
+/// or the steady input u_ref when x is invalid, clamped to the input box. `Result` is
+/// TrackingMpcResult or MpcForTrackingResult. Real-time safe once set up.
+struct PlanMemory {
+  Matrix x, u;  ///< x_pred, u_pred of the last optimal solve
+  int age = 0;
+  bool valid = false;
+
+  /// Sizes result.u, x_pred (n x N+1), u_pred (m x N) and the remembered plan (set-up).
+  template <class Result>
+  void allocate(Result& result, Index n, Index m, Index N) {
+    result.u = Vector::Zero(m);
+    result.x_pred = Matrix::Zero(n, N + 1);
+    result.u_pred = Matrix::Zero(m, N);
+    x = result.x_pred;
+    u = result.u_pred;
+  }
+
+  void clear() noexcept {
+    valid = false;
+    age = 0;
+  }
+
+  /// After an optimal solve: u = u_pred(0), no fallback, and the plan is remembered.
+  template <class Result>
+  void store(Result& result) noexcept {
+    result.u = result.u_pred.col(0);
+    result.fallback = Fallback::None;
+    result.plan_age = 0;
+    x = result.x_pred;
+    u = result.u_pred;
+    age = 0;
+    valid = true;
+  }
+
+  template <class Result>
+  void fallback(Result& result, const VectorCRef& x_now, bool x_valid, const Vector& x_ref,
+                const Vector& u_ref, const Matrix& K, const Constraints& Z, Index N,
+                Vector& e_tmp) noexcept {
+    if (valid && age + 1 < N) {
+      ++age;
+      result.u = u.col(age);
+      result.fallback = Fallback::ShiftedPlan;
+      result.x_pred = x;
+      result.u_pred = u;
+      result.plan_age = age;
+      return;
+    }
+    valid = false;
+    result.plan_age = 0;
+    if (x_valid) {
+      e_tmp = x_now - x_ref;
+      result.u.noalias() = K * e_tmp;
+      result.u += u_ref;
+      result.fallback = Fallback::TerminalLaw;
+    } else {
+      result.u = u_ref;
+      result.fallback = Fallback::SteadyInput;
+    }
+    clamp(result.u, Z.u_min, Z.u_max);
+  }
+};
 
 }  // namespace trackmpc::mpc::detail

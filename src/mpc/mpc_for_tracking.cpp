@@ -61,30 +61,13 @@ struct MpcForTracking::Impl {
     const Index N = settings.horizon;
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index nt = par.n_theta(), nd = par.n_d();
-    if (N < 1) {
-      throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
-    }
-    if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
-      throw InvalidArgument("settings.lambda",
-                            "expected a value in (0, 1), got " + std::to_string(settings.lambda));
-    }
+    detail::check_horizon_lambda(N, settings.lambda);
     if (nt == 0) {
       throw InvalidArgument("model",
                             "the system has no steady state other than (0, 0) "
                             "(ker[A−I, B] = {0}): nothing to track");
     }
-    if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
-    if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
-    detail::check_weight(settings.Q, n, "settings.Q");
-    detail::check_weight(settings.R, m, "settings.R");
-    if (settings.K.size() == 0 || settings.P.size() == 0) {
-      const model::LqrResult lq = model::lqr(model.A(), model.B(), settings.Q, settings.R);
-      if (settings.K.size() == 0) settings.K = lq.K;
-      if (settings.P.size() == 0) settings.P = lq.P;
-    }
-    check_shape(settings.K, m, n, "settings.K");
-    check_finite(settings.K, "settings.K");
-    detail::check_weight(settings.P, n, "settings.P");
+    detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, settings.P);
     if (settings.T.size() == 0) settings.T = 100.0 * settings.P;
     if (settings.Q_s.size() == 0) settings.Q_s = 100.0 * Matrix::Identity(p, p);
     if (settings.R_s.size() == 0) settings.R_s = Matrix::Identity(m, m);
@@ -307,16 +290,12 @@ struct MpcForTracking::Impl {
     e_tmp = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
     y_tmp = Vector::Zero(p);
-    result.u = Vector::Zero(m);
+    plan.allocate(result, n, m, N);
     result.r_a = Vector::Zero(p);
     result.x_s = Vector::Zero(n);
     result.u_s = Vector::Zero(m);
     result.theta = Vector::Zero(nt);
     result.x_t = Vector::Zero(n);
-    result.x_pred = Matrix::Zero(n, N + 1);
-    result.u_pred = Matrix::Zero(m, N);
-    plan_x = result.x_pred;
-    plan_u = result.u_pred;
     const Vector c = Z.center_point();
     result.x_s = c.head(n);
     result.u_s = c.tail(m);
@@ -375,28 +354,8 @@ struct MpcForTracking::Impl {
   }
 
   void fallback(const VectorCRef& x, bool x_valid) noexcept {
-    const Index N = settings.horizon;
-    if (have_plan && plan_age + 1 < N) {
-      ++plan_age;
-      result.u = plan_u.col(plan_age);
-      result.fallback = Fallback::ShiftedPlan;
-      result.x_pred = plan_x;
-      result.u_pred = plan_u;
-      result.plan_age = plan_age;
-      return;
-    }
-    have_plan = false;
-    result.plan_age = 0;
-    if (x_valid) {
-      e_tmp = x - result.x_s;
-      result.u.noalias() = settings.K * e_tmp;
-      result.u += result.u_s;
-      result.fallback = Fallback::TerminalLaw;
-    } else {
-      result.u = result.u_s;
-      result.fallback = Fallback::SteadyInput;
-    }
-    detail::clamp(result.u, Z.u_min, Z.u_max);
+    plan.fallback(result, x, x_valid, result.x_s, result.u_s, settings.K, Z, settings.horizon,
+                  e_tmp);
   }
 
   const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r,
@@ -428,13 +387,11 @@ struct MpcForTracking::Impl {
     } else {
       ref_vec = r;
     }
-    for (Index i = 0; i < n; ++i) {
-      if (x(i) < Z.x_min(i) - settings.tol_state || x(i) > Z.x_max(i) + settings.tol_state) {
-        result.status = Status::PrimalInfeasible;
-        fallback(x, true);
-        result.solve_time_us = watch.elapsed_us();
-        return result;
-      }
+    if (!detail::in_state_box(x, Z, settings.tol_state)) {
+      result.status = Status::PrimalInfeasible;
+      fallback(x, true);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
     }
     // Per-sample data p = (x, x_t or r, d̂) → the condensed QP's vectors (parametric.hpp).
     if (nd > 0) w.noalias() = dist.Bd * d;
@@ -460,19 +417,9 @@ struct MpcForTracking::Impl {
       result.u_s.noalias() += par.G_u() * d;
       result.r_a.noalias() += par.N_d() * d;
     }
-    result.x_pred.col(0) = x;
-    double cost = 0.0;
-    for (Index k = 0; k < N; ++k) {
-      result.u_pred.col(k) = z.segment(condenser.input_offset(k), m);
-      auto xk = result.x_pred.col(k);
-      auto uk = result.u_pred.col(k);
-      result.x_pred.col(k + 1).noalias() = model.A() * xk;
-      result.x_pred.col(k + 1).noalias() += model.B() * uk;
-      if (nd > 0) result.x_pred.col(k + 1) += w;
-      e_tmp = xk - result.x_s;
-      u_tmp = uk - result.u_s;
-      cost += e_tmp.dot(settings.Q * e_tmp) + u_tmp.dot(settings.R * u_tmp);
-    }
+    double cost = detail::rollout_stage_cost(model, condenser, z, x, nd > 0, w, result.x_s,
+                                             result.u_s, settings.Q, settings.R, result.x_pred,
+                                             result.u_pred, e_tmp, u_tmp);
     if (settings.terminal == TrackingTerminal::InvariantSet) {
       e_tmp = result.x_pred.col(N) - result.x_s;
       cost += e_tmp.dot(settings.P * e_tmp);
@@ -503,23 +450,12 @@ struct MpcForTracking::Impl {
     if (theta_reg > 0.0) vo += theta_reg * result.theta.squaredNorm();
     result.offset_cost = vo;
     result.cost = cost + vo;
-    result.u = result.u_pred.col(0);
-    result.fallback = Fallback::None;
-    result.plan_age = 0;
-    plan_x = result.x_pred;
-    plan_u = result.u_pred;
-    plan_age = 0;
-    have_plan = true;
+    plan.store(result);
     result.solve_time_us = watch.elapsed_us();
     return result;
   }
 
-  Vector d_or_zero(const Vector& d) const {
-    if (d.size() == 0) return zero_d;
-    check_size(d, dist.nd(), "d_hat");
-    check_finite(d, "d_hat");
-    return d;
-  }
+  Vector d_or_zero(const Vector& d) const { return detail::disturbance_or_zero(d, zero_d); }
 
   // {(x, θ)}: the terminal region in (x, θ) at d̂ (Γ's slice, or the steady states for the
   // equality variant), as rows over (x, θ).
@@ -586,9 +522,7 @@ struct MpcForTracking::Impl {
   detail::ParametricUpdate param;
   Vector pvec;
   MpcForTrackingResult result;
-  Matrix plan_x, plan_u;
-  int plan_age = 0;
-  bool have_plan = false;
+  detail::PlanMemory plan;
   Vector ref_vec, zero_d, w, e_tmp, u_tmp, y_tmp, xt_shift, shift_l;
   std::vector<Vector> lin_buf, base_r;
 };
@@ -613,8 +547,7 @@ const MpcForTrackingResult& MpcForTracking::result() const noexcept {
   return impl_->result;
 }
 void MpcForTracking::reset() noexcept {
-  impl_->have_plan = false;
-  impl_->plan_age = 0;
+  impl_->plan.clear();
   impl_->solver.reset_warm_start();
 }
 
@@ -659,13 +592,7 @@ bool MpcForTracking::is_feasible(const Vector& x, const Vector& d_hat) const {
   const Index n = impl_->model.n();
   check_size(x, n, "x");
   check_finite(x, "x");
-  const sets::Polyhedron lifted = impl_->feasible_set_lifted(d_hat);
-  const Index nu = lifted.dim() - n;
-  Matrix M = Matrix::Zero(lifted.dim(), nu);
-  M.bottomRows(nu).setIdentity();
-  Vector t = Vector::Zero(lifted.dim());
-  t.head(n) = x;
-  return !lifted.affine_preimage(M, t).is_empty();
+  return detail::has_completion(impl_->feasible_set_lifted(d_hat), x);
 }
 
 Index MpcForTracking::horizon() const noexcept {

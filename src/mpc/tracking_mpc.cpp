@@ -48,25 +48,8 @@ struct TrackingMpc::Impl {
       : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
     const Index n = model.n(), m = model.m();
     const Index N = settings.horizon;
-    if (N < 1) {
-      throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(N));
-    }
-    if (!(settings.lambda > 0.0 && settings.lambda < 1.0)) {
-      throw InvalidArgument("settings.lambda",
-                            "expected a value in (0, 1), got " + std::to_string(settings.lambda));
-    }
-    if (settings.Q.size() == 0) settings.Q = Matrix::Identity(n, n);
-    if (settings.R.size() == 0) settings.R = Matrix::Identity(m, m);
-    detail::check_weight(settings.Q, n, "settings.Q");
-    detail::check_weight(settings.R, m, "settings.R");
-    if (settings.K.size() == 0 || settings.P.size() == 0) {
-      const model::LqrResult lq = model::lqr(model.A(), model.B(), settings.Q, settings.R);
-      if (settings.K.size() == 0) settings.K = lq.K;
-      if (settings.P.size() == 0) settings.P = lq.P;
-    }
-    check_shape(settings.K, m, n, "settings.K");
-    check_finite(settings.K, "settings.K");
-    detail::check_weight(settings.P, n, "settings.P");
+    detail::check_horizon_lambda(N, settings.lambda);
+    detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, settings.P);
     const Index nd = dist.nd();
     if (settings.terminal == TerminalKind::InvariantSet) {
       inv = invariant_set_for_tracking(model, target.parametrisation(), Z, settings.K,
@@ -151,13 +134,9 @@ struct TrackingMpc::Impl {
     w = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
     e_tmp = Vector::Zero(n);
-    result.u = Vector::Zero(m);
+    plan.allocate(result, n, m, N);
     result.x_r = Vector::Zero(n);
     result.u_r = Vector::Zero(m);
-    result.x_pred = Matrix::Zero(n, N + 1);
-    result.u_pred = Matrix::Zero(m, N);
-    plan_x = result.x_pred;
-    plan_u = result.u_pred;
     // Until a target is solved, the "steady input" fallback uses the centre of Z.
     const Vector c = Z.center_point();
     last_x_r = c.head(n);
@@ -165,28 +144,8 @@ struct TrackingMpc::Impl {
   }
 
   void fallback(const VectorCRef& x, bool x_valid) noexcept {
-    const Index N = settings.horizon;
-    if (have_plan && plan_age + 1 < N) {
-      ++plan_age;
-      result.u = plan_u.col(plan_age);
-      result.fallback = Fallback::ShiftedPlan;
-      result.x_pred = plan_x;
-      result.u_pred = plan_u;
-      result.plan_age = plan_age;
-      return;
-    }
-    have_plan = false;
-    result.plan_age = 0;
-    if (x_valid) {
-      e_tmp = x - result.x_r;
-      result.u.noalias() = settings.K * e_tmp;
-      result.u += result.u_r;
-      result.fallback = Fallback::TerminalLaw;
-    } else {
-      result.u = result.u_r;
-      result.fallback = Fallback::SteadyInput;
-    }
-    detail::clamp(result.u, Z.u_min, Z.u_max);
+    plan.fallback(result, x, x_valid, result.x_r, result.u_r, settings.K, Z, settings.horizon,
+                  e_tmp);
   }
 
   const TrackingMpcResult& control(const VectorCRef& x, const VectorCRef& r,
@@ -223,13 +182,11 @@ struct TrackingMpc::Impl {
     last_u_r = tr.u_s;
     result.target_admissible = tr.admissible;
     // (6c) at j = 0: x itself must satisfy the state box (the OcpQp has no stage-0 state bounds).
-    for (Index i = 0; i < n; ++i) {
-      if (x(i) < Z.x_min(i) - settings.tol_state || x(i) > Z.x_max(i) + settings.tol_state) {
-        result.status = Status::PrimalInfeasible;
-        fallback(x, true);
-        result.solve_time_us = watch.elapsed_us();
-        return result;
-      }
+    if (!detail::in_state_box(x, Z, settings.tol_state)) {
+      result.status = Status::PrimalInfeasible;
+      fallback(x, true);
+      result.solve_time_us = watch.elapsed_us();
+      return result;
     }
     // Per-sample data: p = (x, x_r, u_r, θ_r, d̂) → the condensed QP's vectors.
     pvec.head(n) = x;
@@ -247,42 +204,20 @@ struct TrackingMpc::Impl {
       result.solve_time_us = watch.elapsed_us();
       return result;
     }
-    const Vector& z = solver.z();
-    result.x_pred.col(0) = x;
-    double cost = 0.0;
-    for (Index k = 0; k < N; ++k) {
-      result.u_pred.col(k) = z.segment(condenser.input_offset(k), m);
-      auto xk = result.x_pred.col(k);
-      auto uk = result.u_pred.col(k);
-      result.x_pred.col(k + 1).noalias() = model.A() * xk;
-      result.x_pred.col(k + 1).noalias() += model.B() * uk;
-      if (dist.nd() > 0) result.x_pred.col(k + 1) += w;
-      e_tmp = xk - result.x_r;
-      u_tmp = uk - result.u_r;
-      cost += e_tmp.dot(settings.Q * e_tmp) + u_tmp.dot(settings.R * u_tmp);
-    }
+    double cost = detail::rollout_stage_cost(model, condenser, solver.z(), x, dist.nd() > 0, w,
+                                             result.x_r, result.u_r, settings.Q, settings.R,
+                                             result.x_pred, result.u_pred, e_tmp, u_tmp);
     if (settings.terminal != TerminalKind::Equality) {
       e_tmp = result.x_pred.col(N) - result.x_r;
       cost += e_tmp.dot(settings.P * e_tmp);
     }
     result.cost = cost;
-    result.u = result.u_pred.col(0);
-    result.fallback = Fallback::None;
-    result.plan_age = 0;
-    plan_x = result.x_pred;
-    plan_u = result.u_pred;
-    plan_age = 0;
-    have_plan = true;
+    plan.store(result);
     result.solve_time_us = watch.elapsed_us();
     return result;
   }
 
-  Vector d_or_zero(const Vector& d) const {
-    if (d.size() == 0) return zero_d;
-    check_size(d, dist.nd(), "d_hat");
-    check_finite(d, "d_hat");
-    return d;
-  }
+  Vector d_or_zero(const Vector& d) const { return detail::disturbance_or_zero(d, zero_d); }
 
   const TargetResult& setup_target(const Vector& r, const Vector& d) {
     check_size(r, model.p(), "r");
@@ -329,9 +264,7 @@ struct TrackingMpc::Impl {
   detail::ParametricUpdate param;
   Vector pvec;
   TrackingMpcResult result;
-  Matrix plan_x, plan_u;
-  int plan_age = 0;
-  bool have_plan = false;
+  detail::PlanMemory plan;
   Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r;
 };
 
@@ -354,8 +287,7 @@ const TrackingMpcResult& TrackingMpc::result() const noexcept {
   return impl_->result;
 }
 void TrackingMpc::reset() noexcept {
-  impl_->have_plan = false;
-  impl_->plan_age = 0;
+  impl_->plan.clear();
   impl_->solver.reset_warm_start();
 }
 
@@ -388,13 +320,7 @@ bool TrackingMpc::is_feasible(const Vector& x, const Vector& r, const Vector& d_
   const Index n = impl_->model.n();
   check_size(x, n, "x");
   check_finite(x, "x");
-  const sets::Polyhedron lifted = impl_->feasible_set_lifted(r, d_hat);
-  const Index nu = lifted.dim() - n;
-  Matrix M = Matrix::Zero(lifted.dim(), nu);
-  M.bottomRows(nu).setIdentity();
-  Vector t = Vector::Zero(lifted.dim());
-  t.head(n) = x;
-  return !lifted.affine_preimage(M, t).is_empty();
+  return detail::has_completion(impl_->feasible_set_lifted(r, d_hat), x);
 }
 
 Index TrackingMpc::horizon() const noexcept {
