@@ -7,83 +7,26 @@
 //     disturbance entering like the outlet flow F): offset-free;
 //   * output disturbances on c and h only (n_d = 2 < p): the level (and c) keep an offset.
 // Writes cstr.csv and summary.json, prints the final offsets.
-#include <Eigen/LU>
-#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <ostream>
 
 #include "demos.hpp"
-#include "trackmpc/estimation.hpp"
-#include "trackmpc/model.hpp"
-#include "trackmpc/sim/plant.hpp"
+#include "trackmpc/sim/cstr_offset_free.hpp"
 
 namespace {
 
 using namespace trackmpc;
 
-// One closed loop of the CSTR; writes columns prefix_* per sample into `rows`.
-struct CstrRun {
-  std::vector<Vector> y, u, d_hat;  // deviation outputs, deviation inputs, estimates
-  double offset_c = 0, offset_h = 0;
-};
-
-CstrRun run_cstr(const estimation::DisturbanceModel& dm, Index steps, Index disturbance_at) {
-  const sim::CstrParameters p;
-  const sim::CstrSteadyState ss = sim::cstr_steady_state(p);
-  const sim::CstrLinearisation lin = sim::cstr_linearise(p, ss, 1.0);
-  const model::LinearModel& m = lin.model;
-  const Matrix Q = ss.x.cwiseAbs2().cwiseInverse().asDiagonal();
-  const Matrix R = ss.u.cwiseAbs2().cwiseInverse().asDiagonal();
-  const model::LqrResult lq = model::lqr(m.A(), m.B(), Q, R);
-  Matrix H = Matrix::Zero(2, 3);  // controlled outputs c and h
-  H(0, 0) = 1;
-  H(1, 2) = 1;
-  Matrix G(5, 5);
-  G << Matrix::Identity(3, 3) - m.A(), -m.B(), H * m.C(), Matrix::Zero(2, 2);
-  const Eigen::PartialPivLU<Matrix> Glu(G);
-  estimation::KalmanSettings ks;
-  ks.Qx = 1e-5 * Matrix::Identity(3, 3);
-  ks.Qd = 1e-5 * Matrix::Identity(dm.nd(), dm.nd());
-  ks.Qd(dm.nd() - 1, dm.nd() - 1) = 1.0;
-  ks.Rv = (5e-4 * ss.x).cwiseAbs2().asDiagonal();
-  estimation::OffsetFreeEstimator est(m, dm, ks);
-  sim::CstrPlant plant(p);
-  plant.add_inlet_flow_disturbance(
-      sim::DisturbanceSignal::step(Vector::Constant(1, 0.1 * p.F0), disturbance_at));
-  CstrRun run;
-  Vector u = Vector::Zero(2), rhs(5);
-  for (Index k = 0; k < steps; ++k) {
-    const Vector y = plant.output() - ss.x;
-    est.update(u, y);
-    rhs << dm.Bd * est.d_hat(), -H * dm.Dd * est.d_hat();
-    const Vector target = Glu.solve(rhs);
-    u = lq.K * (est.x_hat() - target.head(3)) + target.tail(2);
-    run.y.push_back(y);
-    run.u.push_back(u);
-    run.d_hat.push_back(est.d_hat());
-    plant.step(ss.u + u);
-  }
-  const Vector dx = plant.state() - ss.x;
-  run.offset_c = std::abs(dx[0]);
-  run.offset_h = std::abs(dx[2]);
-  return run;
-}
-
 int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
   const sim::CstrParameters p;
   const sim::CstrSteadyState ss = sim::cstr_steady_state(p);
   const sim::CstrLinearisation lin = sim::cstr_linearise(p, ss, 1.0);
-  estimation::DisturbanceModel good{Matrix::Zero(3, 3), Matrix::Zero(3, 3)};
-  good.Bd.col(2) = lin.model.B().col(1);
-  good.Dd(0, 0) = 1;
-  good.Dd(2, 1) = 1;
-  estimation::DisturbanceModel bad{Matrix::Zero(3, 2), Matrix::Zero(3, 2)};
-  bad.Dd(0, 0) = 1;
-  bad.Dd(2, 1) = 1;
+  const sim::CstrDisturbanceModels dms = sim::cstr_disturbance_models(lin);
   const Index steps = 60, at = 10;
-  const CstrRun a = run_cstr(good, steps, at), b = run_cstr(bad, steps, at);
+  const sim::CstrOffsetFreeRun a = sim::run_cstr_offset_free(dms.paper, steps, at, p);
+  const sim::CstrOffsetFreeRun b = sim::run_cstr_offset_free(dms.outputs_only, steps, at, p);
 
   std::ofstream csv(dir / "cstr.csv");
   csv << std::setprecision(12);
