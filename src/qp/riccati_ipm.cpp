@@ -21,10 +21,6 @@
 
 #include <algorithm>
 #include <cmath>
-#ifdef TRACKMPC_IPM_DEBUG
-#include <cstdio>
-#endif
-
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/core/timer.hpp"
 
@@ -268,15 +264,12 @@ void RiccatiIpm::residuals(double& res_p, double& res_d, double& mu) noexcept {
     // Signed multipliers ℓ into tmp_nc.
     for (Index j = 0; j < s.nc; ++j) {
       const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
-      double lam = 0.0;
       s.rgl(j) = s.rgu(j) = s.re(j) = 0.0;
       if (kind == kEq) {
-        lam = s.y(j);
         s.re(j) = s.cval(j) - s.lb(j);
         res_p = std::max(res_p, std::abs(s.re(j)));
       } else {
         if (kind & kLower) {
-          lam -= s.ll(j);
           s.rgl(j) = s.cval(j) - s.lb(j) - s.sl(j);
           res_p = std::max(res_p, std::abs(s.rgl(j)));
           comp += s.sl(j) * s.ll(j);
@@ -284,7 +277,6 @@ void RiccatiIpm::residuals(double& res_p, double& res_d, double& mu) noexcept {
               std::max({comp_max_, s.sl(j) * s.ll(j), s.ll(j) * std::abs(s.cval(j) - s.lb(j))});
         }
         if (kind & kUpper) {
-          lam += s.lu(j);
           s.rgu(j) = s.ub(j) - s.cval(j) - s.su(j);
           res_p = std::max(res_p, std::abs(s.rgu(j)));
           comp += s.su(j) * s.lu(j);
@@ -292,27 +284,35 @@ void RiccatiIpm::residuals(double& res_p, double& res_d, double& mu) noexcept {
               std::max({comp_max_, s.su(j) * s.lu(j), s.lu(j) * std::abs(s.ub(j) - s.cval(j))});
         }
       }
-      s.tmp_nc(j) = lam;
+      s.tmp_nc(j) = s.signed_multiplier(j);
     }
-    s.rd.noalias() = s.H * s.w;
-    s.rd += s.g;
-    s.rd += s.tmp_nc.head(s.nv);
-    s.rd.noalias() += s.Gen.transpose() * s.tmp_nc.tail(s.ng);
-    if (k + 1 < n) {
-      s.rd.noalias() += s.BA.transpose() * s.pi;
-      s.rp.noalias() = s.BA * s.w;
-      s.rp += s.b;
-      s.rp -= st_[k + 1].w.tail(s.nxn);
-      res_p = std::max(res_p, inf_norm(s.rp));
-    }
-    if (k > 0) {
-      s.rd.tail(s.nx) -= st_[k - 1].pi;
-    } else {
-      s.rd.tail(s.nx).setZero();  // x_0 is fixed: no stationarity condition
-    }
-    res_d = std::max(res_d, inf_norm(s.rd));
+    kkt_residuals(k, res_p, res_d);
   }
   mu = n_ineq_ > 0 ? comp / static_cast<double>(n_ineq_) : 0.0;
+}
+
+// Stationarity rd = Hw + g + ℓ + Genᵀℓ_g + BAᵀπ_k − [0; π_{k−1}] and dynamics rp = BA w + b −
+// x_{k+1} of stage k, from the signed multipliers in tmp_nc; raises res_p and res_d to their
+// ∞-norms. Shared by residuals() and write_solution().
+void RiccatiIpm::kkt_residuals(std::size_t k, double& res_p, double& res_d) noexcept {
+  Stage& s = st_[k];
+  s.rd.noalias() = s.H * s.w;
+  s.rd += s.g;
+  s.rd += s.tmp_nc.head(s.nv);
+  s.rd.noalias() += s.Gen.transpose() * s.tmp_nc.tail(s.ng);
+  if (k + 1 < st_.size()) {
+    s.rd.noalias() += s.BA.transpose() * s.pi;
+    s.rp.noalias() = s.BA * s.w;
+    s.rp += s.b;
+    s.rp -= st_[k + 1].w.tail(s.nxn);
+    res_p = std::max(res_p, inf_norm(s.rp));
+  }
+  if (k > 0) {
+    s.rd.tail(s.nx) -= st_[k - 1].pi;
+  } else {
+    s.rd.tail(s.nx).setZero();  // x_0 is fixed: no stationarity condition
+  }
+  res_d = std::max(res_d, inf_norm(s.rd));
 }
 
 // Builds the regularised stage matrices H + GᵀΣG + ρI + CᵀC/δ, runs the backward Riccati
@@ -546,25 +546,21 @@ double RiccatiIpm::full_residual() noexcept {
       const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
       const double adw = s.tmp_nc(j);
       s.e3(j) = s.e4l(j) = s.e4u(j) = s.e5l(j) = s.e5u(j) = 0.0;
-      double lam = 0.0;
       if (kind == kEq) {
         s.e3(j) = s.b3(j) - (adw - delta * s.dy(j));
-        lam = s.dy(j);
         res = std::max(res, std::abs(s.e3(j)));
       }
       if (kind & kLower) {
         s.e4l(j) = s.b4l(j) - (adw - s.dsl(j));
         s.e5l(j) = s.b5l(j) - (s.ll(j) * s.dsl(j) + s.sl(j) * s.dll(j));
-        lam -= s.dll(j);
         res = std::max({res, std::abs(s.e4l(j)), std::abs(s.e5l(j))});
       }
       if (kind & kUpper) {
         s.e4u(j) = s.b4u(j) - (-adw - s.dsu(j));
         s.e5u(j) = s.b5u(j) - (s.lu(j) * s.dsu(j) + s.su(j) * s.dlu(j));
-        lam += s.dlu(j);
         res = std::max({res, std::abs(s.e4u(j)), std::abs(s.e5u(j))});
       }
-      s.tmp_nc(j) = lam;
+      s.tmp_nc(j) = Stage::signed_sum(kind, s.dy(j), s.dll(j), s.dlu(j));  // the step's ℓ
     }
     s.e1 = s.b1;
     s.e1.noalias() -= s.H * s.dw;
@@ -584,11 +580,6 @@ double RiccatiIpm::full_residual() noexcept {
       s.e1.tail(s.nx).setZero();
     }
     res = std::max(res, inf_norm(s.e1));
-#ifdef TRACKMPC_IPM_DEBUG
-    std::fprintf(stderr, "      k %zu e1 %.1e e2 %.1e e3 %.1e e4 %.1e %.1e e5 %.1e %.1e\n", kk,
-                 inf_norm(s.e1), inf_norm(s.e2), inf_norm(s.e3), inf_norm(s.e4l), inf_norm(s.e4u),
-                 inf_norm(s.e5l), inf_norm(s.e5u));
-#endif
   }
   return res;
 }
@@ -616,9 +607,6 @@ bool RiccatiIpm::solve_newton(bool& finite) noexcept {
     recover(true, true);
     const double next = full_residual();
     if (!std::isfinite(next)) return false;  // finite stays false
-#ifdef TRACKMPC_IPM_DEBUG
-    std::fprintf(stderr, "   refine %d res %.2e tol %.2e\n", it, next, tol);
-#endif
     const bool stalled = next > 0.5 * res;
     res = next;
     if (stalled) break;
@@ -676,21 +664,13 @@ bool RiccatiIpm::primal_infeasible(bool relaxed) noexcept {
     Stage& s = st_[kk];
     for (Index j = 0; j < s.nc; ++j) {
       const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
-      double lam = 0.0;
       if (kind == kEq) {
-        lam = s.y(j);
         cert_b += s.lb(j) * s.y(j);
       } else {
-        if (kind & kLower) {
-          lam -= s.ll(j);
-          cert_b -= s.lb(j) * s.ll(j);
-        }
-        if (kind & kUpper) {
-          lam += s.lu(j);
-          cert_b += s.ub(j) * s.lu(j);
-        }
+        if (kind & kLower) cert_b -= s.lb(j) * s.ll(j);
+        if (kind & kUpper) cert_b += s.ub(j) * s.lu(j);
       }
-      s.tmp_nc(j) = lam;
+      s.tmp_nc(j) = s.signed_multiplier(j);
     }
     s.tmp_nv = s.tmp_nc.head(s.nv);
     s.tmp_nv.noalias() += s.Gen.transpose() * s.tmp_nc.tail(s.ng);
@@ -708,10 +688,6 @@ bool RiccatiIpm::primal_infeasible(bool relaxed) noexcept {
       cert_b -= s.w.tail(s.nx).dot(s.tmp_nv.tail(s.nx));  // ν_0 = -(x_0 row), x_0 = x0
     }
   }
-#ifdef TRACKMPC_IPM_DEBUG
-  std::fprintf(stderr, "  cert t %.2e res/t %.2e b/t %.2e eps %.1e\n", t, cert_res / t, cert_b / t,
-               eps);
-#endif
   if (!(cert_b < -opt_.infeasibility_tol * t)) return false;
   if (cert_res <= eps * t) return true;
   if (!relaxed) return false;
@@ -761,7 +737,7 @@ bool RiccatiIpm::dual_infeasible() noexcept {
 
 void RiccatiIpm::write_solution(const OcpQp& qp) noexcept {
   const std::size_t n = st_.size();
-  double res_p = 0.0, obj = 0.0;
+  double res_p = 0.0, res_d = 0.0, obj = 0.0;
   for (std::size_t kk = 0; kk < n; ++kk) {
     Stage& s = st_[kk];
     sol_.u[kk] = s.w.head(s.nu);
@@ -770,13 +746,8 @@ void RiccatiIpm::write_solution(const OcpQp& qp) noexcept {
     s.cval.head(s.nv) = s.w;
     s.cval.tail(s.ng).noalias() = s.Gen * s.w;
     for (Index j = 0; j < s.nc; ++j) {
-      const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
-      double lam = 0.0;
-      if (kind == kEq) lam = s.y(j);
-      if (kind & kLower) lam -= s.ll(j);
-      if (kind & kUpper) lam += s.lu(j);
-      s.tmp_nc(j) = lam;
-      if (kind != kNone) {
+      s.tmp_nc(j) = s.signed_multiplier(j);
+      if (s.kind[static_cast<std::size_t>(j)] != kNone) {
         res_p = std::max({res_p, s.lb(j) - s.cval(j), s.cval(j) - s.ub(j)});
       }
     }
@@ -785,38 +756,10 @@ void RiccatiIpm::write_solution(const OcpQp& qp) noexcept {
     sol_.lam_g[kk] = s.tmp_nc.tail(s.ng);
     s.tmp_nv.noalias() = s.H * s.w;
     obj += 0.5 * s.w.dot(s.tmp_nv) + s.g.dot(s.w);
+    // Dual and dynamics residuals from the signed multipliers (as in residuals()).
+    kkt_residuals(kk, res_p, res_d);
   }
   (void)qp;
-  // Dual residual from the signed multipliers (same formula as residuals()).
-  double res_d = 0.0;
-  for (std::size_t kk = 0; kk < n; ++kk) {
-    Stage& s = st_[kk];
-    for (Index j = 0; j < s.nc; ++j) {
-      const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
-      double lam = 0.0;
-      if (kind == kEq) lam = s.y(j);
-      if (kind & kLower) lam -= s.ll(j);
-      if (kind & kUpper) lam += s.lu(j);
-      s.tmp_nc(j) = lam;
-    }
-    s.rd.noalias() = s.H * s.w;
-    s.rd += s.g;
-    s.rd += s.tmp_nc.head(s.nv);
-    s.rd.noalias() += s.Gen.transpose() * s.tmp_nc.tail(s.ng);
-    if (kk + 1 < n) {
-      s.rd.noalias() += s.BA.transpose() * s.pi;
-      s.rp.noalias() = s.BA * s.w;
-      s.rp += s.b;
-      s.rp -= st_[kk + 1].w.tail(s.nxn);
-      res_p = std::max(res_p, inf_norm(s.rp));
-    }
-    if (kk > 0) {
-      s.rd.tail(s.nx) -= st_[kk - 1].pi;
-    } else {
-      s.rd.tail(s.nx).setZero();
-    }
-    res_d = std::max(res_d, inf_norm(s.rd));
-  }
   info_.primal_residual = res_p;
   info_.dual_residual = res_d;
   info_.objective = obj;
@@ -850,9 +793,6 @@ bool RiccatiIpm::step(double mu, double& sigma_mu, bool& finite) noexcept {
   const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
   const double sigma = std::min(1.0, ratio * ratio * ratio);
   sigma_mu = sigma * mu;
-#ifdef TRACKMPC_IPM_DEBUG
-  std::fprintf(stderr, "  a_aff %.3e mu_aff %.2e sigma %.2e\n", a_aff, mu_aff, sigma);
-#endif
   newton_rhs(true, sigma_mu);  // corrector: same factorisation, new right-hand side
   return solve_newton(finite);
 }
@@ -893,10 +833,6 @@ Status RiccatiIpm::solve(const OcpQp& qp) noexcept {
       status = Status::NumericalFailure;
       break;
     }
-#ifdef TRACKMPC_IPM_DEBUG
-    std::fprintf(stderr, "it %d rp %.2e rd %.2e mu %.2e cmax %.2e rho %.1e\n", it, res_p, res_d, mu,
-                 comp_max_, rho_);
-#endif
     if (res_p <= settings_.tol_primal && res_d <= settings_.tol_dual &&
         comp_max_ <= settings_.tol_complementarity) {
       status = Status::Optimal;
@@ -947,9 +883,6 @@ Status RiccatiIpm::solve(const OcpQp& qp) noexcept {
       rho_ = std::max(opt_.reg_primal, rho_ * 0.01);  // relax ρ again after a good step
     }
     if (!ok) {
-#ifdef TRACKMPC_IPM_DEBUG
-      std::fprintf(stderr, "factorisation/step failed\n");
-#endif
       // A breakdown on a stalled, primally infeasible iterate: try the relaxed certificate.
       status = (res_p > settings_.tol_primal && primal_infeasible(true)) ? Status::PrimalInfeasible
                                                                          : Status::NumericalFailure;
@@ -960,19 +893,6 @@ Status RiccatiIpm::solve(const OcpQp& qp) noexcept {
       break;
     }
     const double alpha = n_ineq_ > 0 ? std::min(1.0, tau * max_step()) : 1.0;
-#ifdef TRACKMPC_IPM_DEBUG
-    {
-      double ym = 0, dym = 0, lm = 0, pim = 0;
-      for (const Stage& s : st_) {
-        ym = std::max(ym, inf_norm(s.y));
-        dym = std::max(dym, inf_norm(s.dy));
-        lm = std::max({lm, inf_norm(s.ll), inf_norm(s.lu)});
-        pim = std::max(pim, inf_norm(s.pi));
-      }
-      std::fprintf(stderr, "  alpha %.3e |y| %.2e |dy| %.2e |lam| %.2e |pi| %.2e\n", alpha, ym, dym,
-                   lm, pim);
-    }
-#endif
     last_alpha_ = alpha;
     for (std::size_t kk = 0; kk < st_.size(); ++kk) {
       Stage& s = st_[kk];

@@ -89,6 +89,18 @@ class RiccatiIpm {
     Vector dsl, dsu, dll, dlu;          // step of slacks and multipliers
     Vector dsl_a, dsu_a, dll_a, dlu_a;  // affine (predictor) step
     Vector tmp_nc, tmp_nv;
+    /// The signed multiplier of row j: y_j for an equality, lu_j − ll_j for bounds.
+    double signed_multiplier(Index j) const noexcept {
+      return signed_sum(kind[static_cast<std::size_t>(j)], y(j), ll(j), lu(j));
+    }
+    /// `eq` for an equality row, upper − lower for the bounds the row has (also for steps).
+    static double signed_sum(std::uint8_t kind, double eq, double lower, double upper) noexcept {
+      double v = 0.0;
+      if (kind == kEq) v = eq;
+      if (kind & kLower) v -= lower;
+      if (kind & kUpper) v += upper;
+      return v;
+    }
   };
 
   void load(const OcpQp& qp) noexcept;
@@ -96,6 +108,7 @@ class RiccatiIpm {
   bool classify() noexcept;
   void initial_point() noexcept;
   void residuals(double& res_p, double& res_d, double& mu) noexcept;
+  void kkt_residuals(std::size_t k, double& res_p, double& res_d) noexcept;
   bool factorise() noexcept;
   void solve_regularised() noexcept;
   void newton_rhs(bool corrector, double sigma_mu) noexcept;
