@@ -2,12 +2,13 @@
 // double integrator with the LQR terminal set: the terminal regions X_f(r1), X_f(r2), the
 // disjoint feasible sets X_3(r1), X_3(r2), the larger X_10(r2), x0 on the boundary of X_3(r1),
 // the closed loop to r1, the failure when r switches to r2 and the N = 10 redesign.
-#include <fstream>
 #include <iomanip>
 #include <ostream>
+#include <sstream>
 
 #include "demo_mpc_common.hpp"
 #include "demos.hpp"
+#include "trackmpc/io/write.hpp"
 #include "trackmpc/model/riccati.hpp"
 
 namespace {
@@ -53,7 +54,7 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
   RedesignedTrackingMpc redesign(mdl, Z, ReferenceSchedule(vec1(r2)), {10});
   ClosedLoopTrace red = simulate(redesign, mdl, x0, 60);
 
-  std::ofstream csv(dir / "closed_loop_r1.csv");
+  std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12) << "k,x1,x2,u1,u2,status\n";
   for (Index k = 0; k < steps; ++k) {
     csv << k << "," << loop.x(0, k) << "," << loop.x(1, k) << "," << loop.u(0, k) << ","
@@ -93,7 +94,8 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
         {"final_state_redesign", vector_json(red.x.col(red.x.cols() - 1))}}},
       {"weights", "Q = R = I, LQR K and P, lambda = 0.99 (theory.md B.2)"},
       {"files", {"closed_loop_r1.csv"}}};
-  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  io::write_text_atomic(dir / "closed_loop_r1.csv", csv.str());
+  io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   // The terminal ingredients of theory.md B.2: LQR with Q = R = I (u = K x).
   const model::LqrResult lq =
       model::lqr(mdl.A(), mdl.B(), Matrix::Identity(2, 2), Matrix::Identity(2, 2));

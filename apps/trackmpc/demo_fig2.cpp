@@ -4,13 +4,14 @@
 // afterwards (Fig. 2a), and the time series of r, y and the artificial reference r^a (Fig. 2b).
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <ostream>
+#include <sstream>
 #include <vector>
 
 #include "demo_mpc_common.hpp"
 #include "demos.hpp"
+#include "trackmpc/io/write.hpp"
 
 namespace {
 
@@ -57,7 +58,7 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
     if (k != k_switch) worst_increase = std::max(worst_increase, loop.cost(k) - loop.cost(k - 1));
   }
 
-  std::ofstream csv(dir / "timeseries.csv");
+  std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12) << "k,r,y,r_a,x1,x2,u1,u2,xs1,xs2,cost,solve_us,status\n";
   for (Index k = 0; k < steps; ++k) {
     csv << k << "," << loop.r(0, k) << "," << loop.y(0, k) << "," << loop.r_a(0, k) << ","
@@ -96,7 +97,8 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
         {"control_worst_us", worst_us}}},
       {"weights", "Q = R = I, LQR K and P, lambda = 0.99, T = 100 P (theory.md B.2)"},
       {"files", {"timeseries.csv"}}};
-  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  io::write_text_atomic(dir / "timeseries.csv", csv.str());
+  io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   out << "  Gamma: " << mft.invariant_set().iterations << " Gilbert-Tan steps, "
       << mft.invariant_set().gamma.num_constraints() << " facets; X_3^t contains X_3(r1) and "
       << "X_3(r2): " << (contains ? "yes" : "no") << "\n"

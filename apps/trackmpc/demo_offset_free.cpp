@@ -7,12 +7,13 @@
 //     disturbance entering like the outlet flow F): offset-free;
 //   * output disturbances on c and h only (n_d = 2 < p): the level (and c) keep an offset.
 // Writes cstr.csv and summary.json, prints the final offsets.
-#include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 
 #include "demos.hpp"
+#include "trackmpc/io/write.hpp"
 #include "trackmpc/sim/cstr_offset_free.hpp"
 
 namespace {
@@ -28,7 +29,7 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
   const sim::CstrOffsetFreeRun a = sim::run_cstr_offset_free(dms.paper, steps, at, p);
   const sim::CstrOffsetFreeRun b = sim::run_cstr_offset_free(dms.outputs_only, steps, at, p);
 
-  std::ofstream csv(dir / "cstr.csv");
+  std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12);
   csv << "t,F0,c_with,T_with,h_with,c_without,T_without,h_without,Tc_with,F_with,Tc_without,"
          "F_without,d1_with,d2_with,d3_with,d1_without,d2_without\n";
@@ -43,7 +44,6 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
     for (Index j = 0; j < 2; ++j) csv << "," << b.d_hat[i][j];
     csv << "\n";
   }
-  csv.close();
   nlohmann::json summary = {
       {"kind", "offset_free"},
       {"description",
@@ -58,7 +58,8 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
         {"offset_c_without", b.offset_c},
         {"offset_h_without", b.offset_h}}},
       {"files", {"cstr.csv"}}};
-  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  io::write_text_atomic(dir / "cstr.csv", csv.str());
+  io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   out << std::scientific << std::setprecision(2);
   out << "offset_free (CSTR): final |c - c_s|, |h - h_s| with n_d = 3: " << a.offset_c << ", "
       << a.offset_h << "; with n_d = 2: " << b.offset_c << ", " << b.offset_h << "\n";

@@ -8,14 +8,15 @@
 // Writes offset_free.csv (t, r, y, d̂ and u of both loops, the true disturbance) and prints the
 // final offsets.
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 
 #include "demos.hpp"
 #include "trackmpc/core.hpp"
 #include "trackmpc/estimation.hpp"
+#include "trackmpc/io/write.hpp"
 #include "trackmpc/model.hpp"
 #include "trackmpc/mpc.hpp"
 #include "trackmpc/sim/plant.hpp"
@@ -56,7 +57,7 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
   mpc::MpcForTracking without(m, Z);
 
   sim::LtiPlant p1 = make_plant(), p2 = make_plant();
-  std::ofstream csv(dir / "offset_free.csv");
+  std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12);
   csv << "t,r,y_with,y_without,dhat,d_true,ra_with,ra_without,u1_with,u2_with,u1_without,"
          "u2_without,status_with,status_without\n";
@@ -82,7 +83,6 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
     p1.step(a.u);
     p2.step(b.u);
   }
-  csv.close();
   const double off_with = std::abs(y1 - r[0]), off_without = std::abs(y2 - r[0]);
   nlohmann::json summary = {
       {"kind", "offset_free_mpc"},
@@ -96,7 +96,8 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
       {"failed_steps", failures},
       {"output_disturbance_rejected", rejected},
       {"files", {"offset_free.csv"}}};
-  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  io::write_text_atomic(dir / "offset_free.csv", csv.str());
+  io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   out << "offset_free_mpc: final |y - r| with disturbance model " << std::scientific
       << std::setprecision(2) << off_with << ", without " << off_without << "\n";
   out << "offset_free_mpc: output disturbance model rejected by the rank test (" << rejected.size()

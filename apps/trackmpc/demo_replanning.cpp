@@ -4,13 +4,14 @@
 // the thrust / body-rate profiles against the limits.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 #include <vector>
 
 #include "demos.hpp"
+#include "trackmpc/io/write.hpp"
 #include "trackmpc/multicopter.hpp"
 
 namespace {
@@ -50,7 +51,7 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
   double active_start = 0.0;  // time at which `active` started
   ReplannerResult result;
 
-  std::ofstream traj(dir / "trajectory.csv"), calls(dir / "replans.csv");
+  std::ostringstream traj, calls;  // written atomically with the summary
   traj << std::setprecision(9)
        << "t,x,y,z,vx,vy,vz,ax,ay,az,thrust,rate,speed,goal_x,goal_y,goal_z,stopping\n";
   calls << std::setprecision(9)
@@ -145,7 +146,9 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
       {"min_height", min_floor},
       {"final_speed", v.norm()},
       {"files", {"trajectory.csv", "replans.csv"}}};
-  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+  io::write_text_atomic(dir / "trajectory.csv", traj.str());
+  io::write_text_atomic(dir / "replans.csv", calls.str());
+  io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   out << "  " << n_calls << " replans at 100 Hz (" << settings.num_durations
       << " candidate durations each), " << n_ok << " found a feasible primitive, " << n_fallback
       << " kept the previous one\n"
