@@ -72,7 +72,10 @@ void bind_sets(py::module_& m) {
       .def(py::init([](const Matrix& V) { return Polygon(V); }), py::arg("vertices"))
       .def_static(
           "convex_hull", [](const Matrix& P, double tol) { return Polygon::convex_hull(P, tol); },
-          py::arg("points"), py::arg("tol") = 1e-9)
+          py::arg("points"), py::arg("tol") = 1e-9,
+          "Convex hull of the columns of a 2xK array: strict vertices only, counter-clockwise from "
+          "the lowest; points closer than tol merged, vertices within tol of their neighbours' "
+          "segment dropped.")
       .def_property_readonly("vertices", &Polygon::vertices, "2xK numpy array, counter-clockwise.")
       .def_property_readonly("num_vertices", &Polygon::num_vertices)
       .def("area", &Polygon::area)

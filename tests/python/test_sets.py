@@ -108,3 +108,21 @@ def test_seed_terminal_sets():
         trackmpc.maximal_invariant_set(0.5 * np.eye(2), empty)
     with pytest.raises(trackmpc.InvalidArgument, match="A_cl"):
         trackmpc.maximal_invariant_set(np.eye(3), box([-1, -1], [1, 1]))
+
+
+def test_convex_hull_collinear_and_duplicates():
+    # The support-point ring of the seed's Proj_x Z_s: the point on the right edge lies one ulp
+    # right of the corners, which once made the hull drop the corner (4.95, 0.1485).
+    a, b = 4.95, 0.1485
+    ring = np.array([[np.nextafter(a, 10.0), a, a, -a, -a, -a, -a, a],
+                     [0.0, b, b, b, b, -b, -b, -b]])
+    hull = trackmpc.Polygon.convex_hull(ring, 4.95e-8)
+    assert hull.num_vertices == 4
+    assert hull.area() == pytest.approx(2 * a * 2 * b, abs=1e-12)
+    np.testing.assert_allclose(hull.vertices[:, 0], [-a, -b])  # the lowest, then leftmost
+    # Edge midpoints, duplicates and a point 0.5 tol outside an edge: the unit square.
+    pts = np.array([[0, 1, 1, 0, 0.5, 1, 0, 0.3], [0, 0, 1, 1, 0, 0.5, 0, -0.5e-9]])
+    sq = trackmpc.Polygon.convex_hull(pts, 1e-9)
+    assert sq.num_vertices == 4 and sq.area() == pytest.approx(1.0)
+    with pytest.raises(trackmpc.InvalidArgument):
+        trackmpc.Polygon.convex_hull(pts, -1.0)
