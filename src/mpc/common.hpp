@@ -2,6 +2,8 @@
 // Private helpers shared by TrackingMpc and MpcForTracking.
 #include <vector>
 
+#include "trackmpc/core/status.hpp"
+#include "trackmpc/core/timer.hpp"
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
@@ -64,7 +66,8 @@ double rollout_stage_cost(const model::LinearModel& model, const qp::Condenser& 
 /// `Fallback`): the shifted plan while it lasts, then the terminal law u = K(x − x_ref) + u_ref,
 /// or the steady input u_ref when x is invalid, clamped to the input box. `Result` is
 /// TrackingMpcResult or MpcForTrackingResult. Real-time safe once set up.
-struct PlanMemory {
+class PlanMemory {
+ public:
   Matrix x, u;  ///< x_pred, u_pred of the last optimal solve
   int age = 0;
   bool valid = false;
@@ -96,6 +99,19 @@ struct PlanMemory {
     valid = true;
   }
 
+  /// Ends a control() call without an optimal QP: `status`, the fallback input, the time spent.
+  template <class Result>
+  const Result& give_up(Result& result, Status status, const Stopwatch& watch,
+                        const VectorCRef& x_now, bool x_valid, const Vector& x_ref,
+                        const Vector& u_ref, const Matrix& K, const Constraints& Z, Index N,
+                        Vector& e_tmp) noexcept {
+    result.status = status;
+    fallback(result, x_now, x_valid, x_ref, u_ref, K, Z, N, e_tmp);
+    result.solve_time_us = watch.elapsed_us();
+    return result;
+  }
+
+ private:
   template <class Result>
   void fallback(Result& result, const VectorCRef& x_now, bool x_valid, const Vector& x_ref,
                 const Vector& u_ref, const Matrix& K, const Constraints& Z, Index N,

@@ -353,9 +353,10 @@ struct MpcForTracking::Impl {
     }
   }
 
-  void fallback(const VectorCRef& x, bool x_valid) noexcept {
-    plan.fallback(result, x, x_valid, result.x_s, result.u_s, settings.K, Z, settings.horizon,
-                  e_tmp);
+  const MpcForTrackingResult& give_up(Status status, const VectorCRef& x, bool x_valid,
+                                      const Stopwatch& watch) noexcept {
+    return plan.give_up(result, status, watch, x, x_valid, result.x_s, result.u_s, settings.K, Z,
+                        settings.horizon, e_tmp);
   }
 
   const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r,
@@ -368,19 +369,13 @@ struct MpcForTracking::Impl {
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == nd && d.allFinite();
     if (!x_valid || !data_valid) {
-      result.status = Status::InvalidInput;
-      fallback(x, x_valid);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
+      return give_up(Status::InvalidInput, x, x_valid, watch);
     }
     if (uses_state_target(settings.offset)) {
       const TargetResult& tr = target.solve(r, d);
       result.qp_iterations += tr.iterations;
       if (tr.status != Status::Optimal) {
-        result.status = tr.status;
-        fallback(x, true);
-        result.solve_time_us = watch.elapsed_us();
-        return result;
+        return give_up(tr.status, x, true, watch);
       }
       result.x_t = tr.x_s;
       ref_vec = tr.x_s;
@@ -388,10 +383,7 @@ struct MpcForTracking::Impl {
       ref_vec = r;
     }
     if (!detail::in_state_box(x, Z, settings.tol_state)) {
-      result.status = Status::PrimalInfeasible;
-      fallback(x, true);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
+      return give_up(Status::PrimalInfeasible, x, true, watch);
     }
     // Per-sample data p = (x, x_t or r, d̂) → the condensed QP's vectors (parametric.hpp).
     if (nd > 0) w.noalias() = dist.Bd * d;
@@ -401,12 +393,8 @@ struct MpcForTracking::Impl {
     param.apply(pvec, dense);
     const Status st = solver.solve(dense);
     result.qp_iterations += solver.iterations();
+    if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
-    if (st != Status::Optimal) {
-      fallback(x, true);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
-    }
     const Vector& z = solver.z();
     result.theta = z.segment(condenser.input_offset(0) + m, par.n_theta());
     result.x_s.noalias() = par.M_x() * result.theta;

@@ -143,9 +143,10 @@ struct TrackingMpc::Impl {
     last_u_r = c.tail(m);
   }
 
-  void fallback(const VectorCRef& x, bool x_valid) noexcept {
-    plan.fallback(result, x, x_valid, result.x_r, result.u_r, settings.K, Z, settings.horizon,
-                  e_tmp);
+  const TrackingMpcResult& give_up(Status status, const VectorCRef& x, bool x_valid,
+                                   const Stopwatch& watch) noexcept {
+    return plan.give_up(result, status, watch, x, x_valid, result.x_r, result.u_r, settings.K, Z,
+                        settings.horizon, e_tmp);
   }
 
   const TrackingMpcResult& control(const VectorCRef& x, const VectorCRef& r,
@@ -158,23 +159,17 @@ struct TrackingMpc::Impl {
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == dist.nd() && d.allFinite();
     if (!x_valid || !data_valid) {
-      result.status = Status::InvalidInput;
       result.x_r = last_x_r;
       result.u_r = last_u_r;
-      fallback(x, x_valid);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
+      return give_up(Status::InvalidInput, x, x_valid, watch);
     }
     const TargetResult& tr = target.solve(r, d);
     result.qp_iterations += tr.iterations;
     if (tr.status != Status::Optimal) {
-      result.status = tr.status;
       result.x_r = last_x_r;
       result.u_r = last_u_r;
       result.target_admissible = false;
-      fallback(x, true);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
+      return give_up(tr.status, x, true, watch);
     }
     result.x_r = tr.x_s;
     result.u_r = tr.u_s;
@@ -183,10 +178,7 @@ struct TrackingMpc::Impl {
     result.target_admissible = tr.admissible;
     // (6c) at j = 0: x itself must satisfy the state box (the OcpQp has no stage-0 state bounds).
     if (!detail::in_state_box(x, Z, settings.tol_state)) {
-      result.status = Status::PrimalInfeasible;
-      fallback(x, true);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
+      return give_up(Status::PrimalInfeasible, x, true, watch);
     }
     // Per-sample data: p = (x, x_r, u_r, θ_r, d̂) → the condensed QP's vectors.
     pvec.head(n) = x;
@@ -198,12 +190,8 @@ struct TrackingMpc::Impl {
     param.apply(pvec, dense);
     const Status st = solver.solve(dense);
     result.qp_iterations += solver.iterations();
+    if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
-    if (st != Status::Optimal) {
-      fallback(x, true);
-      result.solve_time_us = watch.elapsed_us();
-      return result;
-    }
     double cost = detail::rollout_stage_cost(model, condenser, solver.z(), x, dist.nd() > 0, w,
                                              result.x_r, result.u_r, settings.Q, settings.R,
                                              result.x_pred, result.u_pred, e_tmp, u_tmp);
