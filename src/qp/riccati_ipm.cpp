@@ -233,8 +233,7 @@ void RiccatiIpm::initial_point() noexcept {
   have_guess_ = false;
   for (std::size_t k = 0; k < n; ++k) {
     Stage& s = st_[k];
-    s.cval.head(s.nv) = s.w;
-    s.cval.tail(s.ng).noalias() = s.Gen * s.w;
+    s.eval_constraints();
     for (Index j = 0; j < s.nc; ++j) {
       const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
       s.sl(j) = s.su(j) = 1.0;
@@ -259,8 +258,7 @@ void RiccatiIpm::residuals(double& res_p, double& res_d, double& mu) noexcept {
   comp_max_ = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     Stage& s = st_[k];
-    s.cval.head(s.nv) = s.w;
-    s.cval.tail(s.ng).noalias() = s.Gen * s.w;
+    s.eval_constraints();
     // Signed multipliers ℓ into tmp_nc.
     for (Index j = 0; j < s.nc; ++j) {
       const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
@@ -743,8 +741,7 @@ void RiccatiIpm::write_solution(const OcpQp& qp) noexcept {
     sol_.u[kk] = s.w.head(s.nu);
     sol_.x[kk] = s.w.tail(s.nx);
     if (kk + 1 < n) sol_.pi[kk] = s.pi;
-    s.cval.head(s.nv) = s.w;
-    s.cval.tail(s.ng).noalias() = s.Gen * s.w;
+    s.eval_constraints();
     for (Index j = 0; j < s.nc; ++j) {
       s.tmp_nc(j) = s.signed_multiplier(j);
       if (s.kind[static_cast<std::size_t>(j)] != kNone) {

@@ -89,6 +89,11 @@ class RiccatiIpm {
     Vector dsl, dsu, dll, dlu;          // step of slacks and multipliers
     Vector dsl_a, dsu_a, dll_a, dlu_a;  // affine (predictor) step
     Vector tmp_nc, tmp_nv;
+    /// cval = (w, Gen w): the value of every constraint row at the iterate.
+    void eval_constraints() noexcept {
+      cval.head(nv) = w;
+      cval.tail(ng).noalias() = Gen * w;
+    }
     /// The signed multiplier of row j: y_j for an equality, lu_j − ll_j for bounds.
     double signed_multiplier(Index j) const noexcept {
       return signed_sum(kind[static_cast<std::size_t>(j)], y(j), ll(j), lu(j));
