@@ -16,6 +16,7 @@ option(TRACKMPC_BUILD_APPS "Build the trackmpc command-line tool" ON)
 option(TRACKMPC_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 option(TRACKMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TRACKMPC_WERROR "Treat warnings as errors" OFF)
+option(TRACKMPC_NATIVE "Compile for the build machine's CPU (-march=native), as the benchmark peers are" OFF)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED CONFIG)
@@ -31,6 +32,13 @@ target_compile_options(trackmpc_warnings INTERFACE -Wall -Wextra -Wpedantic
 if(TRACKMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# -march=native for everything built here (library, tests, benches, Python module). It is not
+# exported to consumers: code compiled with and without it may disagree on Eigen's alignment of
+# fixed-size types, so a native build is for benchmarking on this machine (./run bench), not
+# for installing.
+if(TRACKMPC_NATIVE)
+  add_compile_options(-march=native)
 endif()
 
 # The library: every .cpp under src/ (one folder per layer, see docs/architecture.md).
