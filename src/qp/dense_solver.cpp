@@ -94,7 +94,11 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
     throw InvalidArgument("H", os.str());
   }
   Hinv_ = llt.solve(Matrix::Identity(n_, n_));
-  Hinv_ = 0.5 * (Hinv_ + Hinv_.transpose()).eval();
+  // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
+  // symmetrised inverse is not (G_ is symmetrised below instead).
+  L_ = llt.matrixL();
+  U_ = L_.transpose();
+  L_diag_inv_ = L_.diagonal().cwiseInverse();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
   A_gen_.bottomRows(m_c_) = qp.C;
@@ -107,6 +111,10 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
     row_begin_[static_cast<std::size_t>(i)] = b;
     row_end_[static_cast<std::size_t>(i)] = e;
   }
+  // Solves with the Cholesky factor rather than products with the explicit inverse: their
+  // residual H·(H⁻¹a) − a is O(eps·‖H‖‖H⁻¹a‖) instead of O(eps·cond(H)·‖a‖), which keeps the
+  // stationarity residual of ill-conditioned condensed Hessians (long horizons) at rounding
+  // level, so that solve() rarely needs iterative refinement.
   MT_.noalias() = Hinv_ * A_gen_.transpose();
   G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
   G_.topRightCorner(m_gen_, n_) = MT_.transpose();
@@ -154,6 +162,60 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
   for (Index k = 0; k < n_w_; ++k) side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
   n_w_ = 0;
   factor_valid_ = true;
+}
+
+// x <- H⁻¹x with the Cholesky factor H = L Lᵀ: two substitutions, blocked by four columns so
+// that x is loaded and stored once per block (the update of the rows below or above a block is
+// a 4-column matrix-vector product on contiguous columns of L and of U = Lᵀ). They cost the
+// same n² multiply-adds as a product with H⁻¹ but are backward stable: the residual
+// ‖H x − b‖ is O(eps·‖H‖‖x‖) instead of O(eps·cond(H)·‖b‖) (see factorize()).
+void DenseActiveSetSolver::h_solve(double* __restrict x) const noexcept {
+  const Index n = n_;
+  const double* __restrict dinv = L_diag_inv_.data();
+  const double* __restrict L = L_.data();
+  const double* __restrict U = U_.data();
+  const Index ld = n;
+  // Forward: L y = x.
+  Index j0 = 0;
+  for (; j0 + 4 <= n; j0 += 4) {
+    for (Index j = j0; j < j0 + 4; ++j) {
+      const double xj = x[j] * dinv[j];
+      x[j] = xj;
+      for (Index i = j + 1; i < j0 + 4; ++i) x[i] -= L[i + j * ld] * xj;
+    }
+    const double x0 = x[j0], x1 = x[j0 + 1], x2 = x[j0 + 2], x3 = x[j0 + 3];
+    const double* __restrict c0 = L + j0 * ld;
+    const double* __restrict c1 = c0 + ld;
+    const double* __restrict c2 = c1 + ld;
+    const double* __restrict c3 = c2 + ld;
+    for (Index i = j0 + 4; i < n; ++i) x[i] -= c0[i] * x0 + c1[i] * x1 + c2[i] * x2 + c3[i] * x3;
+  }
+  for (Index j = j0; j < n; ++j) {
+    const double xj = x[j] * dinv[j];
+    x[j] = xj;
+    for (Index i = j + 1; i < n; ++i) x[i] -= L[i + j * ld] * xj;
+  }
+  // Backward: Lᵀ x = y, i.e. U x = y, blocks of four columns from the last one.
+  Index j1 = n;
+  for (; j1 >= 4; j1 -= 4) {
+    const Index b = j1 - 4;
+    for (Index j = j1; j-- > b;) {
+      const double xj = x[j] * dinv[j];
+      x[j] = xj;
+      for (Index i = b; i < j; ++i) x[i] -= U[i + j * ld] * xj;
+    }
+    const double x0 = x[b], x1 = x[b + 1], x2 = x[b + 2], x3 = x[b + 3];
+    const double* __restrict c0 = U + b * ld;
+    const double* __restrict c1 = c0 + ld;
+    const double* __restrict c2 = c1 + ld;
+    const double* __restrict c3 = c2 + ld;
+    for (Index i = 0; i < b; ++i) x[i] -= c0[i] * x0 + c1[i] * x1 + c2[i] * x2 + c3[i] * x3;
+  }
+  for (Index j = j1; j-- > 0;) {
+    const double xj = x[j] * dinv[j];
+    x[j] = xj;
+    for (Index i = 0; i < j; ++i) x[i] -= U[i + j * ld] * xj;
+  }
 }
 
 // x <- (L D Lᵀ)⁻¹ x over the first n_w_ entries.
@@ -384,6 +446,8 @@ void DenseActiveSetSolver::write_certificate(Index p, int side, Index n_w) noexc
 //   [H A_Wᵀ; A_W 0][δz; δy] = −[r_d; r_p]  ⇔  G_WW δy = r_p − A_W H⁻¹r_d,  δz = −H⁻¹(r_d + A_Wᵀδy),
 // which recovers the digits lost to an ill-conditioned H (needs rd_ and cz_ up to date).
 void DenseActiveSetSolver::refine() noexcept {
+  // A correction step: the product with the explicit inverse is accurate enough here and
+  // cheaper than the two substitutions.
   hz_.noalias() = Hinv_ * rd_;  // hz_ is scratch here
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
@@ -448,7 +512,8 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
 
   // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
   // update of these through G (DAQP's least-distance form, see docs/qp.md).
-  w_.noalias() = Hinv_ * qp.g;
+  w_ = qp.g;
+  h_solve(w_.data());
   for (Index i = 0; i < m_gen_; ++i) {
     const Index b = row_begin_[static_cast<std::size_t>(i)];
     const Index e = row_end_[static_cast<std::size_t>(i)];
@@ -598,12 +663,19 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   compute_residuals(qp);
   // Refine when the residuals exceed 1% of the (absolute) tolerances: it only runs on
   // ill-conditioned or badly scaled problems; well-conditioned ones land at rounding level.
-  for (int pass = 0;
-       pass < 2 && status == Status::Optimal &&
-       (info_.primal_residual > 1e-2 * tol_p || info_.dual_residual > 1e-2 * settings_.tol_dual);
-       ++pass) {
+  // A second pass only follows a first one that at least halved the residual: otherwise the
+  // residual is at its rounding floor (e.g. ~1e-10 for ‖H‖ ~ 1e3, n = 120) and another pass
+  // costs as much as the rest of the solve for nothing.
+  auto residual = [&] {
+    return std::max(info_.primal_residual / tol_p, info_.dual_residual / settings_.tol_dual);
+  };
+  double before = residual();
+  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2; ++pass) {
     refine();
     compute_residuals(qp);
+    const double after = residual();
+    if (!(after < 0.5 * before)) break;
+    before = after;
   }
   if (status == Status::Optimal && (info_.primal_residual > tol_p * primal_scale_ ||
                                     info_.dual_residual > settings_.tol_dual * dual_scale_)) {

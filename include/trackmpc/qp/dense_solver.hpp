@@ -59,6 +59,7 @@ class DenseActiveSetSolver {
 
  private:
   void factorize(const DenseQp& qp);
+  void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
   bool factor_append(Index row, const double* f, double c) noexcept;
@@ -86,7 +87,10 @@ class DenseActiveSetSolver {
 
   Matrix H_;
   Matrix Hinv_;
-  RowMatrix A_gen_;               // general rows [A_eq; C], row-major
+  Matrix L_;           // Cholesky factor of H = L Lᵀ (lower triangle used)
+  Matrix U_;           // Lᵀ (upper triangle used), for the column-oriented back substitution
+  Vector L_diag_inv_;  // 1 / L_ii
+  RowMatrix A_gen_;    // general rows [A_eq; C], row-major
   std::vector<Index> row_begin_;  // nonzero column range of each general row
   std::vector<Index> row_end_;
   Matrix MT_;  // H⁻¹ A_genᵀ (n x m_gen)
