@@ -83,19 +83,37 @@ inline void solve_axis(std::uint8_t mask, double dp, double dv, double da, const
   }
 }
 
+// All three axes with the same mask M (the common case: the end-state constructors fix the
+// same components on every axis). The mask is a compile-time constant, so the switch in
+// solve_axis folds away and the axis loop is straight-line code the compiler can vectorise.
+template <std::uint8_t M>
+inline void solve_axes(const double* dp, const double* dv, const double* da, const double* inv,
+                       double* a, double* b, double* c) noexcept {
+  for (int k = 0; k < 3; ++k) solve_axis(M, dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
+}
+
 }  // namespace
 
 Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vector3& a0,
                                  const EndState& end, double T) noexcept {
   valid_ = false;
-  // Validate without branching per component: a NaN/Inf anywhere makes the sum non-finite.
+  const std::uint8_t m0 = end.fixed[0], m1 = end.fixed[1], m2 = end.fixed[2];
+  if ((m0 | m1 | m2) > fix::all) return Status::InvalidInput;
+  // Validate with one test: 0·x is 0 for finite x and NaN otherwise, so a NaN/Inf in any
+  // initial or fixed final component makes the sum non-zero (free components are ignored).
+  const bool uniform = m0 == m1 && m1 == m2;
   double check = 0.0 * (p0.sum() + v0.sum() + a0.sum());
-  for (int k = 0; k < 3; ++k) {
-    const std::uint8_t m = end.fixed[k];
-    if (m > fix::all) return Status::InvalidInput;
-    if (m & fix::position) check += 0.0 * end.position[k];
-    if (m & fix::velocity) check += 0.0 * end.velocity[k];
-    if (m & fix::acceleration) check += 0.0 * end.acceleration[k];
+  if (uniform) {
+    if (m0 & fix::position) check += 0.0 * end.position.sum();
+    if (m0 & fix::velocity) check += 0.0 * end.velocity.sum();
+    if (m0 & fix::acceleration) check += 0.0 * end.acceleration.sum();
+  } else {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint8_t m = end.fixed[k];
+      if (m & fix::position) check += 0.0 * end.position[k];
+      if (m & fix::velocity) check += 0.0 * end.velocity[k];
+      if (m & fix::acceleration) check += 0.0 * end.acceleration[k];
+    }
   }
   if (!(check == 0.0) || !(T > 0.0) || !std::isfinite(T)) return Status::InvalidInput;
 
@@ -103,23 +121,43 @@ Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vec
   v0_ = v0;
   a0_ = a0;
   T_ = T;
-  const double T2 = T * T, T3 = T2 * T;
+  const double T2 = T * T;
   double inv[6];
   inv[0] = 1.0;
   inv[1] = 1.0 / T;
   for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
+  double dp[3], dv[3], da[3], a[3], b[3], c[3];
   for (int k = 0; k < 3; ++k) {
-    const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
-    const double dv = end.velocity[k] - v0[k] - a0[k] * T;
-    const double da = end.acceleration[k] - a0[k];
-    double a, b, c;
-    solve_axis(end.fixed[k], dp, dv, da, inv, a, b, c);
-    alpha_[k] = a;
-    beta_[k] = b;
-    gamma_[k] = c;
-    // (1/T)∫₀ᵀ (αt²/2 + βt + γ)² dt, expanded (theory F.1).
-    cost_[k] = c * c + b * c * T + b * b * T2 / 3.0 + a * c * T2 / 3.0 + a * b * T3 / 4.0 +
-               a * a * T2 * T2 / 20.0;
+    dp[k] = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
+    dv[k] = end.velocity[k] - v0[k] - a0[k] * T;
+    da[k] = end.acceleration[k] - a0[k];
+  }
+  if (uniform) {
+    switch (m0) {
+      case fix::all: solve_axes<fix::all>(dp, dv, da, inv, a, b, c); break;
+      case fix::position | fix::velocity:
+        solve_axes<fix::position | fix::velocity>(dp, dv, da, inv, a, b, c);
+        break;
+      case fix::position: solve_axes<fix::position>(dp, dv, da, inv, a, b, c); break;
+      default:
+        for (int k = 0; k < 3; ++k) solve_axis(m0, dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
+        break;
+    }
+  } else {
+    for (int k = 0; k < 3; ++k) {
+      solve_axis(end.fixed[k], dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
+    }
+  }
+  // (1/T)∫₀ᵀ (αt²/2 + βt + γ)² dt = γ² + βγT + (β² + αγ)T²/3 + αβT³/4 + α²T⁴/20 (theory
+  // F.1), in Horner form with the divisions turned into products.
+  constexpr double kThird = 1.0 / 3.0;
+  for (int k = 0; k < 3; ++k) {
+    alpha_[k] = a[k];
+    beta_[k] = b[k];
+    gamma_[k] = c[k];
+    cost_[k] =
+        c[k] * c[k] + T * (b[k] * c[k] + T * ((b[k] * b[k] + a[k] * c[k]) * kThird +
+                                              T * (0.25 * a[k] * b[k] + 0.05 * T * a[k] * a[k])));
   }
   // A finite input can still overflow (T tiny): report rather than hand out Inf.
   if (!std::isfinite(cost_[0] + cost_[1] + cost_[2])) return Status::InvalidInput;
