@@ -1,6 +1,8 @@
 #include "trackmpc/multicopter/feasibility.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -43,6 +45,23 @@ FeasibilityChecker::FeasibilityChecker(const Vehicle& vehicle, double min_sectio
 }
 
 namespace {
+
+// c ? x : y without a branch (bit masks): the conditions below are data-dependent, so a
+// branch would be mispredicted often, and a misprediction costs more than the whole test.
+inline double select(bool c, double x, double y) noexcept {
+#if defined(__SSE4_1__)
+  return c ? x : y;  // with blend instructions available (-march=native) GCC emits one
+#else
+  std::uint64_t ux, uy;
+  std::memcpy(&ux, &x, sizeof ux);
+  std::memcpy(&uy, &y, sizeof uy);
+  const std::uint64_t m = std::uint64_t{0} - static_cast<std::uint64_t>(c);
+  const std::uint64_t r = (ux & m) | (uy & ~m);
+  double out;
+  std::memcpy(&out, &r, sizeof out);
+  return out;
+#endif
+}
 
 // Everything the recursion needs, computed once per primitive (theory F.1 steps 1–5).
 struct InputProblem {
@@ -99,29 +118,31 @@ InputFeasibility check_section(const InputProblem& P, const Point& a, const Poin
   double f_lo2 = 0.0, f_hi2 = 0.0, j_max2 = 0.0;
   for (int k = 0; k < 3; ++k) {
     double lo = std::min(a.f[k], b.f[k]), hi = std::max(a.f[k], b.f[k]);
-    // Both slots always hold a time (−1 when unused, never inside a section): branch-free.
+    // Both slots always hold a time (−1 when unused, never inside a section). The tests are
+    // combined with & (not &&) and feed select/min/max, so they compile without branches.
     for (int i = 0; i < 2; ++i) {
-      const bool inside = P.extremum_t[k][i] > a.t && P.extremum_t[k][i] < b.t;
+      const double te = P.extremum_t[k][i];
+      const bool inside = (te > a.t) & (te < b.t);
       const double v = P.extremum_f[k][i];
-      lo = inside && v < lo ? v : lo;
-      hi = inside && v > hi ? v : hi;
+      lo = std::min(lo, select(inside, v, lo));
+      hi = std::max(hi, select(inside, v, hi));
     }
     const double lo2 = lo * lo, hi2 = hi * hi;
     const double big2 = std::max(lo2, hi2);
     // f_k reaches ±√big2 inside the section, so f ≥ |f_k| exceeds f_max there: exact.
     if (big2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
-    if (lo > 0.0 || hi < 0.0) f_lo2 += std::min(lo2, hi2);  // no sign change
+    f_lo2 += select((lo > 0.0) | (hi < 0.0), std::min(lo2, hi2), 0.0);  // no sign change
     f_hi2 += big2;
     double jm = std::max(a.j[k] * a.j[k], b.j[k] * b.j[k]);
-    const bool vertex_inside = P.vertex_t[k] > a.t && P.vertex_t[k] < b.t;
-    jm = vertex_inside && P.vertex_j2[k] > jm ? P.vertex_j2[k] : jm;
+    const bool vertex_inside = (P.vertex_t[k] > a.t) & (P.vertex_t[k] < b.t);
+    jm = std::max(jm, select(vertex_inside, P.vertex_j2[k], 0.0));  // jm >= 0
     j_max2 += jm;
   }
   // Step 5: the whole section outside the thrust limits.
   if (f_hi2 < P.f_min2) return InputFeasibility::InfeasibleThrustLow;
   if (f_lo2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
   // Step 4: ω̄² = j_max²/f_lo² bounds ω1² + ω2² = (‖j‖² − ḟ²)/f² ≤ ‖j‖²/f².
-  if (f_lo2 >= P.f_min2 && f_hi2 <= P.f_max2 && j_max2 <= P.omega_max2 * f_lo2) {
+  if ((f_lo2 >= P.f_min2) & (f_hi2 <= P.f_max2) & (j_max2 <= P.omega_max2 * f_lo2)) {
     return InputFeasibility::Feasible;
   }
   // Split at the midpoint: first half, then second half (F.1 step 5).
@@ -155,34 +176,38 @@ InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitiv
     // Stable form q = −(B + sign(B)√disc)/2, roots q/A and C/q; their mean is the parabola's
     // vertex, where j_k² can peak inside a section only if j_k changes sign (real roots).
     const double A = 0.5 * P.alpha[k], B = P.beta[k], C = P.gamma[k];
+    // Whether the roots are real is data-dependent: computed without branching on it (the
+    // square root of a clamped discriminant; unused values are masked by select()).
     int n = 0;
     P.vertex_t[k] = -1.0;  // never inside a section
     P.vertex_j2[k] = 0.0;
-    double r[2];
+    double r[2] = {-1.0, -1.0};
     if (A != 0.0) {
       const double disc = B * B - 4.0 * A * C;
-      if (disc >= 0.0) {
-        const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
-        if (q != 0.0) {
-          r[0] = q / A;
-          r[1] = C / q;
-        } else {  // B = 0 and C = 0: a double root at 0
-          r[0] = r[1] = 0.0;
-        }
-        const double tv = 0.5 * (r[0] + r[1]);
-        P.vertex_t[k] = tv;
-        const double jv = P.jerk(k, tv);
-        P.vertex_j2[k] = jv * jv;
-        n = 2;
+      const bool real = disc >= 0.0;
+      const double q = -0.5 * (B + std::copysign(std::sqrt(select(real, disc, 0.0)), B));
+      if (q != 0.0) {
+        // q/A and C/q with one division: both over the common denominator qA.
+        const double inv_qa = 1.0 / (q * A);
+        r[0] = q * q * inv_qa;
+        r[1] = C * A * inv_qa;
+      } else {  // B = 0 and C = 0: a double root at 0
+        r[0] = r[1] = 0.0;
       }
+      const double tv = 0.5 * (r[0] + r[1]);
+      const double jv = P.jerk(k, tv);
+      P.vertex_t[k] = select(real, tv, -1.0);
+      P.vertex_j2[k] = select(real, jv * jv, 0.0);
+      n = real ? 2 : 0;
     } else if (B != 0.0) {
       r[0] = -C / B;
       n = 1;
     }
     for (int i = 0; i < 2; ++i) {
-      const bool use = i < n && r[i] > 0.0 && r[i] < T;
-      P.extremum_t[k][i] = use ? r[i] : -1.0;
-      P.extremum_f[k][i] = use ? P.acc(k, r[i]) - P.g[k] : 0.0;
+      // r[i] is finite or ±inf/NaN when unused; then use is false and the values are masked.
+      const bool use = (i < n) & (r[i] > 0.0) & (r[i] < T);
+      P.extremum_t[k][i] = select(use, r[i], -1.0);
+      P.extremum_f[k][i] = select(use, P.acc(k, r[i]) - P.g[k], 0.0);
     }
   }
   P.f_min2 = vehicle_.f_min * vehicle_.f_min;
