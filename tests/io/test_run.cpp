@@ -97,8 +97,12 @@ TEST(Sets, Fig1SetsAndMemberships) {
   EXPECT_FALSE(contains.at("X_3(4.5)"));
   EXPECT_TRUE(contains.at("X_10(4.5)"));
   for (const auto& set : j["sets"]) {
-    if (set["name"] == "X_f(-2)") EXPECT_EQ(set["facets"], 4);  // G.3
-    if (set["name"] == "X_f(4.5)") EXPECT_EQ(set["facets"], 5);
+    if (set["name"] == "X_f(-2)") {
+      EXPECT_EQ(set["facets"], 4);  // G.3
+    }
+    if (set["name"] == "X_f(4.5)") {
+      EXPECT_EQ(set["facets"], 5);
+    }
     EXPECT_GE(set["vertices"].size(), 3u) << set["name"];
   }
 }

@@ -110,7 +110,9 @@ TEST(TraceCsv, HeaderRowsAndExactNumbers) {
   std::string first;
   while (std::getline(in, line)) {
     if (rows == 0) first = line;
-    if (rows == 1) EXPECT_NE(line.find(",primal infeasible,"), std::string::npos) << line;
+    if (rows == 1) {
+      EXPECT_NE(line.find(",primal infeasible,"), std::string::npos) << line;
+    }
     ++rows;
   }
   EXPECT_EQ(rows, 3);

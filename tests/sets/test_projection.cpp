@@ -151,9 +151,10 @@ TEST(Projection, HighDimensionalSupportConsistency) {
       EXPECT_NEAR(P.support(d), Q.h()(k), 1e-7) << "trial " << trial;
     }
     for (int k = 0; k < 20; ++k) {
-      const Vec2 d(normal(rng), normal(rng));
       Vector dd = Vector::Zero(n);
-      dd.head(2) = d;
+      dd(0) = normal(rng);
+      dd(1) = normal(rng);
+      const Vec2 d(dd(0), dd(1));
       EXPECT_NEAR(Q.support(d), P.support(dd), 1e-7);
     }
   }
