@@ -24,6 +24,21 @@ pkg_check_modules(CLP REQUIRED IMPORTED_TARGET clp)
 find_package(yaml-cpp REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 
+# The benchmark problems and published data used by tests and benches: ../shared beside the
+# checkout (also found from a git worktree one level deeper), or set -DTRACKMPC_SHARED_DIR=...
+set(TRACKMPC_SHARED_DIR "" CACHE PATH "Folder with bench/ and docs/ of the shared material")
+if(NOT TRACKMPC_SHARED_DIR)
+  foreach(candidate ../shared ../../shared)
+    get_filename_component(dir ${PROJECT_SOURCE_DIR}/${candidate} ABSOLUTE)
+    if(NOT TRACKMPC_SHARED_DIR AND EXISTS ${dir}/bench)
+      set(TRACKMPC_SHARED_DIR ${dir} CACHE PATH "Folder with bench/ and docs/ of the shared material" FORCE)
+    endif()
+  endforeach()
+  if(NOT TRACKMPC_SHARED_DIR)
+    get_filename_component(TRACKMPC_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+  endif()
+endif()
+
 # Warnings and sanitizers apply to everything built here, not to consumers.
 add_library(trackmpc_warnings INTERFACE)
 target_compile_options(trackmpc_warnings INTERFACE -Wall -Wextra -Wpedantic

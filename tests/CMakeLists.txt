@@ -6,7 +6,7 @@ add_library(trackmpc_test_support STATIC support/alloc_counter.cpp)
 target_include_directories(trackmpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trackmpc_test_support PUBLIC trackmpc::trackmpc GTest::gtest GTest::gtest_main)
 target_compile_definitions(trackmpc_test_support PUBLIC
-  TRACKMPC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  TRACKMPC_SHARED_DIR="${TRACKMPC_SHARED_DIR}"
   TRACKMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # One executable per layer: tests/<layer>/*.cpp -> test_<layer>.

@@ -46,11 +46,17 @@ TEST(Core, FiniteAndDefiniteness) {
   EXPECT_THROW(check_bounds(lo, hi, "x_bounds"), InvalidArgument);
 }
 
+// The vector escapes through a volatile pointer: clang may otherwise elide a new/delete pair
+// that nothing observes (allowed since C++14), and the counter would see nothing to count.
+std::vector<int>* volatile g_escaped_vector = nullptr;
+
 TEST(Core, AllocationCounterCounts) {
   test::AllocationCounter c;
   std::vector<int> v(10);
+  g_escaped_vector = &v;
   EXPECT_GE(c.count(), 1u);
   test::AllocationCounter c2;
   v[3] = 4;
   EXPECT_EQ(c2.count(), 0u);
+  g_escaped_vector = nullptr;
 }
