@@ -4,6 +4,7 @@
 #include "trackmpc/multicopter/feasibility.hpp"
 #include "trackmpc/multicopter/flat_trajectory.hpp"
 #include "trackmpc/multicopter/flatness.hpp"
+#include "trackmpc/multicopter/jerk_limited.hpp"
 #include "trackmpc/multicopter/motion_primitive.hpp"
 #include "trackmpc/multicopter/piecewise_polynomial.hpp"
 #include "trackmpc/multicopter/polynomial_collision.hpp"

@@ -233,6 +233,7 @@ void bind_multicopter(py::module_& m) {
   bind_collision(m);
   bind_replanner(m);
   bind_multicopter_poly(m);  // flatness, polynomials, waypoints (needs Vehicle bound above)
+  bind_jerk_limited(m);
 }
 
 }  // namespace trackmpc::python

@@ -6,4 +6,6 @@
 
 namespace trackmpc::python {
 void bind_multicopter_poly(pybind11::module_& m);
+/// Time-optimal jerk-limited rest-to-rest motion (bind_jerk_limited.cpp).
+void bind_jerk_limited(pybind11::module_& m);
 }  // namespace trackmpc::python

@@ -1,0 +1,103 @@
+// Time-optimal jerk-limited rest-to-rest motion on ../shared/bench/traj/ruckig_R1_first1000.csv
+// (bench/README.md section 2: positions U[−5,5]³ at rest, per-axis limits v 5, a 10, j 50; the
+// last column is ruckig's optimal duration). Times one 3-axis plan() (all axes synchronised) per
+// instance: the median over repetitions of each instance, then the median and the worst of those
+// over the 1000 instances; also a plan() followed by 100 evaluations along the motion. Checks the
+// durations against the file's.
+// Usage: bench_jerk_limited [path/to/shared] [repetitions]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "trackmpc/multicopter/jerk_limited.hpp"
+
+using namespace trackmpc;
+using namespace trackmpc::multicopter;
+
+namespace {
+
+struct Instance {
+  Vector3 p0, p1;
+  double duration;
+};
+
+std::vector<Instance> read(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<Instance> out;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string f;
+    std::vector<double> v;
+    while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+    if (v.size() == 20)
+      out.push_back({Vector3(v[1], v[2], v[3]), Vector3(v[10], v[11], v[12]), v[19]});
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string shared = argc > 1 ? argv[1] : TRACKMPC_SHARED_DIR;
+  const int reps = argc > 2 ? std::atoi(argv[2]) : 2001;
+  const auto instances = read(shared + "/bench/traj/ruckig_R1_first1000.csv");
+  if (instances.empty()) {
+    std::fprintf(stderr, "bench_jerk_limited: cannot read %s/bench/traj/ruckig_R1_first1000.csv\n",
+                 shared.c_str());
+    return 1;
+  }
+  const JerkLimits limits{5.0, 10.0, 50.0};
+  JerkLimitedTrajectory traj;
+  using clock = std::chrono::steady_clock;
+  std::vector<double> per_plan, per_plan_eval, samples(static_cast<std::size_t>(reps));
+  double max_rel = 0.0;
+  volatile double sink = 0.0;
+  Vector3 p, v, a, j;
+  for (const auto& inst : instances) {
+    for (int r = 0; r < reps; ++r) {
+      const auto t0 = clock::now();
+      traj.plan(inst.p0, inst.p1, limits);
+      const auto t1 = clock::now();
+      samples[static_cast<std::size_t>(r)] =
+          std::chrono::duration<double, std::nano>(t1 - t0).count();
+      sink = sink + traj.duration();
+    }
+    per_plan.push_back(median(samples));
+    max_rel = std::max(max_rel, std::abs(traj.duration() - inst.duration) / inst.duration);
+    for (int r = 0; r < std::min(reps, 201); ++r) {
+      const auto t0 = clock::now();
+      traj.plan(inst.p0, inst.p1, limits);
+      for (int k = 0; k < 100; ++k) {
+        traj.evaluate(traj.duration() * k / 99.0, p, v, a, j);
+        sink = sink + p(0);
+      }
+      const auto t1 = clock::now();
+      samples[static_cast<std::size_t>(r)] =
+          std::chrono::duration<double, std::nano>(t1 - t0).count();
+    }
+    per_plan_eval.push_back(
+        median(std::vector<double>(samples.begin(), samples.begin() + std::min(reps, 201))));
+  }
+  std::printf("jerk-limited rest-to-rest, 3 axes, %zu instances, %d repetitions each\n",
+              instances.size(), reps);
+  std::printf(
+      "  plan()                 median %8.1f ns   worst %8.1f ns   [ruckig 1330 ns median]\n",
+      median(per_plan), *std::max_element(per_plan.begin(), per_plan.end()));
+  std::printf("  plan() + 100 evaluate  median %8.1f ns   worst %8.1f ns\n", median(per_plan_eval),
+              *std::max_element(per_plan_eval.begin(), per_plan_eval.end()));
+  std::printf("  durations vs ruckig: max relative difference %.2e\n", max_rel);
+  return max_rel < 1e-9 ? 0 : 1;
+}
