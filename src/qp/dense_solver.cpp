@@ -104,13 +104,21 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   A_gen_.bottomRows(m_c_) = qp.C;
   // Exploit the zero pattern of condensed constraint rows (a state row of stage k only
   // involves u_0..u_{k-1}): dot products run over the nonzero column range only.
+  Index band = 0;
   for (Index i = 0; i < m_gen_; ++i) {
     Index b = 0, e = n_;
     while (b < n_ && A_gen_(i, b) == 0.0) ++b;
     while (e > b && A_gen_(i, e - 1) == 0.0) --e;
     row_begin_[static_cast<std::size_t>(i)] = b;
     row_end_[static_cast<std::size_t>(i)] = e;
+    band += e - b;
   }
+  // Per-row dot products over the band cost ~30 instructions of overhead per row; one dense
+  // (row-major, blocked) matrix-vector product has none but touches the zeros. Take the
+  // dense product unless the rows are long and sparse enough for the band to pay (about
+  // n > mean band + 32, measured with callgrind: di_track_N10 goes dense, quad_hover_N30 and
+  // random_mpc stay banded).
+  dense_rows_ = m_gen_ > 0 && n_ * m_gen_ < band + 32 * m_gen_;
   // Solves with the Cholesky factor rather than products with the explicit inverse: their
   // residual H·(H⁻¹a) − a is O(eps·‖H‖‖H⁻¹a‖) instead of O(eps·cond(H)·‖a‖), which keeps the
   // stationarity residual of ill-conditioned condensed Hessians (long horizons) at rounding
@@ -162,6 +170,19 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
   for (Index k = 0; k < n_w_; ++k) side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
   n_w_ = 0;
   factor_valid_ = true;
+}
+
+// out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
+void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
+  if (dense_rows_) {
+    out.head(m_gen_).noalias() = A_gen_ * x;
+    return;
+  }
+  for (Index i = 0; i < m_gen_; ++i) {
+    const Index b = row_begin_[static_cast<std::size_t>(i)];
+    const Index e = row_end_[static_cast<std::size_t>(i)];
+    out(i) = A_gen_.row(i).segment(b, e - b).dot(x.segment(b, e - b).transpose());
+  }
 }
 
 // x <- H⁻¹x with the Cholesky factor H = L Lᵀ: two substitutions, blocked by four columns so
@@ -367,11 +388,7 @@ void DenseActiveSetSolver::compute_primal() noexcept {
       z_.noalias() -= yk * Hinv_.col(row - m_gen_);
     }
   }
-  for (Index i = 0; i < m_gen_; ++i) {
-    const Index b = row_begin_[static_cast<std::size_t>(i)];
-    const Index e = row_end_[static_cast<std::size_t>(i)];
-    cz_(i) = A_gen_.row(i).segment(b, e - b).dot(z_.segment(b, e - b).transpose());
-  }
+  gen_rows_times(z_, cz_);
   cz_.tail(n_) = z_;
 }
 
@@ -472,11 +489,7 @@ void DenseActiveSetSolver::refine() noexcept {
       z_.noalias() -= dy * Hinv_.col(row - m_gen_);
     }
   }
-  for (Index i = 0; i < m_gen_; ++i) {
-    const Index b = row_begin_[static_cast<std::size_t>(i)];
-    const Index e = row_end_[static_cast<std::size_t>(i)];
-    cz_(i) = A_gen_.row(i).segment(b, e - b).dot(z_.segment(b, e - b).transpose());
-  }
+  gen_rows_times(z_, cz_);
   cz_.tail(n_) = z_;
 }
 
@@ -514,11 +527,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   // update of these through G (DAQP's least-distance form, see docs/qp.md).
   w_ = qp.g;
   h_solve(w_.data());
-  for (Index i = 0; i < m_gen_; ++i) {
-    const Index b = row_begin_[static_cast<std::size_t>(i)];
-    const Index e = row_end_[static_cast<std::size_t>(i)];
-    aw_(i) = A_gen_.row(i).segment(b, e - b).dot(w_.segment(b, e - b).transpose());
-  }
+  gen_rows_times(w_, aw_);
   aw_.tail(n_) = w_;
 
   int it = 0;

@@ -60,6 +60,7 @@ class DenseActiveSetSolver {
  private:
   void factorize(const DenseQp& qp);
   void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
+  void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
   bool factor_append(Index row, const double* f, double c) noexcept;
@@ -93,8 +94,9 @@ class DenseActiveSetSolver {
   RowMatrix A_gen_;    // general rows [A_eq; C], row-major
   std::vector<Index> row_begin_;  // nonzero column range of each general row
   std::vector<Index> row_end_;
-  Matrix MT_;  // H⁻¹ A_genᵀ (n x m_gen)
-  Matrix G_;   // A H⁻¹ Aᵀ over all m rows (bounds = identity rows)
+  bool dense_rows_ = false;  // A_gen x as one dense product rather than per-row band dots
+  Matrix MT_;                // H⁻¹ A_genᵀ (n x m_gen)
+  Matrix G_;                 // A H⁻¹ Aᵀ over all m rows (bounds = identity rows)
   Vector G_diag_;
 
   // Per-solve data.
