@@ -172,6 +172,27 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
   factor_valid_ = true;
 }
 
+// cz_ -= G_{:,W} y_W, four columns at a time so that cz_ is loaded and stored once per four
+// columns (this product is the main per-iteration cost of the cold first solve).
+void DenseActiveSetSolver::update_constraint_values() noexcept {
+  const Index m = m_;
+  double* __restrict cz = cz_.data();
+  Index k = 0;
+  for (; k + 4 <= n_w_; k += 4) {
+    const double* __restrict c0 = G_.col(ws_rows_[static_cast<std::size_t>(k)]).data();
+    const double* __restrict c1 = G_.col(ws_rows_[static_cast<std::size_t>(k + 1)]).data();
+    const double* __restrict c2 = G_.col(ws_rows_[static_cast<std::size_t>(k + 2)]).data();
+    const double* __restrict c3 = G_.col(ws_rows_[static_cast<std::size_t>(k + 3)]).data();
+    const double y0 = y_(k), y1 = y_(k + 1), y2 = y_(k + 2), y3 = y_(k + 3);
+    for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i] + y1 * c1[i] + y2 * c2[i] + y3 * c3[i];
+  }
+  for (; k < n_w_; ++k) {
+    const double* __restrict c0 = G_.col(ws_rows_[static_cast<std::size_t>(k)]).data();
+    const double y0 = y_(k);
+    for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i];
+  }
+}
+
 // out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
 void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
   if (dense_rows_) {
@@ -559,9 +580,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     } else {
       // Constraint values at the current dual point: A z = −A w − G_{:,W} y_W.
       cz_ = -aw_;
-      for (Index k = 0; k < n_w_; ++k) {
-        cz_.noalias() -= y_(k) * G_.col(ws_rows_[static_cast<std::size_t>(k)]);
-      }
+      update_constraint_values();
     }
     Index p = -1;
     int s = 0;

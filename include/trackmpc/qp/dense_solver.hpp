@@ -59,7 +59,8 @@ class DenseActiveSetSolver {
 
  private:
   void factorize(const DenseQp& qp);
-  void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
+  void h_solve(double* x) const noexcept;    // x <- H⁻¹x with the Cholesky factor L_
+  void update_constraint_values() noexcept;  // cz_ -= G_{:,W} y_W
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
