@@ -28,7 +28,9 @@ find_package(nlohmann_json 3 REQUIRED CONFIG)
 # Warnings and sanitizers apply to everything built here, not to consumers.
 add_library(trackmpc_warnings INTERFACE)
 target_compile_options(trackmpc_warnings INTERFACE -Wall -Wextra -Wpedantic
-                       $<$<BOOL:${TRACKMPC_WERROR}>:-Werror>)
+                       $<$<BOOL:${TRACKMPC_WERROR}>:-Werror>
+                       # g++ 12 warns inside Eigen's AVX-512 reductions (a false positive).
+                       $<$<BOOL:${TRACKMPC_NATIVE}>:-Wno-maybe-uninitialized>)
 if(TRACKMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
