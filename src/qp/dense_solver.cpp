@@ -546,8 +546,19 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
 
   // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
   // update of these through G (DAQP's least-distance form, see docs/qp.md).
-  w_ = qp.g;
-  h_solve(w_.data());
+  // Two ways to a backward-stable w (residual O(eps·‖H‖‖w‖), which keeps long condensed
+  // horizons out of refinement): up to n = 64 the product with H⁻¹ plus one step of
+  // refinement on w (three fast matrix-vector products), above it the two Cholesky
+  // substitutions, which then cost less (measured on the benchmark QPs, native build).
+  if (n_ <= 64) {
+    w_.noalias() = Hinv_ * qp.g;
+    rd_ = qp.g;  // rd_ is scratch until compute_residuals()
+    rd_.noalias() -= H_ * w_;
+    w_.noalias() += Hinv_ * rd_;
+  } else {
+    w_ = qp.g;
+    h_solve(w_.data());
+  }
   gen_rows_times(w_, aw_);
   aw_.tail(n_) = w_;
 
