@@ -58,23 +58,12 @@ void bind_jerk_limited(py::module_& m) {
           "sample",
           [](const JerkLimitedTrajectory& traj, const Eigen::VectorXd& t) {
             if (!traj.valid()) throw py::value_error("sample: the trajectory is not planned");
-            Eigen::MatrixXd P(t.size(), 3), V(t.size(), 3), A(t.size(), 3), J(t.size(), 3);
-            Vector3 p, v, a, j;
-            for (Eigen::Index i = 0; i < t.size(); ++i) {
-              if (traj.evaluate(t[i], p, v, a, j) != Status::Ok) {
-                throw py::value_error("sample: t[" + std::to_string(i) + "] is NaN");
-              }
-              P.row(i) = p.transpose();
-              V.row(i) = v.transpose();
-              A.row(i) = a.transpose();
-              J.row(i) = j.transpose();
-            }
-            py::dict d;
-            d["position"] = P;
-            d["velocity"] = V;
-            d["acceleration"] = A;
-            d["jerk"] = J;
-            return d;
+            return sample_kinematics(
+                t, [&](Eigen::Index i, double ti, Vector3& p, Vector3& v, Vector3& a, Vector3& j) {
+                  if (traj.evaluate(ti, p, v, a, j) != Status::Ok) {
+                    throw py::value_error("sample: t[" + std::to_string(i) + "] is NaN");
+                  }
+                });
           },
           py::arg("t"), "Arrays (len(t) x 3) of position, velocity, acceleration and jerk.");
 }

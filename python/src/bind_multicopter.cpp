@@ -66,20 +66,14 @@ void bind_primitives(py::module_& m) {
       .def("jerk", &MotionPrimitive::jerk, py::arg("t"))
       .def(
           "sample",
-          [](const MotionPrimitive& p, const Eigen::VectorXd& t) {
-            Eigen::MatrixXd P(t.size(), 3), V(t.size(), 3), A(t.size(), 3), J(t.size(), 3);
-            for (Eigen::Index i = 0; i < t.size(); ++i) {
-              P.row(i) = p.position(t[i]).transpose();
-              V.row(i) = p.velocity(t[i]).transpose();
-              A.row(i) = p.acceleration(t[i]).transpose();
-              J.row(i) = p.jerk(t[i]).transpose();
-            }
-            py::dict d;
-            d["position"] = P;
-            d["velocity"] = V;
-            d["acceleration"] = A;
-            d["jerk"] = J;
-            return d;
+          [](const MotionPrimitive& prim, const Eigen::VectorXd& t) {
+            return sample_kinematics(
+                t, [&](Eigen::Index, double ti, Vector3& p, Vector3& v, Vector3& a, Vector3& j) {
+                  p = prim.position(ti);
+                  v = prim.velocity(ti);
+                  a = prim.acceleration(ti);
+                  j = prim.jerk(ti);
+                });
           },
           py::arg("t"), "Arrays (len(t) x 3) of position, velocity, acceleration and jerk.");
 }
