@@ -53,7 +53,9 @@ void YamlReader::expect_map(const YAML::Node& node, const std::string& path,
   }
   std::set<std::string> seen;
   for (auto it = node.begin(); it != node.end(); ++it) {
-    const YAML::Node& key = it->first;
+    // A copy, not a reference: it-> returns a temporary proxy, a reference into it would dangle
+    // (found by ASan: stack-use-after-scope).
+    const YAML::Node key = it->first;
     if (!key.IsScalar())
       fail(key, path, "expected a plain key, got " + std::string(type_name(key)));
     const std::string name = key.Scalar();

@@ -1,17 +1,7 @@
 #pragma once
 // Private helpers for reading YAML with located errors (used by scenario.cpp and plan.cpp).
 // Every read names the key path and, on failure, throws ParseError at the node's line/column.
-// GCC 12 reports -Wdangling-pointer inside yaml-cpp 0.7's node/impl.h (a known false positive of
-// its flow analysis on Node::operator[]); the diagnostic's location is the header, so silencing it
-// around the include keeps our own code under the warning.
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wdangling-pointer"
-#endif
 #include <yaml-cpp/yaml.h>
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
-#pragma GCC diagnostic pop
-#endif
 
 #include <initializer_list>
 #include <map>
