@@ -98,8 +98,11 @@ void record(ClosedLoopTrace& t, const model::LinearModel& plant, Index k, const 
 }
 }  // namespace
 
-ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
-                         const ReferenceSchedule& reference, Index steps) {
+// The receding-horizon loop (7) shared by both controllers; `steady` stores the step's
+// steady state x_s and its output r_a from the controller's result.
+template <class Controller, class Steady>
+ClosedLoopTrace run_loop(Controller& controller, const model::LinearModel& plant, const Vector& x0,
+                         const ReferenceSchedule& reference, Index steps, Steady steady) {
   check_run(plant, x0, steps);
   ClosedLoopTrace t;
   allocate(t, plant, steps, plant.n());
@@ -108,31 +111,30 @@ ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plan
   for (Index k = 0; k < steps; ++k) {
     x = t.x.col(k);
     const Vector& r = reference.at(k);
-    const TrackingMpcResult& res = controller.control(x, r);
-    t.x_s.col(k) = res.x_r;
-    t.r_a.col(k) = plant.C() * res.x_r;
-    if (plant.D().size()) t.r_a.col(k) += plant.D() * res.u_r;
+    const auto& res = controller.control(x, r);
+    steady(t, k, res);
     record(t, plant, k, r, res);
   }
   return t;
 }
 
+ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
+                         const ReferenceSchedule& reference, Index steps) {
+  return run_loop(controller, plant, x0, reference, steps,
+                  [&](ClosedLoopTrace& t, Index k, const TrackingMpcResult& res) {
+                    t.x_s.col(k) = res.x_r;
+                    t.r_a.col(k) = plant.C() * res.x_r;
+                    if (plant.D().size()) t.r_a.col(k) += plant.D() * res.u_r;
+                  });
+}
+
 ClosedLoopTrace simulate(MpcForTracking& controller, const model::LinearModel& plant,
                          const Vector& x0, const ReferenceSchedule& reference, Index steps) {
-  check_run(plant, x0, steps);
-  ClosedLoopTrace t;
-  allocate(t, plant, steps, plant.n());
-  t.x.col(0) = x0;
-  Vector x(plant.n());
-  for (Index k = 0; k < steps; ++k) {
-    x = t.x.col(k);
-    const Vector& r = reference.at(k);
-    const MpcForTrackingResult& res = controller.control(x, r);
-    t.x_s.col(k) = res.x_s;
-    t.r_a.col(k) = res.r_a;
-    record(t, plant, k, r, res);
-  }
-  return t;
+  return run_loop(controller, plant, x0, reference, steps,
+                  [](ClosedLoopTrace& t, Index k, const MpcForTrackingResult& res) {
+                    t.x_s.col(k) = res.x_s;
+                    t.r_a.col(k) = res.r_a;
+                  });
 }
 
 ClosedLoopTrace simulate(RedesignedTrackingMpc& controller, const model::LinearModel& plant,
