@@ -17,6 +17,7 @@ controller:
   R: 1
   terminal: invariant_set
   target: {Qs: 100, Rs: 1}
+  solver: {tolerance: 1.0e-8}  # QP tolerance (the library default is 1e-9)
 plant:
   x0: [2.91, -1.83]
 reference:

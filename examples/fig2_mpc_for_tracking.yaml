@@ -17,6 +17,8 @@ controller:
   terminal: invariant_set
   lambda: 0.99
   offset_cost: {kind: state_quadratic, T_scale: 100}   # T = 100 P (Limon 2008)
+  target: {Qs: 100, Rs: 1}     # target (5) weights (the library default is Qs = I)
+  solver: {tolerance: 1.0e-8}  # QP tolerance (the library default is 1e-9)
 plant:
   x0: [2.91, -1.83]
 reference:

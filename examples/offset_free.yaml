@@ -17,6 +17,8 @@ controller:
   R: 1
   lambda: 0.99
   offset_cost: {kind: state_quadratic, T_scale: 100}
+  target: {Qs: 100, Rs: 1}     # target (5) weights (the library default is Qs = I)
+  solver: {tolerance: 1.0e-8}  # QP tolerance (the library default is 1e-9)
 estimator:
   kind: offset_free
   disturbance: custom

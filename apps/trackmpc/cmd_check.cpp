@@ -13,14 +13,19 @@ void add_check_command(CLI::App& app) {
   cmd->add_option("FILE", *file, "scenario or plan file (YAML)")->required();
   cmd->footer(
       "Example:\n  trackmpc check examples/fig2_mpc_for_tracking.yaml\n"
-      "Prints the dimensions, controller, horizon, solver, estimator, plant, reference and\n"
-      "duration; a bad file gives FILE:LINE:COLUMN: key: what was expected (exit code 3).");
+      "Sets up everything `run` would (controller, estimator, plant, reference) without\n"
+      "simulating and prints the dimensions, controller, horizon, solver, estimator, plant,\n"
+      "reference and duration. A bad file gives FILE:LINE:COLUMN: key: what was expected (exit\n"
+      "code 3); a valid file that cannot be set up, the same at the key concerned (exit code 4).");
   cmd->callback([file] {
     throw CLI::RuntimeError(guarded("check", [&] {
       if (io::is_plan_file(*file)) {
         std::cout << io::describe(io::load_plan(*file)) << "ok: " << *file << "\n";
       } else {
-        std::cout << io::describe(io::load_scenario(*file)) << "ok: " << *file << "\n";
+        // A dry run: everything `run` would set up is set up (and rejected at its key).
+        const io::Scenario s = io::load_scenario(*file);
+        io::check_scenario(s);
+        std::cout << io::describe(s) << "ok: " << *file << "\n";
       }
       return kExitOk;
     }));

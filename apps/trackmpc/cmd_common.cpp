@@ -5,12 +5,17 @@
 #include <iostream>
 
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/io/scenario.hpp"
 
 namespace trackmpc::apps {
 
 int guarded(const char* command, const std::function<int()>& body) {
   try {
     return body();
+  } catch (const io::SetUpError& e) {
+    // A valid file whose controller, estimator or plant the library rejects, located at the key.
+    std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
+    return kExitSetupFailed;
   } catch (const ParseError& e) {
     std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
     return kExitBadFile;

@@ -14,23 +14,24 @@ void bind_io(py::module_& m) {
       .def_readonly("description", &Scenario::description)
       .def_readonly("duration", &Scenario::duration, "s")
       .def_property_readonly("steps", &Scenario::steps, "closed-loop samples")
-      .def_property_readonly("nx", [](const Scenario& s) { return s.model.nx(); })
-      .def_property_readonly("nu", [](const Scenario& s) { return s.model.nu(); })
-      .def_property_readonly("ny", [](const Scenario& s) { return s.model.ny(); })
-      .def_property_readonly("sample_time", [](const Scenario& s) { return s.model.sample_time; })
-      .def_property_readonly("A", [](const Scenario& s) { return s.model.A; })
-      .def_property_readonly("B", [](const Scenario& s) { return s.model.B; })
-      .def_property_readonly("C", [](const Scenario& s) { return s.model.C; })
-      .def_property_readonly("D", [](const Scenario& s) { return s.model.D; })
+      .def_property_readonly("nx", [](const Scenario& s) { return s.model.n(); })
+      .def_property_readonly("nu", [](const Scenario& s) { return s.model.m(); })
+      .def_property_readonly("ny", [](const Scenario& s) { return s.model.p(); })
+      .def_property_readonly("sample_time", [](const Scenario& s) { return s.model.sample_time(); })
+      .def_property_readonly("A", [](const Scenario& s) { return s.model.A(); })
+      .def_property_readonly("B", [](const Scenario& s) { return s.model.B(); })
+      .def_property_readonly("C", [](const Scenario& s) { return s.model.C(); })
+      .def_property_readonly("D", [](const Scenario& s) { return s.model.D(); })
       .def_property_readonly("x0", [](const Scenario& s) { return s.plant.x0; })
       .def_property_readonly(
           "controller_kind",
-          [](const Scenario& s) { return std::string(to_string(s.controller.kind)); })
-      .def_property_readonly("horizon", [](const Scenario& s) { return s.controller.N; })
+          [](const Scenario& s) { return std::string(to_string(s.controller_kind())); })
+      .def_property_readonly("horizon", &Scenario::horizon, "N (0 for the target controller)")
+      .def_readonly("solver", &Scenario::solver)
       .def(
           "reference_at",
           [](const Scenario& s, double t) {
-            Vector r(s.model.ny());
+            Vector r(s.model.p());
             io::reference_at(s.reference, t, r);
             return r;
           },
@@ -58,6 +59,15 @@ void bind_io(py::module_& m) {
       "and the key.");
   m.def("parse_scenario", &io::parse_scenario, py::arg("text"), py::arg("file") = "<string>",
         "Parses scenario text (file names it in errors and anchors relative CSV paths).");
+  m.def(
+      "check_scenario",
+      [](const Scenario& s) {
+        py::gil_scoped_release release;
+        io::check_scenario(s);
+      },
+      py::arg("scenario"),
+      "The whole set-up run_scenario would do, without simulating (`trackmpc check`); raises "
+      "trackmpc.ParseError at the key the library rejected.");
   m.def("trace_csv", &io::trace_csv, py::arg("trace"), "A Trace as CSV text (trace.csv format).");
   m.def(
       "write_text_atomic",

@@ -31,7 +31,9 @@ bool is_scaled_identity(const Matrix& M, double& s) {
 std::string weight(const Matrix& M) {
   double s = 0;
   std::ostringstream os;
-  if (is_scaled_identity(M, s)) {
+  if (M.size() == 0) {
+    os << "default";
+  } else if (is_scaled_identity(M, s)) {
     os << s << "*I" << M.rows();
   } else if (M.isDiagonal(0.0)) {
     os << "diag" << vec(M.diagonal());
@@ -41,60 +43,79 @@ std::string weight(const Matrix& M) {
   return os.str();
 }
 
+std::string offset_cost(const Scenario& s, const mpc::MpcForTrackingSettings& c) {
+  std::ostringstream os;
+  os << file_name(c.offset);
+  switch (c.offset) {
+    case mpc::OffsetCost::StateQuadratic:
+      if (c.T.size() > 0) {
+        os << " (T = " << weight(c.T) << ")";
+      } else {
+        os << " (T = " << (s.T_scale ? *s.T_scale : 100.0) << "*P)";
+      }
+      break;
+    case mpc::OffsetCost::OutputQuadratic:
+      os << " (Qs = " << weight(c.Q_s) << ", Rs = " << weight(c.R_s) << ")";
+      break;
+    default: os << " (alpha = " << c.alpha << ")"; break;
+  }
+  return os.str();
+}
+
+// The controller's lines: kind, horizon, weights, terminal ingredient, target or offset cost.
+void describe_controller(std::ostringstream& os, const Scenario& s) {
+  os << "controller   " << to_string(s.controller_kind());
+  const mpc::TargetSettings* target = nullptr;
+  const qp::QpSettings* qp = nullptr;
+  if (const auto* t = std::get_if<TargetLqrSettings>(&s.controller)) {
+    os << ", LQR Q = " << weight(t->Q) << ", R = " << weight(t->R) << "\n";
+    target = &t->target;
+    qp = &t->target.qp;
+  } else if (const auto* c = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
+    os << ", N = " << c->horizon << ", Q = " << weight(c->Q) << ", R = " << weight(c->R)
+       << ", terminal " << file_name(c->terminal) << "\n";
+    target = &c->target;
+    qp = &c->qp;
+  } else {
+    const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
+    os << ", N = " << m.horizon << ", Q = " << weight(m.Q) << ", R = " << weight(m.R)
+       << ", terminal " << file_name(m.terminal) << "\n";
+    os << "             lambda = " << m.lambda << ", offset cost " << offset_cost(s, m) << "\n";
+    qp = &m.qp;
+  }
+  if (target) {
+    os << "             target (5): Qs = " << weight(target->Q_s)
+       << ", Rs = " << weight(target->R_s) << "\n";
+  }
+  os << "solver       " << s.solver << ", max_iterations = " << qp->max_iterations
+     << ", tolerance = " << qp->tol_primal << "\n";
+}
+
 }  // namespace
 
 std::string describe(const Scenario& s) {
   std::ostringstream os;
-  const ModelSpec& m = s.model;
+  const model::LinearModel& m = s.model;
   os << "scenario     " << s.name << (s.description.empty() ? "" : ": " + s.description) << "\n";
-  os << "model        nx = " << m.nx() << ", nu = " << m.nu() << ", ny = " << m.ny()
-     << (m.continuous ? ", continuous-time, discretised (zero-order hold)" : ", discrete-time")
-     << ", sample time " << m.sample_time << " s" << (m.D.isZero(0.0) ? "" : ", with D") << "\n";
+  os << "model        nx = " << m.n() << ", nu = " << m.m() << ", ny = " << m.p()
+     << (s.continuous ? ", continuous-time, discretised (zero-order hold)" : ", discrete-time")
+     << ", sample time " << m.sample_time() << " s" << (m.D().isZero(0.0) ? "" : ", with D")
+     << "\n";
   os << "constraints  x: " << box(s.constraints.x_min, s.constraints.x_max) << "\n";
   os << "             u: " << box(s.constraints.u_min, s.constraints.u_max) << "\n";
-  if (!s.constraints.polytopes.empty()) {
-    os << "             " << s.constraints.polytopes.size() << " general polytope(s)\n";
+  if (s.constraints.n_general() > 0) {
+    os << "             " << s.constraints.n_general() << " general polytope row(s)\n";
   }
-  const ControllerSpec& c = s.controller;
-  os << "controller   " << to_string(c.kind);
-  if (c.kind != ControllerKind::Target) {
-    os << ", N = " << c.N << ", Q = " << weight(c.Q) << ", R = " << weight(c.R) << ", terminal "
-       << to_string(c.terminal);
-  }
-  os << "\n";
-  if (c.kind == ControllerKind::MpcForTracking) {
-    os << "             lambda = " << c.lambda << ", offset cost " << to_string(c.offset_cost.kind);
-    switch (c.offset_cost.kind) {
-      case OffsetCostSpec::Kind::StateQuadratic:
-        if (c.offset_cost.T.size() > 0) {
-          os << " (T = " << weight(c.offset_cost.T) << ")";
-        } else {
-          os << " (T = " << c.offset_cost.T_scale << "*P)";
-        }
-        break;
-      case OffsetCostSpec::Kind::OutputQuadratic:
-        os << " (Qs = " << weight(c.offset_cost.Qs) << ", Rs = " << weight(c.offset_cost.Rs) << ")";
-        break;
-      default: os << " (alpha = " << c.offset_cost.alpha << ")"; break;
-    }
-    os << "\n";
-  } else {
-    os << "             target (5): Qs = " << weight(c.target.Qs)
-       << ", Rs = " << weight(c.target.Rs) << "\n";
-  }
-  if (c.kind != ControllerKind::Target) {
-    os << "solver       " << c.solver.kind << ", max_iterations = " << c.solver.max_iterations
-       << ", tolerance = " << c.solver.tolerance << "\n";
-  }
-  const EstimatorSpec& e = s.estimator;
+  describe_controller(os, s);
+  const EstimatorConfig& e = s.estimator;
   if (e.enabled) {
-    os << "estimator    offset-free Kalman filter, " << e.disturbance
-       << " disturbance model, nd = " << e.nd() << "\n";
+    os << "estimator    offset-free Kalman filter, " << e.disturbance_kind
+       << " disturbance model, nd = " << e.disturbance.nd() << "\n";
   } else {
     os << "estimator    none (state feedback)\n";
   }
   const PlantSpec& p = s.plant;
-  os << "plant        " << (p.own_model ? "its own model" : "the prediction model")
+  os << "plant        " << (p.model ? "its own model" : "the prediction model")
      << ", x0 = " << vec(p.x0);
   if (!p.input_disturbance.isZero(0.0) || !p.state_disturbance.isZero(0.0) ||
       !p.output_disturbance.isZero(0.0)) {

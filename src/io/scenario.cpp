@@ -1,4 +1,5 @@
-// Scenario files: YAML -> io::Scenario (plain, validated structs). See docs/scenarios.md.
+// Scenario files: YAML -> io::Scenario, i.e. straight into the library's settings structs.
+// See docs/scenarios.md.
 #include "trackmpc/io/scenario.hpp"
 
 #include <algorithm>
@@ -6,7 +7,6 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/csv_reader.hpp"
 #include "io/yaml_reader.hpp"
@@ -19,8 +19,8 @@ namespace {
 using detail::YamlReader;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Runs a library check (check_positive_definite, ...) and turns its InvalidArgument into a
-// ParseError at the node.
+// Runs a library check or constructor and turns its InvalidArgument into a ParseError at the
+// node; `rename` maps the library's argument name to the key path (empty: `path`).
 template <typename F>
 void checked(const YamlReader& in, const YAML::Node& node, const std::string& path, F&& f) {
   try {
@@ -33,22 +33,43 @@ void checked(const YamlReader& in, const YAML::Node& node, const std::string& pa
   }
 }
 
-// Zero-order hold: exp([[Ac, Bc], [0, 0]]·Ts) = [[A, B], [0, I]] (e.g. Franklin, Powell &
-// Workman, Digital Control of Dynamic Systems, §4.3.3).
-void discretise_zoh(ModelSpec& m) {
-  const Index n = m.Ac.rows();
-  const Index k = m.Bc.cols();
-  Matrix M = Matrix::Zero(n + k, n + k);
-  M.topLeftCorner(n, n) = m.Ac * m.sample_time;
-  M.topRightCorner(n, k) = m.Bc * m.sample_time;
-  const Matrix E = M.exp();
-  m.A = E.topLeftCorner(n, n);
-  m.B = E.topRightCorner(n, k);
+// A weight read at node[key] into `out` (n x n), leaving `out` as it is (the library's default)
+// when the key is absent.
+void weight_at(const YamlReader& in, const YAML::Node& map, const std::string& path,
+               const char* key, Index n, Matrix& out) {
+  if (!map[key].IsDefined()) return;
+  out = in.weight(map[key], YamlReader::join(path, key), n);
 }
 
-ModelSpec parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path) {
+double positive_at(const YamlReader& in, const YAML::Node& map, const std::string& path,
+                   const char* key) {
+  const std::string p = YamlReader::join(path, key);
+  const double v = in.number(map[key], p);
+  if (!(v > 0)) in.fail(map[key], p, "expected a positive number");
+  return v;
+}
+
+// Rejects the keys of `node` (a map already checked by expect_map) that are not in `mine`:
+// keys another kind uses are errors, not silently ignored.
+void forbid_others(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                   const std::string& what, std::initializer_list<const char*> mine) {
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const YAML::Node key = it->first;
+    const std::string k = key.Scalar();
+    const bool ok = std::any_of(mine.begin(), mine.end(), [&](const char* m) { return k == m; });
+    if (!ok) in.fail(key, YamlReader::join(path, k), "not a key of " + what);
+  }
+}
+
+struct ParsedModel {
+  model::LinearModel model;
+  std::optional<ContinuousModel> continuous;
+};
+
+// The model block: A, B (or Ac, Bc with sample_time, discretised by the library's
+// zero-order hold), C (default I), D (default 0), all validated by model::LinearModel.
+ParsedModel parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path) {
   in.expect_map(node, path, {"A", "B", "C", "D", "Ac", "Bc", "sample_time"});
-  ModelSpec m;
   const bool discrete = node["A"].IsDefined() || node["B"].IsDefined();
   const bool continuous = node["Ac"].IsDefined() || node["Bc"].IsDefined();
   if (discrete && continuous) {
@@ -56,47 +77,34 @@ ModelSpec parse_model(const YamlReader& in, const YAML::Node& node, const std::s
             "give either the discrete-time A, B or the continuous-time Ac, Bc, not both");
   }
   if (!discrete && !continuous) in.fail(node, path, "missing key 'A' (or 'Ac' with 'sample_time')");
-  if (node["sample_time"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "sample_time");
-    m.sample_time = in.number(node["sample_time"], p);
-    if (!(m.sample_time > 0)) in.fail(node["sample_time"], p, "expected a positive number");
-  }
+  double sample_time = 1.0;
+  if (node["sample_time"].IsDefined()) sample_time = positive_at(in, node, path, "sample_time");
   const char* a_key = continuous ? "Ac" : "A";
   const char* b_key = continuous ? "Bc" : "B";
   const std::string a_path = YamlReader::join(path, a_key);
-  const std::string b_path = YamlReader::join(path, b_key);
   const YAML::Node a_node = in.required(node, path, a_key);
-  Matrix A = in.matrix(a_node, a_path, -1, -1);
+  const Matrix A = in.matrix(a_node, a_path, -1, -1);
   if (A.rows() != A.cols()) {
     in.fail(a_node, a_path, "expected a square matrix, got " + shape_string(A.rows(), A.cols()));
   }
   const Index n = A.rows();
-  const Matrix B = in.matrix(in.required(node, path, b_key), b_path, n, -1);
-  if (continuous) {
-    if (!node["sample_time"].IsDefined()) {
-      in.fail(node, path, "missing key 'sample_time' (needed to discretise Ac, Bc)");
-    }
-    m.continuous = true;
-    m.Ac = A;
-    m.Bc = B;
-    discretise_zoh(m);
-  } else {
-    m.A = A;
-    m.B = B;
+  const Matrix B = in.matrix(in.required(node, path, b_key), YamlReader::join(path, b_key), n, -1);
+  const Index nu = B.cols();
+  const Matrix C = node["C"].IsDefined() ? in.matrix(node["C"], YamlReader::join(path, "C"), -1, n)
+                                         : Matrix::Identity(n, n);
+  Matrix D;  // empty: the library's D = 0
+  if (node["D"].IsDefined()) D = in.matrix(node["D"], YamlReader::join(path, "D"), C.rows(), nu);
+  if (continuous && !node["sample_time"].IsDefined()) {
+    in.fail(node, path, "missing key 'sample_time' (needed to discretise Ac, Bc)");
   }
-  const Index nu = m.B.cols();
-  if (node["C"].IsDefined()) {
-    m.C = in.matrix(node["C"], YamlReader::join(path, "C"), -1, n);
-  } else {
-    m.C = Matrix::Identity(n, n);
-  }
-  const Index ny = m.C.rows();
-  if (node["D"].IsDefined()) {
-    m.D = in.matrix(node["D"], YamlReader::join(path, "D"), ny, nu);
-  } else {
-    m.D = Matrix::Zero(ny, nu);
-  }
-  return m;
+  std::optional<model::LinearModel> m;
+  checked(in, a_node, a_path, [&] {
+    m = continuous ? model::LinearModel::from_continuous(A, B, C, D, sample_time)
+                   : model::LinearModel(A, B, C, D, sample_time);
+  });
+  ParsedModel out{*m, std::nullopt};
+  if (continuous) out.continuous = ContinuousModel{A, B};
+  return out;
 }
 
 void parse_box(const YamlReader& in, const YAML::Node& node, const std::string& path, Index size,
@@ -119,258 +127,273 @@ void parse_box(const YamlReader& in, const YAML::Node& node, const std::string& 
   }
 }
 
-ConstraintSpec parse_constraints(const YamlReader& in, const YAML::Node& node,
-                                 const std::string& path, Index nx, Index nu) {
-  ConstraintSpec c;
-  if (!node.IsDefined()) {
-    parse_box(in, node, path, nx, c.x_min, c.x_max);
-    parse_box(in, node, path, nu, c.u_min, c.u_max);
-    return c;
-  }
-  in.expect_map(node, path, {"x", "u", "polytopes"});
-  parse_box(in, node["x"], YamlReader::join(path, "x"), nx, c.x_min, c.x_max);
-  parse_box(in, node["u"], YamlReader::join(path, "u"), nu, c.u_min, c.u_max);
-  if (node["polytopes"].IsDefined()) {
-    const YAML::Node list = node["polytopes"];
-    const std::string lp = YamlReader::join(path, "polytopes");
-    if (!list.IsSequence()) in.fail(list, lp, "expected a list of {over, H, h} maps");
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const std::string p = lp + "[" + std::to_string(i) + "]";
-      const YAML::Node item = list[i];
-      in.expect_map(item, p, {"over", "H", "h"});
-      PolytopeSpec poly;
-      Index dim = nx + nu;
-      if (item["over"].IsDefined()) {
-        const std::string over =
-            in.choice(item["over"], YamlReader::join(p, "over"), {"x", "u", "xu"});
-        poly.over = over == "x"   ? PolytopeSpec::Over::State
-                    : over == "u" ? PolytopeSpec::Over::Input
-                                  : PolytopeSpec::Over::StateInput;
-        dim = over == "x" ? nx : over == "u" ? nu : nx + nu;
-      }
-      poly.H = in.matrix(in.required(item, p, "H"), YamlReader::join(p, "H"), -1, dim);
-      poly.h = in.vector(in.required(item, p, "h"), YamlReader::join(p, "h"), poly.H.rows(), false,
-                         true);
-      c.polytopes.push_back(std::move(poly));
+// Z of (2) as mpc::Constraints: the boxes (an omitted bound is ±inf, which the controllers
+// reject at set-up: Z must be compact) and the polytopes stacked into H_x x + H_u u <= h.
+mpc::Constraints parse_constraints(const YamlReader& in, const YAML::Node& node,
+                                   const std::string& path, Index nx, Index nu) {
+  mpc::Constraints c;
+  c.H_x = Matrix::Zero(0, nx);
+  c.H_u = Matrix::Zero(0, nu);
+  c.h = Vector::Zero(0);
+  if (node.IsDefined()) in.expect_map(node, path, {"x", "u", "polytopes"});
+  parse_box(in, node.IsDefined() ? node["x"] : node, YamlReader::join(path, "x"), nx, c.x_min,
+            c.x_max);
+  parse_box(in, node.IsDefined() ? node["u"] : node, YamlReader::join(path, "u"), nu, c.u_min,
+            c.u_max);
+  if (!node.IsDefined() || !node["polytopes"].IsDefined()) return c;
+  const YAML::Node list = node["polytopes"];
+  const std::string lp = YamlReader::join(path, "polytopes");
+  if (!list.IsSequence()) in.fail(list, lp, "expected a list of {over, H, h} maps");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string p = lp + "[" + std::to_string(i) + "]";
+    const YAML::Node item = list[i];
+    in.expect_map(item, p, {"over", "H", "h"});
+    std::string over = "xu";
+    if (item["over"].IsDefined()) {
+      over = in.choice(item["over"], YamlReader::join(p, "over"), {"x", "u", "xu"});
     }
+    const Index dim = over == "x" ? nx : over == "u" ? nu : nx + nu;
+    const Matrix H = in.matrix(in.required(item, p, "H"), YamlReader::join(p, "H"), -1, dim);
+    const Vector h =
+        in.vector(in.required(item, p, "h"), YamlReader::join(p, "h"), H.rows(), false, true);
+    const Index q = c.h.size(), r = H.rows();
+    c.H_x.conservativeResize(q + r, nx);
+    c.H_u.conservativeResize(q + r, nu);
+    c.h.conservativeResize(q + r);
+    c.H_x.bottomRows(r).setZero();
+    c.H_u.bottomRows(r).setZero();
+    if (over != "u") c.H_x.bottomRows(r) = H.leftCols(nx);
+    if (over == "u") c.H_u.bottomRows(r) = H;
+    if (over == "xu") c.H_u.bottomRows(r) = H.rightCols(nu);
+    c.h.tail(r) = h;
   }
   return c;
 }
 
-OffsetCostSpec parse_offset_cost(const YamlReader& in, const YAML::Node& node,
-                                 const std::string& path, Index nx, Index nu, Index ny) {
-  OffsetCostSpec o;
-  o.Qs = Matrix::Identity(ny, ny) * 100.0;
-  o.Rs = Matrix::Identity(nu, nu);
-  if (!node.IsDefined()) return o;
-  in.expect_map(node, path, {"kind", "T", "T_scale", "Qs", "Rs", "alpha"});
-  if (node["kind"].IsDefined()) {
-    const std::string k =
-        in.choice(node["kind"], YamlReader::join(path, "kind"),
-                  {"state_quadratic", "output_quadratic", "one_norm", "inf_norm"});
-    o.kind = k == "state_quadratic"    ? OffsetCostSpec::Kind::StateQuadratic
-             : k == "output_quadratic" ? OffsetCostSpec::Kind::OutputQuadratic
-             : k == "one_norm"         ? OffsetCostSpec::Kind::OneNorm
-                                       : OffsetCostSpec::Kind::InfNorm;
+// An enum read by its file name: the names are file_name(value) for every value of `values`.
+template <typename E>
+E enum_choice(const YamlReader& in, const YAML::Node& node, const std::string& path,
+              std::initializer_list<E> values) {
+  const std::string given = in.text(node, path);
+  std::string expected;
+  for (const E v : values) {
+    if (given == file_name(v)) return v;
+    expected += (expected.empty() ? "" : ", ") + std::string(file_name(v));
   }
-  if (node["T"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "T");
-    o.T = in.weight(node["T"], p, nx);
-    checked(in, node["T"], p, [&] { check_positive_definite(o.T, p); });
-  }
-  if (node["T_scale"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "T_scale");
-    o.T_scale = in.number(node["T_scale"], p);
-    if (!(o.T_scale > 0)) in.fail(node["T_scale"], p, "expected a positive number");
-  }
-  if (node["Qs"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "Qs");
-    o.Qs = in.weight(node["Qs"], p, ny);
-    checked(in, node["Qs"], p, [&] { check_positive_semidefinite(o.Qs, p); });
-  }
-  if (node["Rs"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "Rs");
-    o.Rs = in.weight(node["Rs"], p, nu);
-    checked(in, node["Rs"], p, [&] { check_positive_semidefinite(o.Rs, p); });
-  }
-  if (node["alpha"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "alpha");
-    o.alpha = in.number(node["alpha"], p);
-    if (!(o.alpha > 0)) in.fail(node["alpha"], p, "expected a positive number");
-  }
-  return o;
+  std::string hint;
+  if (given == "one_norm" || given == "inf_norm")
+    hint = " ('" + given + "' is now 'state_" + given + "')";
+  in.fail(node, path, "expected one of " + expected + ", got '" + given + "'" + hint);
 }
 
-ControllerSpec parse_controller(const YamlReader& in, const YAML::Node& node,
-                                const std::string& path, Index nx, Index nu, Index ny) {
-  in.expect_map(node, path,
-                {"kind", "N", "Q", "R", "terminal", "lambda", "offset_cost", "target", "solver"});
-  ControllerSpec c;
-  const std::string kind =
-      in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
-                {"target", "tracking_mpc", "mpc_for_tracking"});
-  c.kind = kind == "target"         ? ControllerKind::Target
-           : kind == "tracking_mpc" ? ControllerKind::TrackingMpc
-                                    : ControllerKind::MpcForTracking;
-  if (node["N"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "N");
-    c.N = in.integer(node["N"], p);
-    if (c.N < 1) in.fail(node["N"], p, "expected a horizon N >= 1, got " + std::to_string(c.N));
-  }
-  c.Q = Matrix::Identity(nx, nx);
-  c.R = Matrix::Identity(nu, nu);
-  if (node["Q"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "Q");
-    c.Q = in.weight(node["Q"], p, nx);
-    checked(in, node["Q"], p, [&] { check_positive_semidefinite(c.Q, p); });
-  }
-  if (node["R"].IsDefined()) {
-    const std::string p = YamlReader::join(path, "R");
-    c.R = in.weight(node["R"], p, nu);
-    checked(in, node["R"], p, [&] { check_positive_definite(c.R, p); });
-  }
-  if (node["terminal"].IsDefined()) {
-    const std::string t = in.choice(node["terminal"], YamlReader::join(path, "terminal"),
-                                    {"invariant_set", "equality"});
-    c.terminal = t == "equality" ? TerminalKind::Equality : TerminalKind::InvariantSet;
-  }
+struct Dims {
+  Index nx, nu, ny;
+};
+
+// The keys every controller kind shares: Q, R (the LQR / stage weights), lambda, target (the
+// target calculator (5)) and solver (its QP settings, for the controller's QP and the target's).
+void parse_common(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                  const Dims& d, Matrix& Q, Matrix& R, double& lambda, mpc::TargetSettings& target,
+                  qp::QpSettings* qp, std::string& solver) {
+  weight_at(in, node, path, "Q", d.nx, Q);
+  weight_at(in, node, path, "R", d.nu, R);
   if (node["lambda"].IsDefined()) {
     const std::string p = YamlReader::join(path, "lambda");
-    c.lambda = in.number(node["lambda"], p);
-    if (!(c.lambda > 0 && c.lambda < 1)) {
+    lambda = in.number(node["lambda"], p);
+    if (!(lambda > 0 && lambda < 1)) {
       in.fail(node["lambda"], p, "expected a number in (0, 1), got " + node["lambda"].Scalar());
     }
   }
-  c.offset_cost =
-      parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), nx, nu, ny);
-  c.target.Qs = Matrix::Identity(ny, ny) * 100.0;
-  c.target.Rs = Matrix::Identity(nu, nu);
   if (node["target"].IsDefined()) {
     const std::string tp = YamlReader::join(path, "target");
-    const YAML::Node t = node["target"];
-    in.expect_map(t, tp, {"Qs", "Rs"});
-    if (t["Qs"].IsDefined()) {
-      const std::string p = YamlReader::join(tp, "Qs");
-      c.target.Qs = in.weight(t["Qs"], p, ny);
-      checked(in, t["Qs"], p, [&] { check_positive_semidefinite(c.target.Qs, p); });
-    }
-    if (t["Rs"].IsDefined()) {
-      const std::string p = YamlReader::join(tp, "Rs");
-      c.target.Rs = in.weight(t["Rs"], p, nu);
-      checked(in, t["Rs"], p, [&] { check_positive_semidefinite(c.target.Rs, p); });
+    in.expect_map(node["target"], tp, {"Qs", "Rs"});
+    weight_at(in, node["target"], tp, "Qs", d.ny, target.Q_s);
+    weight_at(in, node["target"], tp, "Rs", d.nu, target.R_s);
+  }
+  if (!node["solver"].IsDefined()) return;
+  const std::string sp = YamlReader::join(path, "solver");
+  const YAML::Node s = node["solver"];
+  in.expect_map(s, sp, {"kind", "max_iterations", "tolerance"});
+  if (s["kind"].IsDefined()) {
+    const std::string kp = YamlReader::join(sp, "kind");
+    solver = in.text(s["kind"], kp);
+    const auto& names = solver_names();
+    if (std::find(names.begin(), names.end(), solver) == names.end()) {
+      std::string expected;
+      for (const auto& n : names) expected += (expected.empty() ? "" : ", ") + n;
+      in.fail(s["kind"], kp, "expected one of " + expected + ", got '" + solver + "'");
     }
   }
-  if (node["solver"].IsDefined()) {
-    const std::string sp = YamlReader::join(path, "solver");
-    const YAML::Node s = node["solver"];
-    in.expect_map(s, sp, {"kind", "max_iterations", "tolerance"});
-    if (s["kind"].IsDefined()) c.solver.kind = in.text(s["kind"], YamlReader::join(sp, "kind"));
-    if (s["max_iterations"].IsDefined()) {
-      const std::string p = YamlReader::join(sp, "max_iterations");
-      c.solver.max_iterations = in.integer(s["max_iterations"], p);
-      if (c.solver.max_iterations < 1) in.fail(s["max_iterations"], p, "expected an integer >= 1");
-    }
-    if (s["tolerance"].IsDefined()) {
-      const std::string p = YamlReader::join(sp, "tolerance");
-      c.solver.tolerance = in.number(s["tolerance"], p);
-      if (!(c.solver.tolerance > 0)) in.fail(s["tolerance"], p, "expected a positive number");
-    }
+  auto apply = [&](auto&& set) {
+    set(target.qp);
+    if (qp) set(*qp);
+  };
+  if (s["max_iterations"].IsDefined()) {
+    const std::string p = YamlReader::join(sp, "max_iterations");
+    const int it = in.integer(s["max_iterations"], p);
+    if (it < 1) in.fail(s["max_iterations"], p, "expected an integer >= 1");
+    apply([&](qp::QpSettings& q) { q.max_iterations = it; });
   }
-  return c;
+  if (s["tolerance"].IsDefined()) {
+    const double tol = positive_at(in, s, sp, "tolerance");
+    apply([&](qp::QpSettings& q) { q.tol_primal = q.tol_dual = q.tol_complementarity = tol; });
+  }
 }
 
-EstimatorSpec parse_estimator(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                              const ModelSpec& model) {
-  EstimatorSpec e;
-  const Index nx = model.nx(), nu = model.nu(), ny = model.ny();
+template <typename Settings>
+void parse_horizon(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                   Settings& s) {
+  if (!node["N"].IsDefined()) return;
+  const std::string p = YamlReader::join(path, "N");
+  const int N = in.integer(node["N"], p);
+  if (N < 1) in.fail(node["N"], p, "expected a horizon N >= 1, got " + std::to_string(N));
+  s.horizon = N;
+}
+
+// V_O of (8) (theory.md A.3): kind and only the keys that kind uses.
+void parse_offset_cost(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                       const Dims& d, mpc::MpcForTrackingSettings& s,
+                       std::optional<double>& T_scale) {
+  if (!node.IsDefined()) return;
+  in.expect_map(node, path, {"kind", "T", "T_scale", "Qs", "Rs", "alpha"});
+  if (node["kind"].IsDefined()) {
+    s.offset = enum_choice(in, node["kind"], YamlReader::join(path, "kind"),
+                           {mpc::OffsetCost::StateQuadratic, mpc::OffsetCost::OutputQuadratic,
+                            mpc::OffsetCost::StateOneNorm, mpc::OffsetCost::StateInfNorm});
+  }
+  const std::string what = std::string("a '") + file_name(s.offset) + "' offset cost";
+  switch (s.offset) {
+    case mpc::OffsetCost::StateQuadratic:
+      forbid_others(in, node, path, what, {"kind", "T", "T_scale"});
+      break;
+    case mpc::OffsetCost::OutputQuadratic:
+      forbid_others(in, node, path, what, {"kind", "Qs", "Rs"});
+      break;
+    default: forbid_others(in, node, path, what, {"kind", "alpha"}); break;
+  }
+  if (node["T"].IsDefined() && node["T_scale"].IsDefined()) {
+    in.fail(node["T_scale"], YamlReader::join(path, "T_scale"),
+            "give either T or T_scale, not both");
+  }
+  weight_at(in, node, path, "T", d.nx, s.T);
+  if (node["T_scale"].IsDefined()) T_scale = positive_at(in, node, path, "T_scale");
+  weight_at(in, node, path, "Qs", d.ny, s.Q_s);
+  weight_at(in, node, path, "Rs", d.nu, s.R_s);
+  if (node["alpha"].IsDefined()) s.alpha = positive_at(in, node, path, "alpha");
+}
+
+void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                      const Dims& d, Scenario& sc) {
+  in.expect_map(node, path,
+                {"kind", "N", "Q", "R", "terminal", "lambda", "offset_cost", "target", "solver"});
+  const std::string kind =
+      in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
+                {"target", "tracking_mpc", "mpc_for_tracking"});
+  const std::string what = "a '" + kind + "' controller";
+  const std::string tp = YamlReader::join(path, "terminal");
+  if (kind == "target") {
+    forbid_others(in, node, path, what, {"kind", "Q", "R", "lambda", "target", "solver"});
+    TargetLqrSettings s;
+    parse_common(in, node, path, d, s.Q, s.R, s.target.lambda, s.target, nullptr, sc.solver);
+    sc.controller = s;
+  } else if (kind == "tracking_mpc") {
+    forbid_others(in, node, path, what,
+                  {"kind", "N", "Q", "R", "terminal", "lambda", "target", "solver"});
+    mpc::TrackingMpcSettings s;
+    parse_horizon(in, node, path, s);
+    parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
+    if (node["terminal"].IsDefined()) {
+      s.terminal = enum_choice(
+          in, node["terminal"], tp,
+          {mpc::TerminalKind::InvariantSet, mpc::TerminalKind::Equality, mpc::TerminalKind::None});
+    }
+    sc.controller = s;
+  } else {
+    mpc::MpcForTrackingSettings s;
+    parse_horizon(in, node, path, s);
+    parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
+    if (node["terminal"].IsDefined()) {
+      s.terminal =
+          enum_choice(in, node["terminal"], tp,
+                      {mpc::TrackingTerminal::InvariantSet, mpc::TrackingTerminal::Equality});
+    }
+    parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), d, s,
+                      sc.T_scale);
+    sc.controller = s;
+  }
+}
+
+// The disturbance model (10): input (B_d = B, D_d = 0, the library's input_disturbance over
+// every input), output (the library's output_disturbance) or custom Bd/Cd; the Kalman
+// covariances (omitted: the library's defaults); the initial estimate; d_max.
+EstimatorConfig parse_estimator(const YamlReader& in, const YAML::Node& node,
+                                const std::string& path, const model::LinearModel& model) {
+  EstimatorConfig e;
+  const Index nx = model.n(), ny = model.p();
   if (!node.IsDefined()) return e;
   in.expect_map(node, path,
                 {"kind", "disturbance", "Bd", "Cd", "Qx", "Qd", "Rv", "x0", "d0", "d_max"});
   const std::string kind = in.choice(in.required(node, path, "kind"),
                                      YamlReader::join(path, "kind"), {"none", "offset_free"});
-  if (kind == "none") return e;
+  if (kind == "none") {
+    forbid_others(in, node, path, "a 'none' estimator", {"kind"});
+    return e;
+  }
   e.enabled = true;
   const std::string dp = YamlReader::join(path, "disturbance");
   if (node["disturbance"].IsDefined()) {
-    e.disturbance = in.choice(node["disturbance"], dp, {"input", "output", "custom"});
+    e.disturbance_kind = in.choice(node["disturbance"], dp, {"input", "output", "custom"});
   } else {
-    e.disturbance = node["Bd"].IsDefined() || node["Cd"].IsDefined() ? "custom" : "output";
+    e.disturbance_kind = node["Bd"].IsDefined() || node["Cd"].IsDefined() ? "custom" : "output";
   }
-  if (e.disturbance == "input") {
-    // Input disturbance: d enters like u (B_d = B, C_d = D); n_d = nu.
-    e.Bd = model.B;
-    e.Cd = model.D;
-  } else if (e.disturbance == "output") {
-    // Output disturbance (the MATLAB default): B_d = 0, C_d = I; n_d = ny.
-    e.Bd = Matrix::Zero(nx, ny);
-    e.Cd = Matrix::Identity(ny, ny);
+  if (e.disturbance_kind != "custom" && (node["Bd"].IsDefined() || node["Cd"].IsDefined())) {
+    in.fail(
+        node[node["Bd"].IsDefined() ? "Bd" : "Cd"], dp,
+        "Bd/Cd are given, so the disturbance model is 'custom', not '" + e.disturbance_kind + "'");
   }
-  if (e.disturbance != "custom" && (node["Bd"].IsDefined() || node["Cd"].IsDefined())) {
-    in.fail(node[node["Bd"].IsDefined() ? "Bd" : "Cd"], dp,
-            "Bd/Cd are given, so the disturbance model is 'custom', not '" + e.disturbance + "'");
-  }
-  if (e.disturbance == "custom") {
+  if (e.disturbance_kind == "input") {
+    std::vector<Index> all(static_cast<std::size_t>(model.m()));
+    for (Index i = 0; i < model.m(); ++i) all[static_cast<std::size_t>(i)] = i;
+    e.disturbance = estimation::input_disturbance(model, all);
+  } else if (e.disturbance_kind == "output") {
+    e.disturbance = estimation::output_disturbance(model);
+  } else {
     const std::string bp = YamlReader::join(path, "Bd");
     const std::string cp = YamlReader::join(path, "Cd");
     if (node["Bd"].IsDefined()) {
-      e.Bd = in.matrix(node["Bd"], bp, nx, -1);
-      e.Cd = node["Cd"].IsDefined() ? in.matrix(node["Cd"], cp, ny, e.Bd.cols())
-                                    : Matrix::Zero(ny, e.Bd.cols());
+      e.disturbance.Bd = in.matrix(node["Bd"], bp, nx, -1);
+      e.disturbance.Dd = node["Cd"].IsDefined()
+                             ? in.matrix(node["Cd"], cp, ny, e.disturbance.Bd.cols())
+                             : Matrix::Zero(ny, e.disturbance.Bd.cols());
     } else if (node["Cd"].IsDefined()) {
-      e.Cd = in.matrix(node["Cd"], cp, ny, -1);
-      e.Bd = Matrix::Zero(nx, e.Cd.cols());
+      e.disturbance.Dd = in.matrix(node["Cd"], cp, ny, -1);
+      e.disturbance.Bd = Matrix::Zero(nx, e.disturbance.Dd.cols());
     } else {
       in.fail(node, path, "missing key 'Bd' or 'Cd' (disturbance: custom)");
     }
   }
-  const Index nd = e.nd();
-  e.Qx = Matrix::Identity(nx, nx) * 1e-4;
-  e.Qd = Matrix::Identity(nd, nd) * 1e-2;
-  e.Rv = Matrix::Identity(ny, ny) * 1e-3;
-  auto covariance = [&](const char* key, Index n, Matrix& out, bool definite) {
-    if (!node[key].IsDefined()) return;
-    const std::string p = YamlReader::join(path, key);
-    out = in.weight(node[key], p, n);
-    checked(in, node[key], p, [&] {
-      if (definite) {
-        check_positive_definite(out, p);
-      } else {
-        check_positive_semidefinite(out, p);
-      }
-    });
-  };
-  covariance("Qx", nx, e.Qx, false);
-  covariance("Qd", nd, e.Qd, true);
-  covariance("Rv", ny, e.Rv, true);
-  e.x0 = node["x0"].IsDefined() ? in.vector(node["x0"], YamlReader::join(path, "x0"), nx)
-                                : Vector::Zero(nx);
-  e.d0 = node["d0"].IsDefined() ? in.vector(node["d0"], YamlReader::join(path, "d0"), nd)
-                                : Vector::Zero(nd);
-  // Bound |d_i| <= d_max_i over which the MPC controllers' terminal set is computed (mpc layer:
-  // the invariant set covers every constant estimate in that box). Required by the MPC
-  // controllers when a disturbance model is used; no default, so no silent choice.
+  const Index nd = e.disturbance.nd();
+  weight_at(in, node, path, "Qx", nx, e.kalman.Qx);
+  weight_at(in, node, path, "Qd", nd, e.kalman.Qd);
+  weight_at(in, node, path, "Rv", ny, e.kalman.Rv);
+  if (node["x0"].IsDefined()) e.x0 = in.vector(node["x0"], YamlReader::join(path, "x0"), nx);
+  if (node["d0"].IsDefined()) e.d0 = in.vector(node["d0"], YamlReader::join(path, "d0"), nd);
+  // |d_i| <= d_max_i, the box over which the MPC controllers' terminal set is computed; no
+  // default (the controllers reject a disturbance model without it).
   if (node["d_max"].IsDefined()) {
-    e.d_max = in.vector(node["d_max"], YamlReader::join(path, "d_max"), nd);
-    for (Index i = 0; i < e.d_max.size(); ++i) {
-      if (!(e.d_max[i] > 0.0)) {
-        in.fail(node["d_max"], YamlReader::join(path, "d_max"), "expected positive bounds");
-      }
-    }
+    e.disturbance.d_max = in.vector(node["d_max"], YamlReader::join(path, "d_max"), nd);
   }
-  (void)nu;
   return e;
 }
 
 PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                      const ModelSpec& model) {
+                      const model::LinearModel& model) {
   PlantSpec p;
-  p.model = model;
   if (node.IsDefined()) {
     in.expect_map(node, path, {"model", "x0", "disturbance", "noise"});
     if (node["model"].IsDefined()) {
       const std::string mp = YamlReader::join(path, "model");
-      p.own_model = true;
-      p.model = parse_model(in, node["model"], mp);
+      ParsedModel pm = parse_model(in, node["model"], mp);
       auto same = [&](Index a, Index b, const char* what) {
         if (a != b) {
           in.fail(node["model"], mp,
@@ -378,15 +401,17 @@ PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::s
                       std::to_string(b) + "), got " + std::to_string(a));
         }
       };
-      same(p.model.nx(), model.nx(), "number of states");
-      same(p.model.nu(), model.nu(), "number of inputs");
-      same(p.model.ny(), model.ny(), "number of outputs");
-      if (std::abs(p.model.sample_time - model.sample_time) > 1e-12 * model.sample_time) {
+      same(pm.model.n(), model.n(), "number of states");
+      same(pm.model.m(), model.m(), "number of inputs");
+      same(pm.model.p(), model.p(), "number of outputs");
+      if (std::abs(pm.model.sample_time() - model.sample_time()) > 1e-12 * model.sample_time()) {
         in.fail(node["model"], mp, "expected the prediction model's sample_time");
       }
+      p.model = pm.model;
+      p.continuous = pm.continuous;
     }
   }
-  const Index nx = model.nx(), nu = model.nu(), ny = model.ny();
+  const Index nx = model.n(), nu = model.m(), ny = model.p();
   p.x0 = Vector::Zero(nx);
   p.input_disturbance = Vector::Zero(nu);
   p.state_disturbance = Vector::Zero(nx);
@@ -443,20 +468,11 @@ ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, cons
   const std::string kind =
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
                 {"piecewise_constant", "ramp", "sine", "csv"});
-  auto forbid_others = [&](std::initializer_list<const char*> mine) {
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      const std::string key = it->first.Scalar();
-      if (key == "kind") continue;
-      bool ok = false;
-      for (const char* m : mine) ok = ok || key == m;
-      if (!ok) {
-        in.fail(it->first, YamlReader::join(path, key), "not a key of a '" + kind + "' reference");
-      }
-    }
-  };
+  const std::string what = "a '" + kind + "' reference";
+
   if (kind == "piecewise_constant") {
     r.kind = ReferenceSpec::Kind::PiecewiseConstant;
-    forbid_others({"steps"});
+    forbid_others(in, node, path, what, {"kind", "steps"});
     const std::string sp = YamlReader::join(path, "steps");
     const YAML::Node steps = in.required(node, path, "steps");
     if (!steps.IsSequence() || steps.size() == 0) {
@@ -476,7 +492,7 @@ ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, cons
     }
   } else if (kind == "ramp") {
     r.kind = ReferenceSpec::Kind::Ramp;
-    forbid_others({"initial", "slope", "start"});
+    forbid_others(in, node, path, what, {"kind", "initial", "slope", "start"});
     r.initial =
         in.vector(in.required(node, path, "initial"), YamlReader::join(path, "initial"), ny);
     r.slope = in.vector(in.required(node, path, "slope"), YamlReader::join(path, "slope"), ny);
@@ -484,7 +500,7 @@ ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, cons
       r.start = in.number(node["start"], YamlReader::join(path, "start"));
   } else if (kind == "sine") {
     r.kind = ReferenceSpec::Kind::Sine;
-    forbid_others({"offset", "amplitude", "period", "phase"});
+    forbid_others(in, node, path, what, {"kind", "offset", "amplitude", "period", "phase"});
     r.offset = node["offset"].IsDefined()
                    ? in.vector(node["offset"], YamlReader::join(path, "offset"), ny)
                    : Vector::Zero(ny);
@@ -497,7 +513,7 @@ ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, cons
       r.phase = in.number(node["phase"], YamlReader::join(path, "phase"));
   } else {
     r.kind = ReferenceSpec::Kind::Csv;
-    forbid_others({"file"});
+    forbid_others(in, node, path, what, {"kind", "file"});
     const std::string fp = YamlReader::join(path, "file");
     const YAML::Node fnode = in.required(node, path, "file");
     std::filesystem::path csv = in.text(fnode, fp);
@@ -558,22 +574,37 @@ const char* to_string(ControllerKind kind) noexcept {
   return "unknown";
 }
 
-const char* to_string(TerminalKind kind) noexcept {
+const char* file_name(mpc::OffsetCost kind) noexcept {
   switch (kind) {
-    case TerminalKind::InvariantSet: return "invariant_set";
-    case TerminalKind::Equality: return "equality";
+    case mpc::OffsetCost::StateQuadratic: return "state_quadratic";
+    case mpc::OffsetCost::OutputQuadratic: return "output_quadratic";
+    case mpc::OffsetCost::StateOneNorm: return "state_one_norm";
+    case mpc::OffsetCost::StateInfNorm: return "state_inf_norm";
   }
   return "unknown";
 }
 
-const char* to_string(OffsetCostSpec::Kind kind) noexcept {
+const char* file_name(mpc::TerminalKind kind) noexcept {
   switch (kind) {
-    case OffsetCostSpec::Kind::StateQuadratic: return "state_quadratic";
-    case OffsetCostSpec::Kind::OutputQuadratic: return "output_quadratic";
-    case OffsetCostSpec::Kind::OneNorm: return "one_norm";
-    case OffsetCostSpec::Kind::InfNorm: return "inf_norm";
+    case mpc::TerminalKind::InvariantSet: return "invariant_set";
+    case mpc::TerminalKind::Equality: return "equality";
+    case mpc::TerminalKind::None: return "none";
   }
   return "unknown";
+}
+
+const char* file_name(mpc::TrackingTerminal kind) noexcept {
+  switch (kind) {
+    case mpc::TrackingTerminal::InvariantSet: return "invariant_set";
+    case mpc::TrackingTerminal::Equality: return "equality";
+  }
+  return "unknown";
+}
+
+const std::vector<std::string>& solver_names() {
+  static const std::vector<std::string> names = {"auto", "dense_active_set", "riccati_ipm",
+                                                 "ocp_solver"};
+  return names;
 }
 
 const char* to_string(ReferenceSpec::Kind kind) noexcept {
@@ -591,7 +622,6 @@ void reference_at(const ReferenceSpec& ref, double t, VectorRef r) noexcept {
     case ReferenceSpec::Kind::PiecewiseConstant:
     case ReferenceSpec::Kind::Csv: {
       std::size_t i = 0;
-      // Small schedules: a linear scan; a long CSV: binary search over the sorted times.
       const auto it = std::upper_bound(ref.times.begin(), ref.times.end(), t);
       if (it != ref.times.begin()) i = static_cast<std::size_t>(it - ref.times.begin()) - 1;
       r = ref.values[i];
@@ -606,66 +636,18 @@ void reference_at(const ReferenceSpec& ref, double t, VectorRef r) noexcept {
   }
 }
 
-void ConstraintSpec::as_halfspaces(Matrix& H_z, Vector& h_z) const {
-  const Index nx = x_min.size(), nu = u_min.size();
-  Index rows = 0;
-  for (Index i = 0; i < nx; ++i) rows += std::isfinite(x_min(i)) + std::isfinite(x_max(i));
-  for (Index i = 0; i < nu; ++i) rows += std::isfinite(u_min(i)) + std::isfinite(u_max(i));
-  for (const auto& p : polytopes) {
-    for (Index i = 0; i < p.h.size(); ++i) rows += std::isfinite(p.h(i));
+Index Scenario::horizon() const noexcept {
+  switch (controller_kind()) {
+    case ControllerKind::TrackingMpc: return std::get<mpc::TrackingMpcSettings>(controller).horizon;
+    case ControllerKind::MpcForTracking:
+      return std::get<mpc::MpcForTrackingSettings>(controller).horizon;
+    case ControllerKind::Target: break;
   }
-  H_z = Matrix::Zero(rows, nx + nu);
-  h_z.resize(rows);
-  Index k = 0;
-  auto add_box = [&](const Vector& lo, const Vector& hi, Index offset) {
-    for (Index i = 0; i < lo.size(); ++i) {
-      if (std::isfinite(hi(i))) {
-        H_z(k, offset + i) = 1.0;
-        h_z(k++) = hi(i);
-      }
-      if (std::isfinite(lo(i))) {
-        H_z(k, offset + i) = -1.0;
-        h_z(k++) = -lo(i);
-      }
-    }
-  };
-  add_box(x_min, x_max, 0);
-  add_box(u_min, u_max, nx);
-  for (const auto& p : polytopes) {
-    for (Index i = 0; i < p.h.size(); ++i) {
-      if (!std::isfinite(p.h(i))) continue;
-      switch (p.over) {
-        case PolytopeSpec::Over::State: H_z.row(k).head(nx) = p.H.row(i); break;
-        case PolytopeSpec::Over::Input: H_z.row(k).tail(nu) = p.H.row(i); break;
-        case PolytopeSpec::Over::StateInput: H_z.row(k) = p.H.row(i); break;
-      }
-      h_z(k++) = p.h(i);
-    }
-  }
-}
-
-double ConstraintSpec::violation(VectorCRef x, VectorCRef u) const {
-  double v = 0.0;
-  for (Index i = 0; i < x.size(); ++i) v = std::max({v, x(i) - x_max(i), x_min(i) - x(i)});
-  for (Index i = 0; i < u.size(); ++i) v = std::max({v, u(i) - u_max(i), u_min(i) - u(i)});
-  for (const auto& p : polytopes) {
-    for (Index i = 0; i < p.h.size(); ++i) {
-      double a = 0.0;
-      switch (p.over) {
-        case PolytopeSpec::Over::State: a = p.H.row(i).dot(x); break;
-        case PolytopeSpec::Over::Input: a = p.H.row(i).dot(u); break;
-        case PolytopeSpec::Over::StateInput:
-          a = p.H.row(i).head(x.size()).dot(x) + p.H.row(i).tail(u.size()).dot(u);
-          break;
-      }
-      v = std::max(v, a - p.h(i));
-    }
-  }
-  return v;
+  return 0;
 }
 
 Index Scenario::steps() const {
-  return static_cast<Index>(std::llround(duration / model.sample_time));
+  return static_cast<Index>(std::llround(duration / model.sample_time()));
 }
 
 SourceLocation Scenario::locate(const std::string& key_path) const {
@@ -673,9 +655,9 @@ SourceLocation Scenario::locate(const std::string& key_path) const {
   while (true) {
     const auto it = locations.find(p);
     if (it != locations.end()) return it->second;
+    if (p.empty()) return {};
     const auto cut = p.find_last_of(".[");
-    if (cut == std::string::npos) return {};
-    p = p.substr(0, cut);
+    p = cut == std::string::npos ? std::string() : p.substr(0, cut);
   }
 }
 
@@ -685,9 +667,8 @@ void throw_at(const Scenario& scenario, const std::string& key_path, const std::
 }
 
 Scenario parse_scenario(const std::string& text, const std::string& file) {
-  Scenario s;
-  s.file = file;
-  YamlReader in(file, &s.locations);
+  std::map<std::string, SourceLocation> locations;
+  YamlReader in(file, &locations);
   const YAML::Node root = in.parse(text);
   if (!root.IsDefined() || root.IsNull()) {
     throw ParseError(file, 1, 1, "empty file: expected a scenario (model, controller, ...)");
@@ -695,26 +676,30 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   in.expect_map(root, "",
                 {"name", "description", "model", "constraints", "controller", "estimator", "plant",
                  "reference", "duration", "sets"});
+  locations[""] = {root.Mark().line + 1, root.Mark().column + 1};
+  ParsedModel pm = parse_model(in, in.required(root, "", "model"), "model");
+  Scenario s(std::move(pm.model));
+  s.continuous = std::move(pm.continuous);
+  s.file = file;
   s.name = root["name"].IsDefined() ? in.text(root["name"], "name")
                                     : std::filesystem::path(file).stem().string();
   if (root["description"].IsDefined()) s.description = in.text(root["description"], "description");
-  s.model = parse_model(in, in.required(root, "", "model"), "model");
-  const Index nx = s.model.nx(), nu = s.model.nu(), ny = s.model.ny();
-  s.constraints = parse_constraints(in, root["constraints"], "constraints", nx, nu);
-  s.controller =
-      parse_controller(in, in.required(root, "", "controller"), "controller", nx, nu, ny);
+  const Dims d{s.model.n(), s.model.m(), s.model.p()};
+  s.constraints = parse_constraints(in, root["constraints"], "constraints", d.nx, d.nu);
+  parse_controller(in, in.required(root, "", "controller"), "controller", d, s);
   s.estimator = parse_estimator(in, root["estimator"], "estimator", s.model);
   s.plant = parse_plant(in, root["plant"], "plant", s.model);
-  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference", ny, file);
-  const YAML::Node d = in.required(root, "", "duration");
-  s.duration = in.number(d, "duration");
-  if (!(s.duration > 0)) in.fail(d, "duration", "expected a positive duration in seconds");
+  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference", d.ny, file);
+  const YAML::Node dn = in.required(root, "", "duration");
+  s.duration = in.number(dn, "duration");
+  if (!(s.duration > 0)) in.fail(dn, "duration", "expected a positive duration in seconds");
   if (s.steps() < 1) {
-    in.fail(d, "duration",
+    in.fail(dn, "duration",
             "expected at least one sample period (sample_time " +
-                std::to_string(s.model.sample_time) + " s)");
+                std::to_string(s.model.sample_time()) + " s)");
   }
-  s.sets = parse_sets(in, root["sets"], "sets", ny, s.controller.N, s.reference);
+  s.sets = parse_sets(in, root["sets"], "sets", d.ny, static_cast<int>(s.horizon()), s.reference);
+  s.locations = std::move(locations);
   return s;
 }
 

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <charconv>
@@ -128,7 +129,17 @@ void write_trace_csv(const std::filesystem::path& path, const sim::Trace& trace)
   write_text_atomic(path, trace_csv(trace));
 }
 
-TraceStatistics trace_statistics(const sim::Trace& trace, const ConstraintSpec& constraints) {
+double constraint_violation(const mpc::Constraints& z, VectorCRef x, VectorCRef u) {
+  double v = 0.0;
+  for (Index i = 0; i < x.size(); ++i) v = std::max({v, x(i) - z.x_max(i), z.x_min(i) - x(i)});
+  for (Index i = 0; i < u.size(); ++i) v = std::max({v, u(i) - z.u_max(i), z.u_min(i) - u(i)});
+  for (Index i = 0; i < z.n_general(); ++i) {
+    v = std::max(v, z.H_x.row(i).dot(x) + z.H_u.row(i).dot(u) - z.h(i));
+  }
+  return v;
+}
+
+TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints) {
   TraceStatistics s;
   s.steps = trace.size();
   s.failed_steps = trace.failed_steps();
@@ -138,9 +149,9 @@ TraceStatistics trace_statistics(const sim::Trace& trace, const ConstraintSpec& 
                              ", nu = " + std::to_string(trace.nu()));
   }
   for (Index k = 0; k < trace.size(); ++k) {
-    s.max_constraint_violation =
-        std::max(s.max_constraint_violation,
-                 constraints.violation(trace.x.row(k).transpose(), trace.u.row(k).transpose()));
+    s.max_constraint_violation = std::max(
+        s.max_constraint_violation,
+        constraint_violation(constraints, trace.x.row(k).transpose(), trace.u.row(k).transpose()));
   }
   if (trace.size() > 0) {
     const Index k = trace.size() - 1;
@@ -153,94 +164,80 @@ TraceStatistics trace_statistics(const sim::Trace& trace, const ConstraintSpec& 
 
 namespace {
 
-nlohmann::json model_json(const ModelSpec& m) {
-  nlohmann::json j;
-  j["A"] = detail::mat_json(m.A);
-  j["B"] = detail::mat_json(m.B);
-  j["C"] = detail::mat_json(m.C);
-  j["D"] = detail::mat_json(m.D);
-  j["sample_time"] = m.sample_time;
-  j["continuous"] = m.continuous;
-  if (m.continuous) {
-    j["Ac"] = detail::mat_json(m.Ac);
-    j["Bc"] = detail::mat_json(m.Bc);
+using nlohmann::json;
+
+// An empty matrix (the library's default, not yet resolved by a set-up) is written as null.
+json mat_or_default(const Matrix& M) {
+  return M.size() == 0 ? json(nullptr) : detail::mat_json(M);
+}
+
+json model_json(const model::LinearModel& m, const std::optional<ContinuousModel>& c) {
+  json j;
+  j["A"] = detail::mat_json(m.A());
+  j["B"] = detail::mat_json(m.B());
+  j["C"] = detail::mat_json(m.C());
+  j["D"] = detail::mat_json(m.D());
+  j["sample_time"] = m.sample_time();
+  j["continuous"] = c.has_value();
+  if (c) {
+    j["Ac"] = detail::mat_json(c->Ac);
+    j["Bc"] = detail::mat_json(c->Bc);
   }
   return j;
 }
 
-nlohmann::json scenario_object(const Scenario& s) {
-  nlohmann::json j;
-  j["name"] = s.name;
-  j["description"] = s.description;
-  j["file"] = s.file;
-  j["model"] = model_json(s.model);
-  nlohmann::json c;
-  c["x"] = {{"min", detail::vec_json(s.constraints.x_min)},
-            {"max", detail::vec_json(s.constraints.x_max)}};
-  c["u"] = {{"min", detail::vec_json(s.constraints.u_min)},
-            {"max", detail::vec_json(s.constraints.u_max)}};
-  c["polytopes"] = nlohmann::json::array();
-  for (const auto& p : s.constraints.polytopes) {
-    const char* over = p.over == PolytopeSpec::Over::State   ? "x"
-                       : p.over == PolytopeSpec::Over::Input ? "u"
-                                                             : "xu";
-    c["polytopes"].push_back(
-        {{"over", over}, {"H", detail::mat_json(p.H)}, {"h", detail::vec_json(p.h)}});
-  }
-  j["constraints"] = c;
-  const ControllerSpec& k = s.controller;
-  nlohmann::json ctrl;
-  ctrl["kind"] = to_string(k.kind);
-  ctrl["N"] = k.N;
-  ctrl["Q"] = detail::mat_json(k.Q);
-  ctrl["R"] = detail::mat_json(k.R);
-  ctrl["terminal"] = to_string(k.terminal);
-  ctrl["lambda"] = k.lambda;
-  nlohmann::json oc;
-  oc["kind"] = to_string(k.offset_cost.kind);
-  if (k.offset_cost.T.size() > 0) {
-    oc["T"] = detail::mat_json(k.offset_cost.T);
+json qp_json(const std::string& solver, const qp::QpSettings& q) {
+  return {{"kind", solver}, {"max_iterations", q.max_iterations}, {"tolerance", q.tol_primal}};
+}
+
+json target_json(const mpc::TargetSettings& t) {
+  return {{"Qs", mat_or_default(t.Q_s)}, {"Rs", mat_or_default(t.R_s)}};
+}
+
+json controller_json(const Scenario& s) {
+  json c;
+  c["kind"] = to_string(s.controller_kind());
+  if (const auto* t = std::get_if<TargetLqrSettings>(&s.controller)) {
+    c["Q"] = mat_or_default(t->Q);
+    c["R"] = mat_or_default(t->R);
+    c["lambda"] = t->target.lambda;
+    c["target"] = target_json(t->target);
+    c["solver"] = qp_json(s.solver, t->target.qp);
+  } else if (const auto* k = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
+    c["N"] = k->horizon;
+    c["Q"] = mat_or_default(k->Q);
+    c["R"] = mat_or_default(k->R);
+    c["terminal"] = file_name(k->terminal);
+    c["lambda"] = k->lambda;
+    c["target"] = target_json(k->target);
+    c["solver"] = qp_json(s.solver, k->qp);
   } else {
-    oc["T_scale"] = k.offset_cost.T_scale;
+    const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
+    c["N"] = m.horizon;
+    c["Q"] = mat_or_default(m.Q);
+    c["R"] = mat_or_default(m.R);
+    c["terminal"] = file_name(m.terminal);
+    c["lambda"] = m.lambda;
+    json oc;
+    oc["kind"] = file_name(m.offset);
+    oc["T"] = mat_or_default(m.T);
+    if (s.T_scale) oc["T_scale"] = *s.T_scale;
+    oc["Qs"] = mat_or_default(m.Q_s);
+    oc["Rs"] = mat_or_default(m.R_s);
+    oc["alpha"] = m.alpha;
+    c["offset_cost"] = oc;
+    c["target"] = target_json(m.target);
+    c["solver"] = qp_json(s.solver, m.qp);
   }
-  oc["Qs"] = detail::mat_json(k.offset_cost.Qs);
-  oc["Rs"] = detail::mat_json(k.offset_cost.Rs);
-  oc["alpha"] = k.offset_cost.alpha;
-  ctrl["offset_cost"] = oc;
-  ctrl["target"] = {{"Qs", detail::mat_json(k.target.Qs)}, {"Rs", detail::mat_json(k.target.Rs)}};
-  ctrl["solver"] = {{"kind", k.solver.kind},
-                    {"max_iterations", k.solver.max_iterations},
-                    {"tolerance", k.solver.tolerance}};
-  j["controller"] = ctrl;
-  const EstimatorSpec& e = s.estimator;
-  if (e.enabled) {
-    j["estimator"] = {{"kind", "offset_free"},        {"disturbance", e.disturbance},
-                      {"Bd", detail::mat_json(e.Bd)}, {"Cd", detail::mat_json(e.Cd)},
-                      {"Qx", detail::mat_json(e.Qx)}, {"Qd", detail::mat_json(e.Qd)},
-                      {"Rv", detail::mat_json(e.Rv)}, {"x0", detail::vec_json(e.x0)},
-                      {"d0", detail::vec_json(e.d0)}};
-  } else {
-    j["estimator"] = {{"kind", "none"}};
-  }
-  const PlantSpec& p = s.plant;
-  nlohmann::json plant;
-  plant["own_model"] = p.own_model;
-  if (p.own_model) plant["model"] = model_json(p.model);
-  plant["x0"] = detail::vec_json(p.x0);
-  plant["disturbance"] = {{"input", detail::vec_json(p.input_disturbance)},
-                          {"state", detail::vec_json(p.state_disturbance)},
-                          {"output", detail::vec_json(p.output_disturbance)},
-                          {"start", p.disturbance_start}};
-  plant["noise"] = {{"process", detail::vec_json(p.process_noise)},
-                    {"measurement", detail::vec_json(p.measurement_noise)},
-                    {"seed", p.seed}};
-  j["plant"] = plant;
-  const ReferenceSpec& r = s.reference;
-  nlohmann::json ref;
+  return c;
+}
+
+json reference_json(const ReferenceSpec& r) {
+  json ref;
   ref["kind"] = to_string(r.kind);
   switch (r.kind) {
     case ReferenceSpec::Kind::PiecewiseConstant: {
-      ref["steps"] = nlohmann::json::array();
+      ref["steps"] = json::array();
       for (std::size_t i = 0; i < r.times.size(); ++i) {
         ref["steps"].push_back({{"time", r.times[i]}, {"value", detail::vec_json(r.values[i])}});
       }
@@ -262,11 +259,62 @@ nlohmann::json scenario_object(const Scenario& s) {
       ref["phase"] = r.phase;
       break;
   }
-  j["reference"] = ref;
+  return ref;
+}
+
+json scenario_object(const Scenario& s) {
+  json j;
+  j["name"] = s.name;
+  j["description"] = s.description;
+  j["file"] = s.file;
+  j["model"] = model_json(s.model, s.continuous);
+  const mpc::Constraints& z = s.constraints;
+  json c;
+  c["x"] = {{"min", detail::vec_json(z.x_min)}, {"max", detail::vec_json(z.x_max)}};
+  c["u"] = {{"min", detail::vec_json(z.u_min)}, {"max", detail::vec_json(z.u_max)}};
+  // The general rows H_x x + H_u u <= h, as one polytope over (x, u).
+  c["polytopes"] = json::array();
+  if (z.n_general() > 0) {
+    Matrix H(z.n_general(), z.n() + z.m());
+    H << z.H_x, z.H_u;
+    c["polytopes"].push_back(
+        {{"over", "xu"}, {"H", detail::mat_json(H)}, {"h", detail::vec_json(z.h)}});
+  }
+  j["constraints"] = c;
+  j["controller"] = controller_json(s);
+  const EstimatorConfig& e = s.estimator;
+  if (e.enabled) {
+    j["estimator"] = {{"kind", "offset_free"},
+                      {"disturbance", e.disturbance_kind},
+                      {"Bd", detail::mat_json(e.disturbance.Bd)},
+                      {"Cd", detail::mat_json(e.disturbance.Dd)},
+                      {"d_max", detail::vec_json(e.disturbance.d_max)},
+                      {"Qx", mat_or_default(e.kalman.Qx)},
+                      {"Qd", mat_or_default(e.kalman.Qd)},
+                      {"Rv", mat_or_default(e.kalman.Rv)},
+                      {"x0", detail::vec_json(e.x0)},
+                      {"d0", detail::vec_json(e.d0)}};
+  } else {
+    j["estimator"] = {{"kind", "none"}};
+  }
+  const PlantSpec& p = s.plant;
+  json plant;
+  plant["own_model"] = p.model.has_value();
+  if (p.model) plant["model"] = model_json(*p.model, p.continuous);
+  plant["x0"] = detail::vec_json(p.x0);
+  plant["disturbance"] = {{"input", detail::vec_json(p.input_disturbance)},
+                          {"state", detail::vec_json(p.state_disturbance)},
+                          {"output", detail::vec_json(p.output_disturbance)},
+                          {"start", p.disturbance_start}};
+  plant["noise"] = {{"process", detail::vec_json(p.process_noise)},
+                    {"measurement", detail::vec_json(p.measurement_noise)},
+                    {"seed", p.seed}};
+  j["plant"] = plant;
+  j["reference"] = reference_json(s.reference);
   j["duration"] = s.duration;
   j["steps"] = s.steps();
-  nlohmann::json sets;
-  sets["references"] = nlohmann::json::array();
+  json sets;
+  sets["references"] = json::array();
   for (const Vector& v : s.sets.references) sets["references"].push_back(detail::vec_json(v));
   sets["horizons"] = s.sets.horizons;
   j["sets"] = sets;
@@ -285,10 +333,10 @@ void write_summary_json(const std::filesystem::path& path, const Scenario& scena
   j["kind"] = "closed_loop";
   j["name"] = scenario.name;
   j["scenario"] = scenario_object(scenario);
-  j["dimensions"] = {{"nx", scenario.model.nx()},
-                     {"nu", scenario.model.nu()},
-                     {"ny", scenario.model.ny()},
-                     {"nd", scenario.estimator.enabled ? scenario.estimator.nd() : 0}};
+  j["dimensions"] = {{"nx", scenario.model.n()},
+                     {"nu", scenario.model.m()},
+                     {"ny", scenario.model.p()},
+                     {"nd", scenario.estimator.enabled ? scenario.estimator.disturbance.nd() : 0}};
   j["statistics"] = {{"steps", st.steps},
                      {"failed_steps", st.failed_steps},
                      {"max_constraint_violation", st.max_constraint_violation},

@@ -65,9 +65,10 @@ TEST(Run, SetupFailureNamesTheFile) {
   try {
     io::run_scenario(s);
     FAIL();
-  } catch (const ParseError&) {
-    FAIL() << "a set-up failure is not a ParseError";
-  } catch (const Error& e) {
+  } catch (const io::SetUpError& e) {
+    // Reported at the key the library named (constraints.x_max -> constraints.x.max).
+    EXPECT_EQ(e.key(), "constraints.x.max");
+    EXPECT_EQ(e.line(), s.locate("constraints.x.max").line);
     EXPECT_NE(std::string(e.what()).find("fig2_mpc_for_tracking.yaml:"), std::string::npos)
         << e.what();
   }

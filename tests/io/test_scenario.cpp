@@ -67,7 +67,8 @@ TEST(Scenario, EveryExampleLoads) {
     const io::Scenario s = io::load_scenario(entry.path());
     EXPECT_EQ(s.name, stem);
     EXPECT_GE(s.steps(), 1);
-    EXPECT_EQ(s.plant.x0.size(), s.model.nx());
+    EXPECT_EQ(s.plant.x0.size(), s.model.n());
+    EXPECT_NO_THROW(io::check_scenario(s));
     EXPECT_FALSE(io::describe(s).empty());
     ++scenarios;
   }
@@ -77,15 +78,18 @@ TEST(Scenario, EveryExampleLoads) {
 TEST(Scenario, SeedExampleValuesAndDefaults) {
   const io::Scenario s =
       io::load_scenario(fs::path(TRACKMPC_SOURCE_DIR) / "examples/fig2_mpc_for_tracking.yaml");
-  EXPECT_EQ(s.model.nx(), 2);
-  EXPECT_EQ(s.model.nu(), 2);
-  EXPECT_EQ(s.model.ny(), 1);
-  EXPECT_DOUBLE_EQ(s.model.B(0, 1), 0.5);
-  EXPECT_TRUE(s.model.D.isZero());
-  EXPECT_EQ(s.controller.kind, io::ControllerKind::MpcForTracking);
-  EXPECT_EQ(s.controller.N, 3);
-  EXPECT_TRUE(s.controller.Q.isIdentity());
-  EXPECT_DOUBLE_EQ(s.controller.lambda, 0.99);
+  EXPECT_EQ(s.model.n(), 2);
+  EXPECT_EQ(s.model.m(), 2);
+  EXPECT_EQ(s.model.p(), 1);
+  EXPECT_DOUBLE_EQ(s.model.B()(0, 1), 0.5);
+  EXPECT_TRUE(s.model.D().isZero());
+  ASSERT_EQ(s.controller_kind(), io::ControllerKind::MpcForTracking);
+  const auto& c = std::get<mpc::MpcForTrackingSettings>(s.controller);
+  EXPECT_EQ(c.horizon, 3);
+  EXPECT_EQ(s.horizon(), 3);
+  EXPECT_TRUE(c.Q.isIdentity());
+  EXPECT_DOUBLE_EQ(c.lambda, 0.99);
+  EXPECT_EQ(c.offset, mpc::OffsetCost::StateQuadratic);
   EXPECT_EQ(s.steps(), 60);
   EXPECT_DOUBLE_EQ(s.constraints.u_max(1), 0.3);
   EXPECT_DOUBLE_EQ(s.constraints.x_min(0), -5);
@@ -128,8 +132,6 @@ TEST(Scenario, WrongMatrixShape) {
   expect_error(replace(kBase, "C: [[1, 0]]", "C: [[1, 0, 0]]"), 4, 6, "model.C", "1x3");
   expect_error(replace(kBase, "  N: 3", "  N: 3\n  Q: [[1, 0]]"), 11, 6, "controller.Q",
                "expected a 2x2 matrix");
-  expect_error(replace(kBase, "  N: 3", "  N: 3\n  R: [[1, 2], [2, 1]]"), 11, 6, "controller.R",
-               "positive definite");
   expect_error(replace(kBase, "value: 4.5", "value: [4.5, 1]"), 14, 24, "reference.steps[0].value",
                "expected a list of 1 numbers");
   expect_error(replace(kBase, "u: {min: -0.3, max: 0.3}", "u: {min: [-0.3, 0, 1], max: 0.3}"), 7,
@@ -167,11 +169,12 @@ TEST(Scenario, NaNAndBadNumbers) {
 
 TEST(Scenario, WeightsShorthands) {
   io::Scenario s = io::parse_scenario(replace(kBase, "  N: 3", "  N: 3\n  Q: [1, 2]\n  R: 3"));
-  EXPECT_EQ(s.controller.Q, (Matrix(2, 2) << 1, 0, 0, 2).finished());
-  EXPECT_EQ(s.controller.R, Matrix::Identity(2, 2) * 3);
+  const auto& c = std::get<mpc::MpcForTrackingSettings>(s.controller);
+  EXPECT_EQ(c.Q, (Matrix(2, 2) << 1, 0, 0, 2).finished());
+  EXPECT_EQ(c.R, Matrix::Identity(2, 2) * 3);
   // A flat list for a 1xk or kx1 matrix.
   s = io::parse_scenario(replace(kBase, "C: [[1, 0]]", "C: [1, 0]"));
-  EXPECT_EQ(s.model.C, (Matrix(1, 2) << 1, 0).finished());
+  EXPECT_EQ(s.model.C(), (Matrix(1, 2) << 1, 0).finished());
 }
 
 TEST(Scenario, ContinuousTimeModelIsDiscretised) {
@@ -182,11 +185,11 @@ TEST(Scenario, ContinuousTimeModelIsDiscretised) {
                       "u: {min: -0.3, max: 0.3}", "u: {min: -1, max: 1}"),
               "duration: 10", "duration: 2");
   const io::Scenario s = io::parse_scenario(text);
-  EXPECT_TRUE(s.model.continuous);
-  EXPECT_NEAR(s.model.A(0, 1), 0.1, 1e-14);
-  EXPECT_NEAR(s.model.A(1, 1), 1.0, 1e-14);
-  EXPECT_NEAR(s.model.B(0, 0), 0.005, 1e-14);
-  EXPECT_NEAR(s.model.B(1, 0), 0.1, 1e-14);
+  EXPECT_TRUE(s.continuous.has_value());
+  EXPECT_NEAR(s.model.A()(0, 1), 0.1, 1e-14);
+  EXPECT_NEAR(s.model.A()(1, 1), 1.0, 1e-14);
+  EXPECT_NEAR(s.model.B()(0, 0), 0.005, 1e-14);
+  EXPECT_NEAR(s.model.B()(1, 0), 0.1, 1e-14);
   EXPECT_EQ(s.steps(), 20);
   // Missing sample_time.
   expect_error(replace(text, "  sample_time: 0.1\n", ""), 2, 3, "model", "sample_time");
@@ -250,17 +253,17 @@ TEST(Scenario, EstimatorAndPlant) {
   const io::Scenario s =
       io::load_scenario(fs::path(TRACKMPC_SOURCE_DIR) / "examples/offset_free.yaml");
   EXPECT_TRUE(s.estimator.enabled);
-  EXPECT_EQ(s.estimator.nd(), 1);
-  EXPECT_EQ(s.estimator.Bd, (Matrix(2, 1) << 0, 1).finished());
-  EXPECT_TRUE(s.plant.own_model);
-  EXPECT_DOUBLE_EQ(s.plant.model.B(1, 0), 0.9);
+  EXPECT_EQ(s.estimator.disturbance.nd(), 1);
+  EXPECT_EQ(s.estimator.disturbance.Bd, (Matrix(2, 1) << 0, 1).finished());
+  ASSERT_TRUE(s.plant.model.has_value());
+  EXPECT_DOUBLE_EQ(s.plant.model->B()(1, 0), 0.9);
   EXPECT_DOUBLE_EQ(s.plant.input_disturbance(0), 0.05);
   EXPECT_DOUBLE_EQ(s.plant.disturbance_start, 20);
   // Output disturbance shorthand.
   const io::Scenario o = io::parse_scenario(
       std::string(kBase) + "estimator:\n  kind: offset_free\n  disturbance: output\n");
-  EXPECT_EQ(o.estimator.Bd, Matrix::Zero(2, 1));
-  EXPECT_EQ(o.estimator.Cd, Matrix::Identity(1, 1));
+  EXPECT_EQ(o.estimator.disturbance.Bd, Matrix::Zero(2, 1));
+  EXPECT_EQ(o.estimator.disturbance.Dd, Matrix::Identity(1, 1));
   expect_error(std::string(kBase) + "plant:\n  model:\n    A: [[1]]\n    B: [[1]]\n", 18, 5,
                "plant.model", "number of states");
 }
@@ -271,19 +274,19 @@ TEST(Scenario, ConstraintHalfspaces) {
               "  u: {min: -0.3, max: 0.3}\n  polytopes:\n    - {over: x, H: [[1, 1]], h: [4]}"));
   Matrix H;
   Vector h;
-  s.constraints.as_halfspaces(H, h);
+  s.constraints.stacked(H, h);
   EXPECT_EQ(H.rows(), 9);
   EXPECT_EQ(H.cols(), 4);
   Vector x(2), u(2);
   x << 3, 2;
   u << 0, 0.4;
-  EXPECT_NEAR(s.constraints.violation(x, u), 1.0, 1e-15);  // x1 + x2 = 5 > 4
+  EXPECT_NEAR(io::constraint_violation(s.constraints, x, u), 1.0, 1e-15);  // x1 + x2 = 5 > 4
   // The halfspace form agrees with violation() on random points.
   std::srand(7);
   for (int i = 0; i < 200; ++i) {
     Vector z = Vector::Random(4) * 6;
     const double v = std::max(0.0, (H * z - h).maxCoeff());
-    EXPECT_NEAR(v, s.constraints.violation(z.head(2), z.tail(2)), 1e-12);
+    EXPECT_NEAR(v, io::constraint_violation(s.constraints, z.head(2), z.tail(2)), 1e-12);
   }
   expect_error(
       replace(kBase, "  u: {min: -0.3, max: 0.3}",

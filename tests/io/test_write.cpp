@@ -123,7 +123,7 @@ TEST(TraceCsv, HeaderRowsAndExactNumbers) {
 }
 
 TEST(TraceStatistics, CountsAndViolation) {
-  io::ConstraintSpec c;
+  mpc::Constraints c;
   c.x_min = Vector::Constant(2, -5);
   c.x_max = Vector::Constant(2, 2.0);  // x1 = 2 + 1/3 at k = 2 violates by 1/3
   c.u_min = Vector::Constant(1, -0.3);

@@ -165,4 +165,62 @@ def test_run_setup_failure_exit_4(tmp_path):
     bad.write_text(text.replace("x: {min: -5, max: 5}", "x: {min: -5, max: .inf}"))
     res = trackmpc("run", bad, "--out", tmp_path / "o")
     assert res.returncode == 4, res.stdout + res.stderr
-    assert "unbounded.yaml:" in res.stderr
+    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if ".inf" in l)
+    column = bad.read_text().splitlines()[line - 1].index(".inf") + 1
+    assert f"unbounded.yaml:{line}:{column}: constraints.x.max: " in res.stderr
+    assert trackmpc("check", bad).returncode == 4
+
+
+def _error_line(res, command):
+    prefix = f"trackmpc {command}: error: "
+    assert res.stderr.startswith(prefix), res.stderr
+    return res.stderr[len(prefix):].strip()
+
+
+def test_check_is_a_dry_run_of_run(tmp_path):
+    # A file that used to pass check and fail run: the state box omitted. Both now reject it
+    # with the same located message and exit code 4 (valid file, impossible set-up).
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    bad = tmp_path / "nobox.yaml"
+    bad.write_text(text.replace("  x: {min: -5, max: 5}\n", ""))
+    checked = trackmpc("check", bad)
+    ran = trackmpc("run", bad, "--out", tmp_path / "o")
+    assert checked.returncode == 4, checked.stdout + checked.stderr
+    assert ran.returncode == 4, ran.stdout + ran.stderr
+    message = _error_line(checked, "check")
+    assert message == _error_line(ran, "run")
+    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1)
+                if l.startswith("constraints:")) + 1
+    assert message.startswith(f"{bad}:{line}:3: constraints.x.min: ")
+    assert "not in the file" in message
+    assert not (tmp_path / "o").exists()
+
+
+def test_check_rejects_what_the_controller_rejects(tmp_path):
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    bad = tmp_path / "psd.yaml"
+    bad.write_text(text.replace("  Q: 1\n", "  Q: [1, 0]\n"))
+    res = trackmpc("check", bad)
+    assert res.returncode == 4, res.stdout + res.stderr
+    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "Q: [1, 0]" in l)
+    assert f"psd.yaml:{line}:6: controller.Q: expected a positive definite" in res.stderr
+    res = trackmpc("sets", bad, "--out", tmp_path / "s")
+    assert res.returncode == 4 and f"psd.yaml:{line}:6: controller.Q" in res.stderr
+
+
+def test_unknown_solver_kind_is_an_error(tmp_path):
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    bad = tmp_path / "banana.yaml"
+    bad.write_text(text.replace("solver: {tolerance", "solver: {kind: banana, tolerance"))
+    for command in ("check", "run"):
+        res = trackmpc(command, bad)
+        assert res.returncode == 3, res.stdout + res.stderr
+        line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "banana" in l)
+        column = bad.read_text().splitlines()[line - 1].index("banana") + 1
+        assert f"banana.yaml:{line}:{column}: controller.solver.kind: expected one of auto, " \
+               "dense_active_set, riccati_ipm, ocp_solver, got 'banana'" in res.stderr
+    good = tmp_path / "dense.yaml"
+    good.write_text(text.replace("solver: {tolerance", "solver: {kind: dense_active_set, tolerance"))
+    res = trackmpc("check", good)
+    assert res.returncode == 0, res.stderr
+    assert "solver       dense_active_set" in res.stdout

@@ -32,6 +32,17 @@ def test_fig2_values():
     line, column = s.locate("controller.N")
     assert line > 0 and column > 0
     assert "mpc_for_tracking" in s.describe()
+    trackmpc.check_scenario(s)  # the set-up `trackmpc check` does
+
+
+def test_check_scenario_raises_at_the_key():
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    s = trackmpc.parse_scenario(text.replace("  R: 1\n", "  R: [1, -1]\n"), "bad.yaml")
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if l.strip() == "R: 1")
+    with pytest.raises(trackmpc.ParseError, match=rf"bad\.yaml:{line}:6: controller\.R: "):
+        trackmpc.check_scenario(s)
+    with pytest.raises(trackmpc.ParseError, match=rf"bad\.yaml:{line}:6: controller\.R: "):
+        trackmpc.run_scenario(s)
 
 
 def test_bad_files_raise_parse_error_with_line_numbers(tmp_path):

@@ -4,6 +4,7 @@
 // compute the controller's sets for `trackmpc sets`. All of this is set-up code (allocates,
 // throws); the simulated loop itself calls only the real-time functions of the controller.
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "trackmpc/io/scenario.hpp"
@@ -13,23 +14,26 @@
 
 namespace trackmpc::io {
 
-/// The scenario's plant as sim::PlantFns: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D u⁻ + d_y
-/// + v, where d_u, d_x, d_y are the constant disturbances (acting from disturbance_start on),
-/// w, v zero-mean Gaussian with the given standard deviations (seeded: reproducible), and u⁻
-/// the input of the previous sample (the measurement precedes the new input). The plant starts
-/// at plant.x0; its time advances by sample_time per step.
-sim::PlantFns make_plant(const PlantSpec& plant, double sample_time);
+/// The whole set-up `run` would do, without simulating: the controller (and its target),
+/// the estimator, the plant and the reference, each built by the library from the scenario's
+/// settings. Throws SetUpError at the file key the library's complaint concerns (its
+/// InvalidArgument names arguments like "settings.Q": reported at controller.Q), so that
+/// everything run_scenario rejects is rejected here, with file, line and column. `trackmpc
+/// check` calls this after load_scenario().
+void check_scenario(const Scenario& scenario);
 
 struct RunResult {
   sim::Trace trace;
   TraceStatistics statistics;
   /// Set-up facts of the controller as a JSON object text (kind, K, P, n_θ, QP size, ...).
   std::string controller_json;
+  /// The scenario with the controller's settings as the library resolved them (empty weights
+  /// filled in); written as summary.json's "scenario".
+  std::optional<Scenario> resolved;
 };
 
-/// Builds the controller (+ estimator) and the plant, then simulates scenario.steps() samples.
-/// Throws what the controller's set-up throws (InvalidArgument, NumericalError, ...), with the
-/// scenario file and the controller key's line in the message.
+/// Builds the controller (+ estimator) and the plant exactly as check_scenario() does (throwing
+/// its SetUpError), then simulates scenario.steps() samples.
 RunResult run_scenario(const Scenario& scenario, const sim::ProgressFn& progress = {});
 
 /// Writes DIR/trace.csv and DIR/summary.json (kind "closed_loop"); creates DIR.
@@ -39,7 +43,8 @@ void write_run(const std::filesystem::path& dir, const Scenario& scenario, const
 /// kind "sets": for tracking_mpc the terminal sets X_f(r) and feasible sets X_N(r) for every
 /// sets.references / sets.horizons; for mpc_for_tracking also X_N^t, Proj_x Γ and Proj_x Z_s.
 /// Each set is {name, label, vertices (list of [x1, x2], counter-clockwise)}; "facts" lists
-/// memberships of x0. Throws InvalidArgument when nx < 2 or the controller is a target.
+/// memberships of x0. Sets up the scenario as check_scenario() does first; throws ParseError at
+/// the key when nx < 2 or the controller is a target.
 std::string compute_sets_json(const Scenario& scenario);
 
 /// Writes the text of compute_sets_json() as DIR/sets.json and DIR/summary.json; creates DIR.

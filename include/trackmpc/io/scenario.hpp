@@ -1,19 +1,36 @@
 #pragma once
-// Scenario files (YAML) parsed and validated into plain structs.
+// Scenario files (YAML) read straight into the library's own settings structs.
 //
-// The parsed representation is independent of the controller classes: it says what a file asks
-// for (model, constraints, controller settings, estimator, plant, reference, duration) and
-// nothing is built here. docs/scenarios.md describes every key, its type and its default.
+// There is one configuration model: a file fills model::LinearModel, mpc::Constraints, the
+// controller's settings struct (mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings or the
+// target + LQR settings), estimation::DisturbanceModel and estimation::KalmanSettings. A key
+// omitted from the file leaves the library's default in place (defaults live only in the
+// library); what is kept beside the settings is the location of every key read, so that the
+// set-up (io/run.hpp: set_up, check_scenario) can report the library's own errors at the key.
+// The few things without a library counterpart are io-only and say so: the plant's
+// disturbances and noise, the reference schedule, the sets section, the solver name and T_scale.
+// docs/scenarios.md describes every key.
 //
-// Every error is a trackmpc::ParseError naming the file, line and column (1-based) and the key
-// path (e.g. "controller.Q"), and saying what was expected. Unknown keys are errors.
-// All functions here allocate (set-up code), except reference_at(), which is real-time safe.
+// Reading errors are trackmpc::ParseError naming the file, line and column (1-based) and the
+// key path (e.g. "controller.Q"). Unknown keys, and keys that the chosen kind does not use, are
+// errors. All functions here allocate (set-up code), except reference_at(), which is real-time
+// safe.
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "trackmpc/core/error.hpp"
 #include "trackmpc/core/types.hpp"
+#include "trackmpc/estimation/disturbance_model.hpp"
+#include "trackmpc/estimation/offset_free_estimator.hpp"
+#include "trackmpc/model/linear_model.hpp"
+#include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/mpc_for_tracking.hpp"
+#include "trackmpc/mpc/target.hpp"
+#include "trackmpc/mpc/tracking_mpc.hpp"
 
 namespace trackmpc::io {
 
@@ -23,38 +40,25 @@ struct SourceLocation {
   int column = 0;
 };
 
-/// The prediction model x⁺ = A x + B u, y = C x + D u (the seed's (1), with D for generality).
-/// A continuous-time model (Ac, Bc) is discretised with a zero-order hold at sample_time; both
-/// forms are kept so that `trackmpc check` can report what the file said.
-struct ModelSpec {
-  Matrix A, B, C, D;         ///< discrete-time model (after discretisation, if continuous)
-  double sample_time = 1.0;  ///< s
-  bool continuous = false;   ///< true if the file gave Ac, Bc
-  Matrix Ac, Bc;             ///< continuous-time model when `continuous`
-  Index nx() const { return A.rows(); }
-  Index nu() const { return B.cols(); }
-  Index ny() const { return C.rows(); }
+/// A set-up failure (the library rejected what the file describes) reported at the key it
+/// concerns: "FILE:LINE:COLUMN: controller.Q: expected a symmetric positive definite matrix".
+/// A ParseError for programs that want the location; the CLI gives it exit code 4, not 3.
+class SetUpError : public ParseError {
+ public:
+  SetUpError(const std::string& file, int line, int column, std::string key,
+             const std::string& what)
+      : ParseError(file, line, column, key + ": " + what), key_(std::move(key)) {}
+  /// The file key, e.g. "controller.Q".
+  const std::string& key() const noexcept { return key_; }
+
+ private:
+  std::string key_;
 };
 
-/// A general polytope H v <= h over the state (v = x), the input (v = u) or both (v = (x,u)).
-struct PolytopeSpec {
-  enum class Over { State, Input, StateInput };
-  Over over = Over::StateInput;
-  Matrix H;
-  Vector h;
-};
-
-/// The constraint set Z of the seed's (2): boxes on x and u plus general polytopes.
-/// Unbounded components carry ±infinity.
-struct ConstraintSpec {
-  Vector x_min, x_max;  ///< size nx
-  Vector u_min, u_max;  ///< size nu
-  std::vector<PolytopeSpec> polytopes;
-  /// Z = {(x,u) : H_z (x,u) <= h_z} with the finite box bounds and every polytope stacked
-  /// (rows with an infinite bound are left out).
-  void as_halfspaces(Matrix& H_z, Vector& h_z) const;
-  /// max(0, max_i (H_z (x,u) - h_z)_i): how far (x,u) lies outside Z (0 inside).
-  double violation(VectorCRef x, VectorCRef u) const;
+/// io-only: the continuous-time matrices when the file gave `Ac`, `Bc` (the model itself is
+/// their zero-order-hold discretisation, model::LinearModel::from_continuous).
+struct ContinuousModel {
+  Matrix Ac, Bc;
 };
 
 enum class ControllerKind {
@@ -62,87 +66,58 @@ enum class ControllerKind {
   TrackingMpc,     ///< tracking MPC with the target's setpoint (6)
   MpcForTracking,  ///< MPC for tracking with an artificial steady state (8)
 };
+/// The file's names: "target", "tracking_mpc", "mpc_for_tracking".
 const char* to_string(ControllerKind kind) noexcept;
 
-enum class TerminalKind {
-  InvariantSet,  ///< maximal admissible invariant set (X_f(r) for (6), Γ = O^w_{∞,λ} for (8))
-  Equality,      ///< x(N) = x_s (V_f = 0)
-};
-const char* to_string(TerminalKind kind) noexcept;
-
-/// The offset cost V_O of the MPC for tracking (theory.md A.3).
-struct OffsetCostSpec {
-  enum class Kind {
-    StateQuadratic,   ///< ‖x_s − x_t‖²_T (Limon 2008); T = T_matrix or T_scale·P
-    OutputQuadratic,  ///< ‖y_s − r‖²_Qs + ‖u_s‖²_Rs (the entry's ℓ_t)
-    OneNorm,          ///< α‖x_s − x_t‖₁ (Ferramosca et al. 2009)
-    InfNorm,          ///< α‖x_s − x_t‖_∞
-  };
-  Kind kind = Kind::StateQuadratic;
-  Matrix T;              ///< nx x nx; empty means T_scale · P
-  double T_scale = 100;  ///< T = T_scale · P when T is not given
-  Matrix Qs, Rs;         ///< OutputQuadratic weights (ny x ny, nu x nu)
-  double alpha = 100;    ///< OneNorm / InfNorm weight
-};
-const char* to_string(OffsetCostSpec::Kind kind) noexcept;
-
-/// Weights of the steady-state target problem (5): ‖C x_s + D u_s − r‖²_Qs + ‖u_s‖²_Rs.
-struct TargetSpec {
-  Matrix Qs;  ///< ny x ny (default 100·I)
-  Matrix Rs;  ///< nu x nu (default I)
+/// The target + LQR controller: the target (5) and u = u_s + K(x − x_s), K = LQR(Q, R), clipped
+/// to the input box. (To be replaced by mpc::TargetLqrSettings.)
+struct TargetLqrSettings {
+  Matrix Q;                    ///< n x n SPD; empty = identity
+  Matrix R;                    ///< m x m SPD; empty = identity
+  mpc::TargetSettings target;  ///< the target calculator (its lambda is the file's lambda)
 };
 
-/// QP solver choice and its main settings.
-struct SolverSpec {
-  std::string kind = "auto";  ///< a solver name, or "auto" (the library's default)
-  int max_iterations = 200;
-  double tolerance = 1e-8;  ///< primal/dual residual tolerance
-};
+/// The settings of the controller the file asks for; the alternative's index is its
+/// ControllerKind.
+using ControllerSettings =
+    std::variant<TargetLqrSettings, mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings>;
 
-struct ControllerSpec {
-  ControllerKind kind = ControllerKind::MpcForTracking;
-  int N = 10;  ///< prediction horizon (samples)
-  Matrix Q;    ///< nx x nx stage weight (default I)
-  Matrix R;    ///< nu x nu stage weight (default I)
-  TerminalKind terminal = TerminalKind::InvariantSet;
-  double lambda = 0.99;  ///< λ ∈ (0,1): steady states in λZ (theory.md A.2)
-  OffsetCostSpec offset_cost;
-  TargetSpec target;
-  SolverSpec solver;
-};
+/// File names of the offset costs, one per mpc::OffsetCost value: state_quadratic,
+/// output_quadratic, state_one_norm, state_inf_norm.
+const char* file_name(mpc::OffsetCost kind) noexcept;
+/// File names of the terminal ingredients: invariant_set, equality (, none for tracking_mpc).
+const char* file_name(mpc::TerminalKind kind) noexcept;
+const char* file_name(mpc::TrackingTerminal kind) noexcept;
 
-/// The disturbance model x⁺ = Ax + Bu + B_d d, y = Cx + C_d d and its steady-state Kalman
-/// filter (theory.md D, the seed's (10)).
-struct EstimatorSpec {
+/// The QP solver names a file may give (`auto`: the library's default, the dense active set).
+const std::vector<std::string>& solver_names();
+
+/// The offset-free estimator of theory.md D: the library's disturbance model and Kalman
+/// covariances, plus the io-only initial estimate.
+struct EstimatorConfig {
   bool enabled = false;
-  std::string disturbance = "custom";  ///< "input", "output" or "custom" (as the file said)
-  Matrix Bd;                           ///< nx x nd
-  Matrix Cd;                           ///< ny x nd
-  Matrix Qx;     ///< nx x nx process-noise covariance of the state (default 1e-4·I)
-  Matrix Qd;     ///< nd x nd covariance of the disturbance random walk (default 1e-2·I)
-  Matrix Rv;     ///< ny x ny measurement-noise covariance (default 1e-3·I)
-  Vector x0;     ///< initial state estimate (default 0)
-  Vector d0;     ///< initial disturbance estimate (default 0)
-  Vector d_max;  ///< bound |d_i| <= d_max_i for the MPC controllers' terminal set (required there)
-  Index nd() const { return Bd.cols(); }
+  std::string disturbance_kind;              ///< "input", "output" or "custom" (as understood)
+  estimation::DisturbanceModel disturbance;  ///< B_d, D_d (the file's Cd), d_max
+  estimation::KalmanSettings kalman;         ///< empty matrices: the library's defaults
+  Vector x0, d0;  ///< initial estimate (OffsetFreeEstimator::reset); empty: not given (0)
 };
 
-/// The simulated plant: its own model (default: the prediction model), initial state, constant
-/// disturbances switched on at `disturbance_start` and Gaussian noise.
+/// io-only: the simulated plant. Its own model (default: the prediction model), initial state,
+/// constant disturbances switched on at `disturbance_start` and Gaussian noise.
 struct PlantSpec {
-  bool own_model = false;          ///< false: the plant is the prediction model
-  ModelSpec model;                 ///< always filled (a copy of the prediction model if !own_model)
-  Vector x0;                       ///< initial state (default 0)
-  Vector input_disturbance;        ///< size nu, added to u (default 0)
-  Vector state_disturbance;        ///< size nx, added to x⁺ (default 0)
-  Vector output_disturbance;       ///< size ny, added to y (default 0)
-  double disturbance_start = 0.0;  ///< s
-  Vector process_noise;            ///< size nx, standard deviations (default 0)
-  Vector measurement_noise;        ///< size ny, standard deviations (default 0)
-  unsigned seed = 1;               ///< noise generator seed
+  std::optional<model::LinearModel> model;    ///< empty: the prediction model
+  std::optional<ContinuousModel> continuous;  ///< when plant.model gave Ac, Bc
+  Vector x0;                                  ///< initial state (default 0)
+  Vector input_disturbance;                   ///< size nu, added to u (default 0)
+  Vector state_disturbance;                   ///< size nx, added to x⁺ (default 0)
+  Vector output_disturbance;                  ///< size ny, added to y (default 0)
+  double disturbance_start = 0.0;             ///< s
+  Vector process_noise;                       ///< size nx, standard deviations (default 0)
+  Vector measurement_noise;                   ///< size ny, standard deviations (default 0)
+  unsigned seed = 1;                          ///< noise generator seed
 };
 
-/// A reference schedule r(t) (size ny).
+/// io-only: a reference schedule r(t) (size ny).
 struct ReferenceSpec {
   enum class Kind { PiecewiseConstant, Ramp, Sine, Csv };
   Kind kind = Kind::PiecewiseConstant;
@@ -162,36 +137,52 @@ const char* to_string(ReferenceSpec::Kind kind) noexcept;
 /// r(t) into `r` (size ny). Real-time safe: no allocation, no throw.
 void reference_at(const ReferenceSpec& reference, double t, VectorRef r) noexcept;
 
-/// Optional `sets:` section, read by `trackmpc sets`.
+/// io-only: the optional `sets:` section, read by `trackmpc sets`.
 struct SetsSpec {
   std::vector<Vector> references;  ///< references r for X_f(r) and X_N(r) (default: the
                                    ///< distinct values of a piecewise-constant schedule)
-  std::vector<int> horizons;       ///< horizons N for X_N(r) (default: controller N)
+  std::vector<int> horizons;       ///< horizons N for X_N(r) (default: the controller's N)
 };
 
 struct Scenario {
+  explicit Scenario(model::LinearModel prediction_model) : model(std::move(prediction_model)) {}
+
   std::string file;  ///< the path it was read from (or the name given to parse_scenario)
   std::string name;  ///< default: the file's stem
   std::string description;
-  ModelSpec model;
-  ConstraintSpec constraints;
-  ControllerSpec controller;
-  EstimatorSpec estimator;
+  model::LinearModel model;                   ///< the prediction model (1)
+  std::optional<ContinuousModel> continuous;  ///< when the file gave Ac, Bc
+  mpc::Constraints constraints;               ///< Z of (2); an omitted bound is ±inf
+  ControllerSettings controller;              ///< the controller's own settings
+  std::string solver = "auto";                ///< controller.solver.kind (one of solver_names())
+  /// io-only: offset_cost.T_scale, T = T_scale·P with P the controller's terminal cost
+  /// (resolved at set-up); empty: T as the file gave it or the library default.
+  std::optional<double> T_scale;
+  EstimatorConfig estimator;
   PlantSpec plant;
   ReferenceSpec reference;
   double duration = 0.0;  ///< s
   SetsSpec sets;
-  /// Location of every key read, by key path ("controller.N", "plant.x0", ...).
+  /// Location of every key read, by key path ("controller.N", "plant.x0", ...); "" is the
+  /// top-level map.
   std::map<std::string, SourceLocation> locations;
 
+  ControllerKind controller_kind() const noexcept {
+    return static_cast<ControllerKind>(controller.index());
+  }
+  /// The controller's horizon N (0 for the target controller).
+  Index horizon() const noexcept;
   /// Number of closed-loop samples: round(duration / sample_time).
   Index steps() const;
-  /// Location of a key path, or of the closest parent that has one ({0,0} if none).
+  /// Location of a key path, or of the closest parent that has one (the top-level map, else
+  /// {0,0}).
   SourceLocation locate(const std::string& key_path) const;
+  /// True if the key itself was read from the file (not only a parent).
+  bool has_key(const std::string& key_path) const { return locations.count(key_path) > 0; }
 };
 
 /// Reads and validates a scenario file. Throws ParseError (file:line:column: key: message),
-/// also when the file cannot be opened.
+/// also when the file cannot be opened. Nothing is set up (see check_scenario in io/run.hpp).
 Scenario load_scenario(const std::filesystem::path& path);
 
 /// Parses scenario text; `file` names it in error messages and anchors relative paths (CSV

@@ -29,12 +29,15 @@ void write_trace_csv(const std::filesystem::path& path, const sim::Trace& trace)
 struct TraceStatistics {
   Index steps = 0;
   Index failed_steps = 0;               ///< samples whose controller status is not a success
-  double max_constraint_violation = 0;  ///< max over samples of ConstraintSpec::violation(x, u)
+  double max_constraint_violation = 0;  ///< max over samples of constraint_violation(Z, x, u)
   double final_tracking_error = 0;      ///< ‖y(K) − r(K)‖_∞ at the last sample
   double solve_time_median_us = 0;
   double solve_time_max_us = 0;
 };
-TraceStatistics trace_statistics(const sim::Trace& trace, const ConstraintSpec& constraints);
+TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints);
+
+/// max(0, max_i (H_z (x,u) − h_z)_i): how far (x, u) lies outside Z (0 inside).
+double constraint_violation(const mpc::Constraints& constraints, VectorCRef x, VectorCRef u);
 
 /// The scenario as understood (every setting, defaults filled in) as a JSON object text.
 std::string scenario_json(const Scenario& scenario);

@@ -1,0 +1,199 @@
+// `trackmpc check` is a dry run of the set-up: files that used to pass check and then fail run
+// (or whose keys were silently ignored) are now rejected by check and run alike, at the key.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "trackmpc/core/error.hpp"
+#include "trackmpc/io.hpp"
+
+using namespace trackmpc;
+
+namespace {
+
+const char* kBase = R"(model:
+  A: [[1, 1], [0, 1]]
+  B: [[0, 0.5], [1, 0.5]]
+  C: [[1, 0]]
+constraints:
+  x: {min: -5, max: 5}
+  u: {min: -0.3, max: 0.3}
+controller:
+  kind: mpc_for_tracking
+  N: 3
+reference:
+  kind: piecewise_constant
+  steps:
+    - {time: 0, value: 4.5}
+duration: 10
+)";
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return s.replace(pos, from.size(), to);
+}
+
+// 1-based line and column of the first occurrence of `needle` in `text`.
+std::pair<int, int> where(const std::string& text, const std::string& needle) {
+  const auto pos = text.find(needle);
+  EXPECT_NE(pos, std::string::npos) << needle;
+  const auto line_start = text.rfind('\n', pos);
+  const int column = static_cast<int>(pos - (line_start == std::string::npos ? 0 : line_start + 1));
+  int line = 1;
+  for (std::size_t i = 0; i < pos; ++i) line += text[i] == '\n';
+  return {line, column + 1};
+}
+
+// The file reads, but check_scenario and run_scenario both reject it with the same SetUpError
+// at `at` (a substring of the text, `offset` characters before the expected position), naming
+// `key` and `words`.
+void expect_setup_error(const std::string& text, const std::string& at, const std::string& key,
+                        const std::string& words, int offset = 0) {
+  SCOPED_TRACE(text);
+  const io::Scenario s = io::parse_scenario(text, "bad.yaml");
+  auto [line, column] = where(text, at);
+  column += offset;
+  std::string check_what;
+  try {
+    io::check_scenario(s);
+    ADD_FAILURE() << "check_scenario accepted the file";
+  } catch (const io::SetUpError& e) {
+    check_what = e.what();
+    EXPECT_EQ(e.file(), "bad.yaml");
+    EXPECT_EQ(e.key(), key) << e.what();
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.column(), column) << e.what();
+    const std::string prefix =
+        "bad.yaml:" + std::to_string(line) + ":" + std::to_string(column) + ": " + key + ": ";
+    EXPECT_EQ(check_what.rfind(prefix, 0), 0u) << check_what;
+    EXPECT_NE(check_what.find(words), std::string::npos) << check_what;
+  }
+  try {
+    io::run_scenario(s);
+    ADD_FAILURE() << "run_scenario accepted the file";
+  } catch (const io::SetUpError& e) {
+    EXPECT_EQ(std::string(e.what()), check_what);
+  }
+}
+
+// The file does not read at all (so neither check nor run get further).
+void expect_parse_error(const std::string& text, const std::string& at, const std::string& key,
+                        const std::string& words) {
+  SCOPED_TRACE(text);
+  const auto [line, column] = where(text, at);
+  try {
+    io::parse_scenario(text, "bad.yaml");
+    ADD_FAILURE() << "parse_scenario accepted the file";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.column(), column) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key + ": "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(Check, BaseFileSetsUp) {
+  const io::Scenario s = io::parse_scenario(kBase, "ok.yaml");
+  EXPECT_NO_THROW(io::check_scenario(s));
+}
+
+TEST(Check, OmittedStateBoxIsRejectedByCheckAsByRun) {
+  // Used to pass check (the box defaulted to ±inf) and fail run. The key is not in the file, so
+  // the error sits at the constraints map and says the default applied.
+  const std::string text = replace(kBase, "  x: {min: -5, max: 5}\n", "");
+  expect_setup_error(text, "u: {min", "constraints.x.min", "not in the file");
+  // An infinite bound written in the file is reported at that bound.
+  expect_setup_error(replace(kBase, "max: 5}", "max: .inf}"), ".inf", "constraints.x.max",
+                     "finite");
+}
+
+TEST(Check, UnknownSolverKindIsAnError) {
+  // Used to be accepted, ignored and written to summary.json.
+  const std::string text = replace(kBase, "  N: 3\n", "  N: 3\n  solver: {kind: banana}\n");
+  expect_parse_error(text, "banana", "controller.solver.kind",
+                     "expected one of auto, dense_active_set, riccati_ipm, ocp_solver");
+  for (const std::string& name : io::solver_names()) {
+    const io::Scenario s = io::parse_scenario(replace(text, "banana", name));
+    EXPECT_EQ(s.solver, name);
+  }
+}
+
+TEST(Check, WeightsTheControllerRejects) {
+  // R indefinite: the library's "settings.R" is reported at controller.R.
+  expect_setup_error(replace(kBase, "  N: 3\n", "  N: 3\n  R: [[1, 2], [2, 1]]\n"), "[[1, 2]",
+                     "controller.R", "positive definite");
+  // Q only semidefinite: used to pass check (PSD was enough there), the controllers need Q ≻ 0.
+  expect_setup_error(replace(kBase, "  N: 3\n", "  N: 3\n  Q: [1, 0]\n"), "[1, 0]\n",
+                     "controller.Q", "positive definite");
+  // The target's Q_s (the library's "settings.Q_s" of the target, not of the offset cost).
+  expect_setup_error(replace(kBase, "  N: 3\n", "  N: 3\n  target: {Qs: 0}\n"), "0}",
+                     "controller.target.Qs", "positive definite");
+  // The offset cost's Q_s.
+  expect_setup_error(
+      replace(kBase, "  N: 3\n", "  N: 3\n  offset_cost: {kind: output_quadratic, Qs: -1}\n"), "-1",
+      "controller.offset_cost.Qs", "positive definite");
+}
+
+TEST(Check, KeysOfAnotherKindAreErrors) {
+  // Used to be read and ignored.
+  const std::string tracking = replace(kBase, "kind: mpc_for_tracking", "kind: tracking_mpc");
+  expect_parse_error(replace(tracking, "  N: 3\n", "  N: 3\n  offset_cost: {alpha: 3}\n"),
+                     "offset_cost", "controller.offset_cost", "not a key of a 'tracking_mpc'");
+  const std::string target = replace(kBase, "kind: mpc_for_tracking", "kind: target");
+  expect_parse_error(target, "N: 3", "controller.N", "not a key of a 'target' controller");
+  expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  offset_cost: {alpha: 3}\n"), "alpha",
+                     "controller.offset_cost.alpha", "not a key of a 'state_quadratic'");
+  expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  terminal: none\n"), "none",
+                     "controller.terminal", "expected one of invariant_set, equality");
+}
+
+TEST(Check, OffsetCostNamesAreTheLibrarysOneToOne) {
+  for (const mpc::OffsetCost k : {mpc::OffsetCost::StateQuadratic, mpc::OffsetCost::OutputQuadratic,
+                                  mpc::OffsetCost::StateOneNorm, mpc::OffsetCost::StateInfNorm}) {
+    const io::Scenario s = io::parse_scenario(
+        replace(kBase, "  N: 3\n",
+                "  N: 3\n  offset_cost: {kind: " + std::string(io::file_name(k)) + "}\n"));
+    EXPECT_EQ(std::get<mpc::MpcForTrackingSettings>(s.controller).offset, k);
+  }
+  expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  offset_cost: {kind: one_norm}\n"),
+                     "one_norm", "controller.offset_cost.kind", "is now 'state_one_norm'");
+}
+
+TEST(Check, OmittedKeysTakeTheLibrarysDefaults) {
+  const io::Scenario s = io::parse_scenario(replace(kBase, "  N: 3\n", ""));
+  const auto& c = std::get<mpc::MpcForTrackingSettings>(s.controller);
+  const mpc::MpcForTrackingSettings library;
+  EXPECT_EQ(c.horizon, library.horizon);
+  EXPECT_EQ(c.Q.size(), 0);  // empty: the library's identity
+  EXPECT_EQ(c.T.size(), 0);  // empty: the library's 100·P
+  EXPECT_EQ(c.qp.max_iterations, library.qp.max_iterations);
+  EXPECT_EQ(c.qp.tol_primal, library.qp.tol_primal);
+  EXPECT_EQ(s.sets.horizons, std::vector<int>{static_cast<int>(library.horizon)});
+  EXPECT_NO_THROW(io::check_scenario(s));
+}
+
+TEST(Check, EstimatorSetUp) {
+  const std::string custom =
+      std::string(kBase) + "estimator:\n  kind: offset_free\n  Bd: [[0], [1]]\n  Cd: [[0]]\n";
+  // Without d_max the MPC's terminal set cannot be computed: used to pass check.
+  // The key is not in the file: reported at the estimator's map (its first key).
+  expect_setup_error(custom, "kind: offset_free", "estimator.d_max", "not in the file");
+  EXPECT_NO_THROW(io::check_scenario(io::parse_scenario(custom + "  d_max: [0.1]\n")));
+  // An output disturbance on the double integrator is not detectable (theory.md D).
+  expect_setup_error(std::string(kBase) +
+                         "estimator:\n  kind: offset_free\n  disturbance: output\n"
+                         "  d_max: [0.1]\n",
+                     "output", "estimator.disturbance", "detectab");
+  // Kalman covariances are the estimator's ("settings.Rv" -> estimator.Rv).
+  expect_setup_error(custom + "  d_max: [0.1]\n  Rv: 0\n", "Rv: 0", "estimator.Rv", "definite", 4);
+}
+
+TEST(Check, PolytopeRowsAreTheConstraints) {
+  const std::string text = replace(
+      kBase, "  u: {min: -0.3, max: 0.3}\n",
+      "  u: {min: -0.3, max: 0.3}\n  polytopes:\n    - {over: x, H: [[1, 1]], h: [.inf]}\n");
+  expect_setup_error(text, "- {over", "constraints.polytopes", "finite");
+}
