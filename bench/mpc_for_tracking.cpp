@@ -54,7 +54,7 @@ int run(const std::string& file, int reps) {
   s.horizon = d["N"];
   s.Q = matrix(d["Q"]);
   s.R = matrix(d["R"]);
-  s.terminal = TrackingTerminal::Equality;
+  s.terminal = TerminalKind::Equality;
   s.offset = OffsetCost::OutputQuadratic;  // |C x_s − r|²_T
   s.Q_s = matrix(d["T"]);
   s.R_s = Matrix::Zero(mdl.m(), mdl.m());
@@ -80,8 +80,8 @@ int run(const std::string& file, int reps) {
           std::chrono::duration<double, std::micro>(t1 - t0).count());
       if (rep == 0) {
         failures += res.status != Status::Optimal;
-        iterations += res.qp_iterations;
-        max_iterations = std::max(max_iterations, res.qp_iterations);
+        iterations += res.qp.iterations;
+        max_iterations = std::max(max_iterations, res.qp.iterations);
       }
       tmp.noalias() = A * x;
       tmp.noalias() += B * res.u;

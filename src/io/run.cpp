@@ -1,6 +1,7 @@
 // Scenario -> controller + plant -> closed loop -> results; and the controller's sets.
 #include "trackmpc/io/run.hpp"
 
+#include <cmath>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -13,8 +14,10 @@
 #include "trackmpc/mpc/constraints.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
 #include "trackmpc/mpc/target.hpp"
+#include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
 #include "trackmpc/sets/polyhedron.hpp"
+#include "trackmpc/sim/plant.hpp"
 
 namespace trackmpc::io {
 namespace {
@@ -97,8 +100,8 @@ mpc::MpcForTrackingSettings for_tracking_settings(const Scenario& s) {
   t.horizon = c.N;
   t.Q = c.Q;
   t.R = c.R;
-  t.terminal = c.terminal == TerminalKind::Equality ? mpc::TrackingTerminal::Equality
-                                                    : mpc::TrackingTerminal::InvariantSet;
+  t.terminal = c.terminal == TerminalKind::Equality ? mpc::TerminalKind::Equality
+                                                    : mpc::TerminalKind::InvariantSet;
   t.lambda = c.lambda;
   switch (c.offset_cost.kind) {
     case OffsetCostSpec::Kind::StateQuadratic: t.offset = mpc::OffsetCost::StateQuadratic; break;
@@ -143,103 +146,61 @@ mpc::MpcForTrackingSettings for_tracking_settings(const Scenario& s) {
   }
 }
 
-// The pieces run_scenario wires together; the callables share ownership of the controllers.
+// The scenario's controller (through the mpc::Controller interface) and its set-up facts.
 struct Controller {
-  sim::ControlFn control;
+  std::unique_ptr<mpc::Controller> controller;
   json facts;
 };
+
+template <class C>
+void add_invariant_set_facts(const Scenario& s, const C& ctl, json& facts) {
+  if (s.controller.terminal == TerminalKind::InvariantSet) {
+    facts["invariant_set_rows"] = ctl.invariant_set().gamma.num_constraints();
+    facts["invariant_set_iterations"] = ctl.invariant_set().iterations;
+  }
+}
 
 Controller make_controller(const Scenario& s) {
   const model::LinearModel lm = to_model(s.model);
   const mpc::Constraints z = to_constraints(s.constraints);
   const estimation::DisturbanceModel dm = to_disturbance(s.estimator);
-  const bool with_d = s.estimator.enabled;
   Controller out;
   out.facts["kind"] = to_string(s.controller.kind);
   switch (s.controller.kind) {
     case ControllerKind::Target: {
-      // The two-layer scheme without an MPC: the target (5) and the LQR law around it,
-      // u = u_s + K(x − x_s), clipped to the input box.
-      mpc::TargetSettings ts;
-      ts.Q_s = s.controller.target.Qs;
-      ts.R_s = s.controller.target.Rs;
+      mpc::TargetLqrSettings ts;
+      ts.Q = s.controller.Q;
+      ts.R = s.controller.R;
       ts.lambda = s.controller.lambda;
-      ts.qp = to_qp(s.controller.solver);
-      auto target = std::make_shared<mpc::SteadyStateTarget>(lm, z, ts, dm);
-      const model::LqrResult l = model::lqr(lm.A(), lm.B(), s.controller.Q, s.controller.R);
-      struct State {
-        Matrix K;
-        Vector u_min, u_max, x_s, u_s, e;
-      };
-      auto st = std::make_shared<State>();
-      st->K = l.K;
-      st->u_min = z.u_min;
-      st->u_max = z.u_max;
-      st->x_s = Vector::Zero(lm.n());
-      st->u_s = Vector::Zero(lm.m());
-      st->e = Vector::Zero(lm.n());
-      out.facts["K"] = detail::mat_json(l.K);
-      out.facts["P"] = detail::mat_json(l.P);
-      out.facts["n_theta"] = target->parametrisation().n_theta();
-      out.control = [target, st, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                                         sim::StepInfo& info) {
-        const mpc::TargetResult& res = with_d ? target->solve(r, d) : target->solve(r);
-        if (is_success(res.status)) {
-          st->x_s = res.x_s;
-          st->u_s = res.u_s;
-          info.y_artificial = res.y_s;
-          info.cost = res.cost;
-        }
-        info.iterations = res.iterations;
-        st->e = x - st->x_s;
-        u = st->u_s;
-        u.noalias() += st->K * st->e;
-        u = u.cwiseMax(st->u_min).cwiseMin(st->u_max);
-        return res.status;
-      };
+      ts.target.Q_s = s.controller.target.Qs;
+      ts.target.R_s = s.controller.target.Rs;
+      ts.target.qp = to_qp(s.controller.solver);
+      auto ctl = std::make_unique<mpc::TargetLqr>(lm, z, ts, dm);
+      out.facts["K"] = detail::mat_json(ctl->K());
+      out.facts["P"] = detail::mat_json(ctl->P());
+      out.facts["n_theta"] = ctl->target().parametrisation().n_theta();
+      out.controller = std::move(ctl);
       break;
     }
     case ControllerKind::TrackingMpc: {
       auto ctl =
-          std::make_shared<mpc::TrackingMpc>(lm, z, tracking_settings(s, s.controller.N), dm);
+          std::make_unique<mpc::TrackingMpc>(lm, z, tracking_settings(s, s.controller.N), dm);
       out.facts["K"] = detail::mat_json(ctl->K());
       out.facts["P"] = detail::mat_json(ctl->P());
       out.facts["n_theta"] = ctl->target().parametrisation().n_theta();
-      if (s.controller.terminal == TerminalKind::InvariantSet) {
-        out.facts["invariant_set_rows"] = ctl->invariant_set().gamma.num_constraints();
-        out.facts["invariant_set_iterations"] = ctl->invariant_set().iterations;
-      }
-      out.control = [ctl, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                                  sim::StepInfo& info) {
-        const mpc::TrackingMpcResult& res = with_d ? ctl->control(x, r, d) : ctl->control(x, r);
-        u = res.u;
-        info.y_artificial = ctl->target().result().y_s;
-        info.cost = res.cost;
-        info.iterations = res.qp_iterations;
-        return res.status;
-      };
+      add_invariant_set_facts(s, *ctl, out.facts);
+      out.controller = std::move(ctl);
       break;
     }
     case ControllerKind::MpcForTracking: {
-      auto ctl = std::make_shared<mpc::MpcForTracking>(lm, z, for_tracking_settings(s), dm);
+      auto ctl = std::make_unique<mpc::MpcForTracking>(lm, z, for_tracking_settings(s), dm);
       out.facts["K"] = detail::mat_json(ctl->K());
       out.facts["P"] = detail::mat_json(ctl->P());
       out.facts["n_theta"] = ctl->parametrisation().n_theta();
       out.facts["qp_variables"] = ctl->qp_variables();
       out.facts["qp_constraints"] = ctl->qp_constraints();
-      if (s.controller.terminal == TerminalKind::InvariantSet) {
-        out.facts["invariant_set_rows"] = ctl->invariant_set().gamma.num_constraints();
-        out.facts["invariant_set_iterations"] = ctl->invariant_set().iterations;
-      }
-      out.control = [ctl, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                                  sim::StepInfo& info) {
-        const mpc::MpcForTrackingResult& res = with_d ? ctl->control(x, r, d) : ctl->control(x, r);
-        u = res.u;
-        info.y_artificial = res.r_a;
-        info.cost = res.cost;
-        info.iterations = res.qp_iterations;
-        return res.status;
-      };
+      add_invariant_set_facts(s, *ctl, out.facts);
+      out.controller = std::move(ctl);
       break;
     }
   }
@@ -248,21 +209,54 @@ Controller make_controller(const Scenario& s) {
 
 // The offset-free estimator of theory.md D: a steady-state Kalman filter (filter form) on the
 // augmented model (10), started at the file's x0, d0.
-sim::EstimateFn make_estimator(const Scenario& s) {
+std::unique_ptr<estimation::OffsetFreeEstimator> make_estimator(const Scenario& s) {
   const EstimatorSpec& e = s.estimator;
-  const estimation::DisturbanceModel dm = to_disturbance(e);
   estimation::KalmanSettings ks;
   ks.Qx = e.Qx;
   ks.Qd = e.Qd;
   ks.Rv = e.Rv;
-  auto est = std::make_shared<estimation::OffsetFreeEstimator>(to_model(s.model), dm, ks);
+  auto est =
+      std::make_unique<estimation::OffsetFreeEstimator>(to_model(s.model), to_disturbance(e), ks);
   est->reset(e.x0, e.d0);
-  return [est](VectorCRef y, VectorCRef u_prev, VectorRef x_hat, VectorRef d_hat) {
-    const Status st = est->update(u_prev, y);
-    x_hat = est->x_hat();
-    d_hat = est->d_hat();
-    return st;
-  };
+  return est;
+}
+
+mpc::Reference to_reference(const ReferenceSpec& r) {
+  switch (r.kind) {
+    case ReferenceSpec::Kind::PiecewiseConstant:
+    case ReferenceSpec::Kind::Csv: return mpc::Reference::piecewise(r.times, r.values);
+    case ReferenceSpec::Kind::Ramp: return mpc::Reference::ramp(r.initial, r.slope, r.start);
+    case ReferenceSpec::Kind::Sine:
+      return mpc::Reference::sine(r.offset, r.amplitude, r.period, r.phase);
+  }
+  throw InvalidArgument("reference.kind", "unknown kind");
+}
+
+// The scenario's plant: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D (u⁻ + d_u) + d_y + v, the
+// constant disturbances acting from the first sample at or after disturbance_start.
+std::unique_ptr<sim::LtiPlant> make_plant(const PlantSpec& p, double sample_time) {
+  const model::LinearModel lm = to_model(p.model);
+  auto plant = std::make_unique<sim::LtiPlant>(lm, p.x0);
+  const Index n = lm.n(), m = lm.m(), q = lm.p();
+  const auto start =
+      static_cast<Index>(std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / sample_time));
+  auto nonzero = [](const Vector& v) { return v.size() > 0 && !v.isZero(0.0); };
+  if (nonzero(p.input_disturbance)) {
+    plant->add_disturbance(sim::DisturbanceSignal::step(p.input_disturbance, start), lm.B(),
+                           lm.D());
+  }
+  if (nonzero(p.state_disturbance)) {
+    plant->add_disturbance(sim::DisturbanceSignal::step(p.state_disturbance, start),
+                           Matrix::Identity(n, n), Matrix::Zero(q, n));
+  }
+  if (nonzero(p.output_disturbance)) {
+    plant->add_disturbance(sim::DisturbanceSignal::step(p.output_disturbance, start),
+                           Matrix::Zero(n, q), Matrix::Identity(q, q));
+  }
+  if (nonzero(p.measurement_noise)) plant->set_measurement_noise(p.measurement_noise, p.seed);
+  if (nonzero(p.process_noise)) plant->set_process_noise(p.process_noise, p.seed + 1);
+  (void)m;
+  return plant;
 }
 
 json polygon_json(const std::string& name, const std::string& label, const sets::Polygon& p,
@@ -281,61 +275,6 @@ std::string r_text(const Vector& r) {
 
 }  // namespace
 
-sim::PlantFns make_plant(const PlantSpec& p, double sample_time) {
-  struct State {
-    Matrix A, B, C, D;
-    Vector x, u_prev, du, dx, dy, w_std, v_std, tmp;
-    double t = 0.0, start = 0.0, Ts = 1.0;
-    std::mt19937_64 rng;
-    std::normal_distribution<double> normal{0.0, 1.0};
-  };
-  auto st = std::make_shared<State>();
-  st->A = p.model.A;
-  st->B = p.model.B;
-  st->C = p.model.C;
-  st->D = p.model.D;
-  st->x = p.x0;
-  st->u_prev = Vector::Zero(p.model.nu());
-  st->du = p.input_disturbance;
-  st->dx = p.state_disturbance;
-  st->dy = p.output_disturbance;
-  st->w_std = p.process_noise;
-  st->v_std = p.measurement_noise;
-  st->tmp = Vector::Zero(p.model.nu());
-  st->start = p.disturbance_start;
-  st->Ts = sample_time;
-  st->rng.seed(p.seed);
-  sim::PlantFns f;
-  f.nx = p.model.nx();
-  f.nu = p.model.nu();
-  f.ny = p.model.ny();
-  f.state = [st](VectorRef x) { x = st->x; };
-  f.measure = [st](VectorRef y) {
-    y.noalias() = st->C * st->x;
-    y.noalias() += st->D * st->u_prev;
-    if (st->t >= st->start - 1e-12) y += st->dy;
-    for (Index i = 0; i < y.size(); ++i) {
-      if (st->v_std(i) > 0) y(i) += st->v_std(i) * st->normal(st->rng);
-    }
-  };
-  f.step = [st](VectorCRef u) {
-    const bool on = st->t >= st->start - 1e-12;
-    st->tmp = u;
-    if (on) st->tmp += st->du;
-    Vector& x = st->x;
-    // x⁺ = A x + B (u + d_u) + d_x + w; A x is formed in place through a lazy product.
-    x = (st->A * x).eval();
-    x.noalias() += st->B * st->tmp;
-    if (on) x += st->dx;
-    for (Index i = 0; i < x.size(); ++i) {
-      if (st->w_std(i) > 0) x(i) += st->w_std(i) * st->normal(st->rng);
-    }
-    st->u_prev = u;
-    st->t += st->Ts;
-  };
-  return f;
-}
-
 RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   Controller ctl;
   try {
@@ -343,20 +282,29 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   } catch (...) {
     rethrow_located(s, "controller");
   }
-  sim::EstimateFn estimate;
+  std::unique_ptr<estimation::OffsetFreeEstimator> estimator;
   if (s.estimator.enabled) {
     try {
-      estimate = make_estimator(s);
+      estimator = make_estimator(s);
     } catch (...) {
       rethrow_located(s, "estimator");
     }
   }
-  const ReferenceSpec reference = s.reference;
-  sim::ReferenceFn ref = [reference](double t, VectorRef r) { reference_at(reference, t, r); };
-  sim::ClosedLoop loop(make_plant(s.plant, s.model.sample_time), ctl.control, ref, estimate,
-                       estimate ? s.model.nx() : 0, estimate ? s.estimator.nd() : 0);
+  std::unique_ptr<sim::LtiPlant> plant;
+  mpc::Reference reference;
+  try {
+    plant = make_plant(s.plant, s.model.sample_time);
+    reference = to_reference(s.reference);
+  } catch (...) {
+    rethrow_located(s, "plant");
+  }
+  sim::ClosedLoopSettings cl;
+  cl.steps = s.steps();
+  cl.sample_time = s.model.sample_time;
+  sim::ClosedLoop loop(*plant, *ctl.controller, std::move(reference), cl, estimator.get());
+  loop.run(progress);
   RunResult out;
-  out.trace = loop.run(s.steps(), s.model.sample_time, progress);
+  out.trace = loop.take_trace();
   out.statistics = trace_statistics(out.trace, s.constraints);
   out.controller_json = ctl.facts.dump();
   return out;

@@ -91,6 +91,24 @@ bool has_completion(const sets::Polyhedron& lifted, const Vector& x) {
   return !lifted.affine_preimage(M, t).is_empty();
 }
 
+TargetSettings controller_target_settings(const TargetSettings& target, double lambda) {
+  if (target.use_custom_set) {
+    throw InvalidArgument("settings.target.use_custom_set",
+                          "the controllers restrict the steady states to λZ (settings.lambda); "
+                          "a custom Z_s is for a stand-alone SteadyStateTarget: expected false");
+  }
+  if (target.lambda != TargetSettings{}.lambda && target.lambda != lambda) {
+    throw InvalidArgument("settings.target.lambda",
+                          "the controller's settings.lambda (" + std::to_string(lambda) +
+                              ") sets Z_s = λZ for its target: leave target.lambda at its "
+                              "default or equal, got " +
+                              std::to_string(target.lambda));
+  }
+  TargetSettings t = target;
+  t.lambda = lambda;
+  return t;
+}
+
 void check_horizon_lambda(Index horizon, double lambda) {
   if (horizon < 1) {
     throw InvalidArgument("settings.horizon", "expected N >= 1, got " + std::to_string(horizon));

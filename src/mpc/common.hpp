@@ -7,6 +7,7 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
 #include "trackmpc/qp/condensing.hpp"
 #include "trackmpc/sets/polyhedron.hpp"
@@ -36,6 +37,12 @@ void clamp(VectorRef u, const Vector& lo, const Vector& hi) noexcept;
 /// True if the lifted feasible set {v = (x, rest)} has a point with these first coordinates x,
 /// i.e. x lies in its projection (one LP; set-up code).
 bool has_completion(const sets::Polyhedron& lifted, const Vector& x);
+
+/// The target calculator's settings inside a controller: Z_s = λZ with the controller's λ. A
+/// `target.lambda` other than its default and the controller's λ, or a custom Z_s, is rejected
+/// (InvalidArgument naming settings.target.lambda / settings.target.use_custom_set) rather than
+/// silently overridden: the terminal ingredients are built for λZ.
+TargetSettings controller_target_settings(const TargetSettings& target, double lambda);
 
 /// Throws unless the horizon N >= 1 and λ ∈ (0, 1) (errors name "settings.horizon/lambda").
 void check_horizon_lambda(Index horizon, double lambda);

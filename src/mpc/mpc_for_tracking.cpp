@@ -25,24 +25,9 @@ const char* to_string(OffsetCost kind) noexcept {
   return "unknown";
 }
 
-const char* to_string(TrackingTerminal kind) noexcept {
-  switch (kind) {
-    case TrackingTerminal::InvariantSet: return "invariant set";
-    case TrackingTerminal::Equality: return "equality";
-  }
-  return "unknown";
-}
-
 namespace {
 bool uses_state_target(OffsetCost k) {
   return k != OffsetCost::OutputQuadratic;
-}
-
-TargetSettings target_settings_for(const MpcForTrackingSettings& s) {
-  TargetSettings t = s.target;
-  t.lambda = s.lambda;
-  t.use_custom_set = false;
-  return t;
 }
 
 // Variable layout of one stage of the OcpQp: state = [x; θ (k >= 1)], input = [u; θ (k = 0);
@@ -56,12 +41,21 @@ struct StageLayout {
 struct MpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const MpcForTrackingSettings& s,
        const estimation::DisturbanceModel& d)
-      : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
+      : model(mdl),
+        Z(z),
+        settings(s),
+        dist(d),
+        target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d) {
     const Index n = model.n(), m = model.m(), p = model.p();
     const Index N = settings.horizon;
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index nt = par.n_theta(), nd = par.n_d();
     detail::check_horizon_lambda(N, settings.lambda);
+    if (settings.terminal == TerminalKind::None) {
+      throw InvalidArgument("settings.terminal",
+                            "the MPC for tracking needs a terminal constraint (8e): expected "
+                            "invariant set or equality, got none");
+    }
     if (nt == 0) {
       throw InvalidArgument("model",
                             "the system has no steady state other than (0, 0) "
@@ -80,7 +74,7 @@ struct MpcForTracking::Impl {
     if (!(settings.epigraph_regularisation > 0.0)) {
       throw InvalidArgument("settings.epigraph_regularisation", "expected a value > 0");
     }
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       inv = invariant_set_for_tracking(model, par, Z, settings.K, settings.lambda, dist,
                                        settings.max_set_iterations);
     }
@@ -121,7 +115,7 @@ struct MpcForTracking::Impl {
       dims[sk].nu = layout[sk].nu;
       dims[sk].ng = (k < N ? q : 0) + (ne > 0 && k == ke ? 2 * n : 0);
     }
-    n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size() : n + (n + m) + q;
+    n_term = settings.terminal == TerminalKind::InvariantSet ? inv->g.size() : n + (n + m) + q;
     dims.back().ng += n_term;
     ocp = qp::OcpQp(dims);
 
@@ -167,7 +161,7 @@ struct MpcForTracking::Impl {
         Matrix E = Matrix::Zero(n, ns);
         E.block(0, L.x, n, n).setIdentity();
         E.block(0, L.theta, n, nt) = -Mx;
-        if (settings.terminal == TrackingTerminal::InvariantSet) {
+        if (settings.terminal == TerminalKind::InvariantSet) {
           Hs = 2.0 * E.transpose() * settings.P * E;
           Ld = -2.0 * E.transpose() * settings.P * par.G_x();
         }
@@ -224,7 +218,7 @@ struct MpcForTracking::Impl {
       const auto sN = static_cast<std::size_t>(N);
       const Index r0 = ocp.dims[sN].ng - n_term;
       term_row = r0;
-      if (settings.terminal == TrackingTerminal::InvariantSet) {
+      if (settings.terminal == TerminalKind::InvariantSet) {
         ocp.D[sN].block(r0, 0, n_term, n) = inv->F_x;
         ocp.D[sN].block(r0, n, n_term, nt) = inv->F_theta;
         ocp.g_ub[sN].segment(r0, n_term) = inv->g;
@@ -276,7 +270,7 @@ struct MpcForTracking::Impl {
     for (Index k = 0; k <= N; ++k)
       base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
     xt_shift = Vector::Zero(n);
-    if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
+    if (settings.terminal == TerminalKind::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     {
       const Index nr = ref_vec.size();
       pvec = Vector::Zero(n + nr + nd);
@@ -291,7 +285,7 @@ struct MpcForTracking::Impl {
     u_tmp = Vector::Zero(m);
     y_tmp = Vector::Zero(p);
     plan.allocate(result, n, m, N);
-    result.r_a = Vector::Zero(p);
+    result.y_s = Vector::Zero(p);
     result.x_s = Vector::Zero(n);
     result.u_s = Vector::Zero(m);
     result.theta = Vector::Zero(nt);
@@ -337,7 +331,7 @@ struct MpcForTracking::Impl {
     }
     if (nd > 0) {
       const auto sN = static_cast<std::size_t>(N);
-      if (settings.terminal == TrackingTerminal::InvariantSet) {
+      if (settings.terminal == TerminalKind::InvariantSet) {
         ocp.g_ub[sN].segment(term_row, n_term) = inv->g;
         ocp.g_ub[sN].segment(term_row, n_term).noalias() -= inv->F_d * d;
       } else {
@@ -364,7 +358,7 @@ struct MpcForTracking::Impl {
     Stopwatch watch;
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
-    result.qp_iterations = 0;
+    result.qp = qp::QpInfo{};
     const bool x_valid = x.size() == n && x.allFinite();
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == nd && d.allFinite();
@@ -373,7 +367,7 @@ struct MpcForTracking::Impl {
     }
     if (uses_state_target(settings.offset)) {
       const TargetResult& tr = target.solve(r, d);
-      result.qp_iterations += tr.iterations;
+      result.qp.iterations += tr.iterations;
       if (tr.status != Status::Optimal) {
         return give_up(tr.status, x, true, watch);
       }
@@ -392,23 +386,25 @@ struct MpcForTracking::Impl {
     pvec.tail(nd) = d;
     param.apply(pvec, dense);
     const Status st = solver.solve(dense);
-    result.qp_iterations += solver.iterations();
+    const int target_iterations = result.qp.iterations;
+    result.qp = solver.info();
+    result.qp.iterations += target_iterations;
     if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
     const Vector& z = solver.z();
     result.theta = z.segment(condenser.input_offset(0) + m, par.n_theta());
     result.x_s.noalias() = par.M_x() * result.theta;
     result.u_s.noalias() = par.M_u() * result.theta;
-    result.r_a.noalias() = par.N_theta() * result.theta;
+    result.y_s.noalias() = par.N_theta() * result.theta;
     if (nd > 0) {
       result.x_s.noalias() += par.G_x() * d;
       result.u_s.noalias() += par.G_u() * d;
-      result.r_a.noalias() += par.N_d() * d;
+      result.y_s.noalias() += par.N_d() * d;
     }
     double cost = detail::rollout_stage_cost(model, condenser, z, x, nd > 0, w, result.x_s,
                                              result.u_s, settings.Q, settings.R, result.x_pred,
                                              result.u_pred, e_tmp, u_tmp);
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       e_tmp = result.x_pred.col(N) - result.x_s;
       cost += e_tmp.dot(settings.P * e_tmp);
     }
@@ -419,7 +415,7 @@ struct MpcForTracking::Impl {
         vo = e_tmp.dot(settings.T * e_tmp);
         break;
       case OffsetCost::OutputQuadratic:
-        y_tmp = result.r_a - r;
+        y_tmp = result.y_s - r;
         vo = y_tmp.dot(settings.Q_s * y_tmp) + result.u_s.dot(settings.R_s * result.u_s);
         break;
       case OffsetCost::StateOneNorm:
@@ -450,7 +446,7 @@ struct MpcForTracking::Impl {
   sets::Polyhedron terminal_region(const Vector& d) const {
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), nt = par.n_theta(), nd = par.n_d();
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       Matrix F(inv->g.size(), n + nt);
       F << inv->F_x, inv->F_theta;
       Vector g = inv->g;
@@ -520,16 +516,30 @@ MpcForTracking::MpcForTracking(const model::LinearModel& model, const Constraint
                                const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 MpcForTracking::~MpcForTracking() = default;
+Index MpcForTracking::nx() const noexcept {
+  return impl_->model.n();
+}
+Index MpcForTracking::nu() const noexcept {
+  return impl_->model.m();
+}
+Index MpcForTracking::ny() const noexcept {
+  return impl_->model.p();
+}
+Index MpcForTracking::nd() const noexcept {
+  return impl_->dist.nd();
+}
 MpcForTracking::MpcForTracking(MpcForTracking&&) noexcept = default;
 MpcForTracking& MpcForTracking::operator=(MpcForTracking&&) noexcept = default;
 
-const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x,
-                                                    const VectorCRef& r) noexcept {
-  return impl_->control(x, r, impl_->zero_d);
-}
-const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const VectorCRef& r,
+const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const MatrixCRef& r,
                                                     const VectorCRef& d_hat) noexcept {
-  return impl_->control(x, r, d_hat);
+  if (r.cols() < 1 || r.rows() != impl_->model.p()) {
+    const Stopwatch watch;
+    return impl_->give_up(Status::InvalidInput, x, x.size() == impl_->model.n() && x.allFinite(),
+                          watch);
+  }
+  if (d_hat.size() == 0) return impl_->control(x, r.col(0), impl_->zero_d);
+  return impl_->control(x, r.col(0), d_hat);
 }
 const MpcForTrackingResult& MpcForTracking::result() const noexcept {
   return impl_->result;
@@ -603,7 +613,7 @@ SteadyStateTarget& MpcForTracking::target() noexcept {
 }
 const InvariantSetForTracking& MpcForTracking::invariant_set() const {
   if (!impl_->inv) {
-    throw InvalidArgument("invariant_set", "only TrackingTerminal::InvariantSet computes Γ");
+    throw InvalidArgument("invariant_set", "only TerminalKind::InvariantSet computes Γ");
   }
   return *impl_->inv;
 }

@@ -1,157 +1,178 @@
 #include "trackmpc/mpc/reference.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
 
 namespace trackmpc::mpc {
 
-ReferenceSchedule::ReferenceSchedule(std::vector<Index> starts, std::vector<Vector> values)
-    : starts_(std::move(starts)), values_(std::move(values)) {
-  if (starts_.empty() || starts_.size() != values_.size()) {
-    throw InvalidArgument("starts", "expected one start per value and at least one segment, got " +
-                                        std::to_string(starts_.size()) + " starts and " +
-                                        std::to_string(values_.size()) + " values");
+const char* to_string(Reference::Kind kind) noexcept {
+  switch (kind) {
+    case Reference::Kind::Constant: return "constant";
+    case Reference::Kind::Piecewise: return "piecewise_constant";
+    case Reference::Kind::Ramp: return "ramp";
+    case Reference::Kind::Sine: return "sine";
+    case Reference::Kind::Sampled: return "sampled";
   }
-  if (starts_[0] != 0) throw InvalidArgument("starts", "the first segment must start at k = 0");
-  for (std::size_t i = 1; i < starts_.size(); ++i) {
-    if (starts_[i] <= starts_[i - 1]) {
-      throw InvalidArgument("starts", "expected strictly increasing start steps");
-    }
-  }
-  for (std::size_t i = 0; i < values_.size(); ++i) {
-    check_size(values_[i], values_[0].size(), "values[" + std::to_string(i) + "]");
-    check_finite(values_[i], "values[" + std::to_string(i) + "]");
-  }
-}
-
-ReferenceSchedule::ReferenceSchedule(const Vector& value)
-    : ReferenceSchedule(std::vector<Index>{0}, std::vector<Vector>{value}) {}
-
-std::size_t ReferenceSchedule::segment(Index k) const noexcept {
-  const auto it = std::upper_bound(starts_.begin(), starts_.end(), k);
-  if (it == starts_.begin()) return 0;
-  return static_cast<std::size_t>(it - starts_.begin()) - 1;
-}
-
-RedesignedTrackingMpc::RedesignedTrackingMpc(const model::LinearModel& model,
-                                             const Constraints& constraints,
-                                             const ReferenceSchedule& schedule,
-                                             const std::vector<Index>& horizons,
-                                             const TrackingMpcSettings& settings)
-    : schedule_(schedule) {
-  const std::size_t ns = schedule.num_segments();
-  if (horizons.size() != ns && horizons.size() != 1) {
-    throw InvalidArgument("horizons", "expected one horizon per segment (" + std::to_string(ns) +
-                                          ") or a single one, got " +
-                                          std::to_string(horizons.size()));
-  }
-  check_size(schedule.values()[0], model.p(), "schedule.values[0]");
-  controllers_.reserve(ns);
-  for (std::size_t i = 0; i < ns; ++i) {
-    TrackingMpcSettings s = settings;
-    s.horizon = horizons.size() == 1 ? horizons[0] : horizons[i];
-    controllers_.emplace_back(model, constraints, s);
-  }
-}
-
-const TrackingMpcResult& RedesignedTrackingMpc::control(Index k, const VectorCRef& x) noexcept {
-  const std::size_t i = schedule_.segment(k);
-  return controllers_[i].control(x, schedule_.values()[i]);
+  return "unknown";
 }
 
 namespace {
-void allocate(ClosedLoopTrace& t, const model::LinearModel& plant, Index steps, Index nx) {
-  t.x = Matrix::Zero(nx, steps + 1);
-  t.u = Matrix::Zero(plant.m(), steps);
-  t.r = Matrix::Zero(plant.p(), steps);
-  t.y = Matrix::Zero(plant.p(), steps);
-  t.r_a = Matrix::Zero(plant.p(), steps);
-  t.x_s = Matrix::Zero(nx, steps);
-  t.cost = Vector::Zero(steps);
-  t.solve_time_us = Vector::Zero(steps);
-  t.status.assign(static_cast<std::size_t>(steps), Status::NotSetUp);
-  t.fallback.assign(static_cast<std::size_t>(steps), Fallback::None);
+void check_value(const Vector& v, Index size, const std::string& name) {
+  if (v.size() < 1) throw InvalidArgument(name, "expected a non-empty vector");
+  check_size(v, size, name);
+  check_finite(v, name);
 }
-
-void check_run(const model::LinearModel& plant, const Vector& x0, Index steps) {
-  check_size(x0, plant.n(), "x0");
-  check_finite(x0, "x0");
-  if (steps < 0) throw InvalidArgument("steps", "expected steps >= 0");
-}
-
-template <class Result>
-void record(ClosedLoopTrace& t, const model::LinearModel& plant, Index k, const Vector& r,
-            const Result& res) {
-  const auto sk = static_cast<std::size_t>(k);
-  t.u.col(k) = res.u;
-  t.r.col(k) = r;
-  t.y.col(k) = plant.C() * t.x.col(k);
-  if (plant.D().size()) t.y.col(k) += plant.D() * res.u;
-  t.cost(k) = res.cost;
-  t.solve_time_us(k) = res.solve_time_us;
-  t.status[sk] = res.status;
-  t.fallback[sk] = res.fallback;
-  if (res.status != Status::Optimal) ++t.failures;
-  t.x.col(k + 1) = plant.A() * t.x.col(k) + plant.B() * res.u;
+void check_time(double t, const char* name) {
+  if (!std::isfinite(t))
+    throw InvalidArgument(name, "expected a finite time, got " + std::to_string(t));
 }
 }  // namespace
 
-// The receding-horizon loop (7) shared by both controllers; `steady` stores the step's
-// steady state x_s and its output r_a from the controller's result.
-template <class Controller, class Steady>
-ClosedLoopTrace run_loop(Controller& controller, const model::LinearModel& plant, const Vector& x0,
-                         const ReferenceSchedule& reference, Index steps, Steady steady) {
-  check_run(plant, x0, steps);
-  ClosedLoopTrace t;
-  allocate(t, plant, steps, plant.n());
-  t.x.col(0) = x0;
-  Vector x(plant.n());
-  for (Index k = 0; k < steps; ++k) {
-    x = t.x.col(k);
-    const Vector& r = reference.at(k);
-    const auto& res = controller.control(x, r);
-    steady(t, k, res);
-    record(t, plant, k, r, res);
+Reference Reference::constant(Vector value) {
+  check_value(value, value.size(), "value");
+  Reference r;
+  r.kind_ = Kind::Constant;
+  r.size_ = value.size();
+  r.times_ = {0.0};
+  r.values_ = {std::move(value)};
+  return r;
+}
+
+Reference Reference::piecewise(std::vector<double> times, std::vector<Vector> values) {
+  if (times.empty() || times.size() != values.size()) {
+    throw InvalidArgument("times", "expected one time per value and at least one, got " +
+                                       std::to_string(times.size()) + " times and " +
+                                       std::to_string(values.size()) + " values");
   }
-  return t;
-}
-
-ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
-                         const ReferenceSchedule& reference, Index steps) {
-  return run_loop(controller, plant, x0, reference, steps,
-                  [&](ClosedLoopTrace& t, Index k, const TrackingMpcResult& res) {
-                    t.x_s.col(k) = res.x_r;
-                    t.r_a.col(k) = plant.C() * res.x_r;
-                    if (plant.D().size()) t.r_a.col(k) += plant.D() * res.u_r;
-                  });
-}
-
-ClosedLoopTrace simulate(MpcForTracking& controller, const model::LinearModel& plant,
-                         const Vector& x0, const ReferenceSchedule& reference, Index steps) {
-  return run_loop(controller, plant, x0, reference, steps,
-                  [](ClosedLoopTrace& t, Index k, const MpcForTrackingResult& res) {
-                    t.x_s.col(k) = res.x_s;
-                    t.r_a.col(k) = res.r_a;
-                  });
-}
-
-ClosedLoopTrace simulate(RedesignedTrackingMpc& controller, const model::LinearModel& plant,
-                         const Vector& x0, Index steps) {
-  check_run(plant, x0, steps);
-  ClosedLoopTrace t;
-  allocate(t, plant, steps, plant.n());
-  t.x.col(0) = x0;
-  Vector x(plant.n());
-  for (Index k = 0; k < steps; ++k) {
-    x = t.x.col(k);
-    const TrackingMpcResult& res = controller.control(k, x);
-    t.x_s.col(k) = res.x_r;
-    t.r_a.col(k) = plant.C() * res.x_r;
-    record(t, plant, k, controller.schedule().at(k), res);
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    check_time(times[i], "times");
+    if (i > 0 && !(times[i] > times[i - 1])) {
+      throw InvalidArgument("times", "expected strictly increasing times, got " +
+                                         std::to_string(times[i - 1]) + " then " +
+                                         std::to_string(times[i]));
+    }
+    check_value(values[i], values[0].size(), "values[" + std::to_string(i) + "]");
   }
-  return t;
+  Reference r;
+  r.kind_ = Kind::Piecewise;
+  r.size_ = values[0].size();
+  r.times_ = std::move(times);
+  r.values_ = std::move(values);
+  return r;
+}
+
+Reference Reference::ramp(Vector initial, Vector slope, double start) {
+  check_value(initial, initial.size(), "initial");
+  check_value(slope, initial.size(), "slope");
+  check_time(start, "start");
+  Reference r;
+  r.kind_ = Kind::Ramp;
+  r.size_ = initial.size();
+  r.a_ = std::move(initial);
+  r.b_ = std::move(slope);
+  r.t0_ = start;
+  return r;
+}
+
+Reference Reference::sine(Vector offset, Vector amplitude, double period, double phase) {
+  check_value(offset, offset.size(), "offset");
+  check_value(amplitude, offset.size(), "amplitude");
+  if (!(period > 0.0) || !std::isfinite(period)) {
+    throw InvalidArgument("period", "expected a finite period > 0, got " + std::to_string(period));
+  }
+  check_time(phase, "phase");
+  Reference r;
+  r.kind_ = Kind::Sine;
+  r.size_ = offset.size();
+  r.a_ = std::move(offset);
+  r.b_ = std::move(amplitude);
+  r.period_ = period;
+  r.phase_ = phase;
+  return r;
+}
+
+Reference Reference::sampled(Matrix samples, double dt, double t0, bool periodic) {
+  if (samples.rows() < 1 || samples.cols() < 1) {
+    throw InvalidArgument("samples", "expected p x K samples with p, K >= 1, got " +
+                                         std::to_string(samples.rows()) + " x " +
+                                         std::to_string(samples.cols()));
+  }
+  if (!samples.allFinite()) throw InvalidArgument("samples", "expected finite entries");
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw InvalidArgument("dt", "expected a finite sample time > 0, got " + std::to_string(dt));
+  }
+  check_time(t0, "t0");
+  Reference r;
+  r.kind_ = Kind::Sampled;
+  r.size_ = samples.rows();
+  r.samples_ = std::move(samples);
+  r.dt_ = dt;
+  r.t0_ = t0;
+  r.periodic_ = periodic;
+  return r;
+}
+
+std::size_t Reference::segment(double t) const noexcept {
+  if (times_.empty()) return 0;
+  const auto it = std::upper_bound(times_.begin(), times_.end(), t);
+  if (it == times_.begin()) return 0;
+  return static_cast<std::size_t>(it - times_.begin()) - 1;
+}
+
+std::vector<Vector> Reference::distinct_values() const {
+  std::vector<Vector> out;
+  for (const Vector& v : values_) {
+    if (std::none_of(out.begin(), out.end(), [&](const Vector& w) { return w == v; })) {
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
+void Reference::value(double t, VectorRef r) const noexcept {
+  if (r.size() != size_ || size_ == 0 || std::isnan(t)) return;
+  switch (kind_) {
+    case Kind::Constant:
+    case Kind::Piecewise: r = values_[segment(t)]; return;
+    case Kind::Ramp: r = a_ + b_ * std::max(0.0, t - t0_); return;
+    case Kind::Sine: {
+      constexpr double kTwoPi = 6.283185307179586476925286766559;
+      r = a_ + b_ * std::sin(kTwoPi * t / period_ + phase_);
+      return;
+    }
+    case Kind::Sampled: {
+      const Index K = samples_.cols();
+      double s = (t - t0_) / dt_;  // position in samples
+      if (periodic_) {
+        s = std::fmod(s, static_cast<double>(K));
+        if (s < 0) s += static_cast<double>(K);
+      }
+      if (!(s > 0.0)) {
+        r = samples_.col(0);
+        return;
+      }
+      const double fl = std::floor(s);
+      const auto j = static_cast<Index>(fl);
+      if (!periodic_ && j >= K - 1) {
+        r = samples_.col(K - 1);
+        return;
+      }
+      const double w = s - fl;
+      const Index j1 = (j + 1) % K;  // periodic: the last sample interpolates towards the first
+      r = (1.0 - w) * samples_.col(j) + w * samples_.col(j1);
+      return;
+    }
+  }
+}
+
+void Reference::window(double t, double dt, MatrixRef window) const noexcept {
+  if (window.rows() != size_) return;
+  for (Index j = 0; j < window.cols(); ++j) {
+    value(t + static_cast<double>(j) * dt, window.col(j));
+  }
 }
 
 }  // namespace trackmpc::mpc

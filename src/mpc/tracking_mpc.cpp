@@ -14,38 +14,17 @@
 
 namespace trackmpc::mpc {
 
-const char* to_string(TerminalKind kind) noexcept {
-  switch (kind) {
-    case TerminalKind::InvariantSet: return "invariant set";
-    case TerminalKind::Equality: return "equality";
-    case TerminalKind::None: return "none";
-  }
-  return "unknown";
-}
-
-const char* to_string(Fallback fallback) noexcept {
-  switch (fallback) {
-    case Fallback::None: return "none";
-    case Fallback::ShiftedPlan: return "shifted plan";
-    case Fallback::TerminalLaw: return "terminal law";
-    case Fallback::SteadyInput: return "steady input";
-  }
-  return "unknown";
-}
-
-namespace {
-TargetSettings target_settings_for(const TrackingMpcSettings& s) {
-  TargetSettings t = s.target;
-  t.lambda = s.lambda;
-  t.use_custom_set = false;
-  return t;
-}
-}  // namespace
+namespace {}  // namespace
 
 struct TrackingMpc::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const TrackingMpcSettings& s,
        const estimation::DisturbanceModel& d)
-      : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
+      : model(mdl),
+        Z(z),
+        settings(s),
+        dist(d),
+        target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d),
+        analysis_target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d) {
     const Index n = model.n(), m = model.m();
     const Index N = settings.horizon;
     detail::check_horizon_lambda(N, settings.lambda);
@@ -135,17 +114,19 @@ struct TrackingMpc::Impl {
     u_tmp = Vector::Zero(m);
     e_tmp = Vector::Zero(n);
     plan.allocate(result, n, m, N);
-    result.x_r = Vector::Zero(n);
-    result.u_r = Vector::Zero(m);
+    result.x_s = Vector::Zero(n);
+    result.u_s = Vector::Zero(m);
+    result.y_s = Vector::Zero(model.p());
     // Until a target is solved, the "steady input" fallback uses the centre of Z.
     const Vector c = Z.center_point();
     last_x_r = c.head(n);
     last_u_r = c.tail(m);
+    last_y_r = model.C() * last_x_r + model.D() * last_u_r;
   }
 
   const TrackingMpcResult& give_up(Status status, const VectorCRef& x, bool x_valid,
                                    const Stopwatch& watch) noexcept {
-    return plan.give_up(result, status, watch, x, x_valid, result.x_r, result.u_r, settings.K, Z,
+    return plan.give_up(result, status, watch, x, x_valid, result.x_s, result.u_s, settings.K, Z,
                         settings.horizon, e_tmp);
   }
 
@@ -153,28 +134,32 @@ struct TrackingMpc::Impl {
                                    const VectorCRef& d) noexcept {
     Stopwatch watch;
     const Index n = model.n(), m = model.m(), N = settings.horizon;
-    result.qp_iterations = 0;
+    result.qp = qp::QpInfo{};
     result.cost = 0.0;
     const bool x_valid = x.size() == n && x.allFinite();
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == dist.nd() && d.allFinite();
     if (!x_valid || !data_valid) {
-      result.x_r = last_x_r;
-      result.u_r = last_u_r;
+      result.x_s = last_x_r;
+      result.u_s = last_u_r;
+      result.y_s = last_y_r;
       return give_up(Status::InvalidInput, x, x_valid, watch);
     }
     const TargetResult& tr = target.solve(r, d);
-    result.qp_iterations += tr.iterations;
+    result.qp.iterations += tr.iterations;
     if (tr.status != Status::Optimal) {
-      result.x_r = last_x_r;
-      result.u_r = last_u_r;
+      result.x_s = last_x_r;
+      result.u_s = last_u_r;
+      result.y_s = last_y_r;
       result.target_admissible = false;
       return give_up(tr.status, x, true, watch);
     }
-    result.x_r = tr.x_s;
-    result.u_r = tr.u_s;
+    result.x_s = tr.x_s;
+    result.u_s = tr.u_s;
+    result.y_s = tr.y_s;
     last_x_r = tr.x_s;
     last_u_r = tr.u_s;
+    last_y_r = tr.y_s;
     result.target_admissible = tr.admissible;
     // (6c) at j = 0: x itself must satisfy the state box (the OcpQp has no stage-0 state bounds).
     if (!detail::in_state_box(x, Z, settings.tol_state)) {
@@ -182,21 +167,23 @@ struct TrackingMpc::Impl {
     }
     // Per-sample data: p = (x, x_r, u_r, θ_r, d̂) → the condensed QP's vectors.
     pvec.head(n) = x;
-    pvec.segment(n, n) = result.x_r;
-    pvec.segment(2 * n, m) = result.u_r;
+    pvec.segment(n, n) = result.x_s;
+    pvec.segment(2 * n, m) = result.u_s;
     pvec.segment(2 * n + m, tr.theta.size()) = tr.theta;
     pvec.tail(dist.nd()) = d;
     if (dist.nd() > 0) w.noalias() = dist.Bd * d;
     param.apply(pvec, dense);
     const Status st = solver.solve(dense);
-    result.qp_iterations += solver.iterations();
+    const int target_iterations = result.qp.iterations;
+    result.qp = solver.info();
+    result.qp.iterations += target_iterations;
     if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
     double cost = detail::rollout_stage_cost(model, condenser, solver.z(), x, dist.nd() > 0, w,
-                                             result.x_r, result.u_r, settings.Q, settings.R,
+                                             result.x_s, result.u_s, settings.Q, settings.R,
                                              result.x_pred, result.u_pred, e_tmp, u_tmp);
     if (settings.terminal != TerminalKind::Equality) {
-      e_tmp = result.x_pred.col(N) - result.x_r;
+      e_tmp = result.x_pred.col(N) - result.x_s;
       cost += e_tmp.dot(settings.P * e_tmp);
     }
     result.cost = cost;
@@ -210,7 +197,9 @@ struct TrackingMpc::Impl {
   const TargetResult& setup_target(const Vector& r, const Vector& d) {
     check_size(r, model.p(), "r");
     check_finite(r, "r");
-    const TargetResult& tr = target.solve(r, d);
+    // The analysis functions are const: they use their own target calculator, so that they
+    // leave the real-time one's warm start and result untouched.
+    const TargetResult& tr = analysis_target.solve(r, d);
     if (tr.status != Status::Optimal) {
       throw InfeasibleError("r: the steady-state target problem (5) has no solution (" +
                             std::string(trackmpc::to_string(tr.status)) + ")");
@@ -244,6 +233,7 @@ struct TrackingMpc::Impl {
   TrackingMpcSettings settings;
   estimation::DisturbanceModel dist;
   SteadyStateTarget target;
+  SteadyStateTarget analysis_target;
   std::optional<InvariantSetForTracking> inv;
   qp::OcpQp ocp;
   qp::Condenser condenser;
@@ -253,7 +243,7 @@ struct TrackingMpc::Impl {
   Vector pvec;
   TrackingMpcResult result;
   detail::PlanMemory plan;
-  Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r;
+  Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r, last_y_r;
 };
 
 TrackingMpc::TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
@@ -261,15 +251,33 @@ TrackingMpc::TrackingMpc(const model::LinearModel& model, const Constraints& con
                          const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 TrackingMpc::~TrackingMpc() = default;
+Index TrackingMpc::nx() const noexcept {
+  return impl_->model.n();
+}
+Index TrackingMpc::nu() const noexcept {
+  return impl_->model.m();
+}
+Index TrackingMpc::ny() const noexcept {
+  return impl_->model.p();
+}
+Index TrackingMpc::nd() const noexcept {
+  return impl_->dist.nd();
+}
 TrackingMpc::TrackingMpc(TrackingMpc&&) noexcept = default;
 TrackingMpc& TrackingMpc::operator=(TrackingMpc&&) noexcept = default;
 
-const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const VectorCRef& r) noexcept {
-  return impl_->control(x, r, impl_->zero_d);
-}
-const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const VectorCRef& r,
+const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const MatrixCRef& r,
                                               const VectorCRef& d_hat) noexcept {
-  return impl_->control(x, r, d_hat);
+  if (r.cols() < 1 || r.rows() != impl_->model.p()) {
+    const Stopwatch watch;
+    impl_->result.x_s = impl_->last_x_r;
+    impl_->result.u_s = impl_->last_u_r;
+    impl_->result.y_s = impl_->last_y_r;
+    return impl_->give_up(Status::InvalidInput, x, x.size() == impl_->model.n() && x.allFinite(),
+                          watch);
+  }
+  if (d_hat.size() == 0) return impl_->control(x, r.col(0), impl_->zero_d);
+  return impl_->control(x, r.col(0), d_hat);
 }
 const TrackingMpcResult& TrackingMpc::result() const noexcept {
   return impl_->result;

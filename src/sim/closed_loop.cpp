@@ -1,93 +1,141 @@
 #include "trackmpc/sim/closed_loop.hpp"
 
-#include <limits>
+#include <cmath>
 
+#include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
-#include "trackmpc/core/timer.hpp"
+#include "trackmpc/sim/plant.hpp"
 
 namespace trackmpc::sim {
 
-ClosedLoop::ClosedLoop(PlantFns plant, ControlFn control, ReferenceFn reference,
-                       EstimateFn estimate, Index nx_hat, Index nd)
-    : plant_(std::move(plant)),
-      control_(std::move(control)),
+namespace {
+Vector operating_point(const Vector& v, Index size, const char* name) {
+  if (v.size() == 0) return Vector::Zero(size);
+  check_size(v, size, name);
+  check_finite(v, name);
+  return v;
+}
+
+void check_dimension(Index got, Index expected, const char* name, const std::string& what) {
+  if (got != expected) {
+    throw DimensionError(
+        name, what + ": expected " + std::to_string(expected) + ", got " + std::to_string(got));
+  }
+}
+}  // namespace
+
+ClosedLoop::ClosedLoop(Plant& plant, mpc::Controller& controller, mpc::Reference reference,
+                       const ClosedLoopSettings& settings,
+                       estimation::OffsetFreeEstimator* estimator)
+    : plant_(&plant),
+      controller_(&controller),
       reference_(std::move(reference)),
-      estimate_(std::move(estimate)),
-      nx_hat_(nx_hat),
-      nd_(nd) {
-  if (!plant_.state || !plant_.measure || !plant_.step) {
-    throw InvalidArgument("plant", "expected the state, measure and step callables");
+      settings_(settings),
+      estimator_(estimator) {
+  const Index nx = plant.nx(), nu = plant.nu(), ny = plant.ny();
+  if (settings_.steps < 1) {
+    throw InvalidArgument("settings.steps",
+                          "expected >= 1 samples, got " + std::to_string(settings_.steps));
   }
-  if (plant_.nx < 1 || plant_.nu < 1 || plant_.ny < 1) {
-    throw InvalidArgument("plant", "expected nx, nu, ny >= 1");
+  if (!(settings_.sample_time > 0.0) || !std::isfinite(settings_.sample_time)) {
+    throw InvalidArgument("settings.sample_time", "expected a finite value > 0, got " +
+                                                      std::to_string(settings_.sample_time));
   }
-  if (!control_) throw InvalidArgument("control", "expected a controller callable");
-  if (!reference_) throw InvalidArgument("reference", "expected a reference callable");
-  if (!estimate_ && (nx_hat_ != 0 || nd_ != 0)) {
-    throw InvalidArgument("nx_hat", "expected 0 (and nd = 0) without an estimator");
+  if (settings_.preview < -1) {
+    throw InvalidArgument("settings.preview", "expected >= 0 (or −1: the controller's preview)");
   }
-  if (estimate_ && (nx_hat_ < 1 || nd_ < 0)) {
-    throw InvalidArgument("nx_hat", "expected nx_hat >= 1 and nd >= 0 with an estimator");
-  }
-  x_ = Vector::Zero(plant_.nx);
-  y_ = Vector::Zero(plant_.ny);
-  u_ = Vector::Zero(plant_.nu);
-  u_prev_ = Vector::Zero(plant_.nu);
-  r_ = Vector::Zero(plant_.ny);
-  x_hat_ = Vector::Zero(estimate_ ? nx_hat_ : plant_.nx);
-  d_hat_ = Vector::Zero(nd_);
-  info_.y_artificial = Vector::Zero(plant_.ny);
-}
-
-Trace ClosedLoop::run(Index steps, double sample_time, const ProgressFn& progress) {
-  if (steps < 1) throw InvalidArgument("steps", "expected >= 1, got " + std::to_string(steps));
-  Trace trace(steps, plant_.nx, plant_.nu, plant_.ny, estimate_ ? nx_hat_ : 0, nd_);
-  run(steps, sample_time, trace, progress);
-  return trace;
-}
-
-void ClosedLoop::run(Index steps, double sample_time, Trace& trace, const ProgressFn& progress) {
-  if (steps < 1) throw InvalidArgument("steps", "expected >= 1, got " + std::to_string(steps));
-  if (!(sample_time > 0)) throw InvalidArgument("sample_time", "expected a positive number");
-  if (trace.capacity() < steps || trace.nx() != plant_.nx || trace.nu() != plant_.nu ||
-      trace.ny() != plant_.ny || trace.nx_hat() != (estimate_ ? nx_hat_ : 0) || trace.nd() != nd_) {
-    throw InvalidArgument(
-        "trace", "expected a trace sized for this loop and " + std::to_string(steps) + " samples");
-  }
-  trace.rows = 0;
-  u_prev_.setZero();
-  for (Index k = 0; k < steps; ++k) {
-    const double t = static_cast<double>(k) * sample_time;
-    reference_(t, r_);
-    plant_.state(x_);
-    plant_.measure(y_);
-    Status est = Status::Ok;
-    if (estimate_) est = estimate_(y_, u_prev_, x_hat_, d_hat_);
-    info_.y_artificial = r_;
-    info_.cost = std::numeric_limits<double>::quiet_NaN();
-    info_.iterations = 0;
-    Stopwatch watch;
-    Status st = control_(estimate_ ? x_hat_ : x_, d_hat_, r_, u_, info_);
-    const double us = watch.elapsed_us();
-    if (!is_success(est)) st = est;  // an estimator failure taints the sample
-    trace.time(k) = t;
-    trace.x.row(k) = x_.transpose();
-    trace.u.row(k) = u_.transpose();
-    trace.y.row(k) = y_.transpose();
-    trace.r.row(k) = r_.transpose();
-    trace.r_a.row(k) = info_.y_artificial.transpose();
-    if (estimate_) {
-      trace.x_hat.row(k) = x_hat_.transpose();
-      trace.d_hat.row(k) = d_hat_.transpose();
+  check_dimension(controller.nu(), nu, "controller",
+                  "the controller's input size nu vs the plant's");
+  check_dimension(reference_.size(), controller.ny(), "reference",
+                  "the reference size vs the controller's outputs ny");
+  Index nx_hat = 0, nd = 0;
+  if (estimator_ != nullptr) {
+    nx_hat = estimator_->x_hat().size();
+    nd = estimator_->d_hat().size();
+    check_dimension(nx_hat, controller.nx(), "estimator",
+                    "the estimator's state size vs the controller's nx");
+    check_dimension(estimator_->innovation().size(), ny, "estimator",
+                    "the estimator's outputs vs the plant's ny");
+    if (controller.nd() != 0) {
+      check_dimension(nd, controller.nd(), "estimator",
+                      "the estimator's disturbance size vs the controller's nd");
     }
-    trace.status[static_cast<std::size_t>(k)] = st;
-    trace.cost(k) = info_.cost;
-    trace.solve_time_us(k) = us;
-    trace.rows = k + 1;
-    plant_.step(u_);
-    u_prev_ = u_;
-    if (progress) progress(k + 1, steps);
+  } else {
+    check_dimension(controller.nx(), nx, "controller",
+                    "without an estimator the controller gets the plant state: its nx vs the "
+                    "plant's");
   }
+  settings_.x_op = operating_point(settings_.x_op, nx, "settings.x_op");
+  settings_.u_op = operating_point(settings_.u_op, nu, "settings.u_op");
+  settings_.y_op = operating_point(settings_.y_op, ny, "settings.y_op");
+  const Index preview = settings_.preview >= 0 ? settings_.preview : controller.preview();
+  window_ = Matrix::Zero(controller.ny(), preview + 1);
+  trace_ = Trace(settings_.steps, nx, nu, ny, nx_hat, nd, controller.nx(), controller.ny());
+  x_ = Vector::Zero(nx);
+  y_ = Vector::Zero(ny);
+  u_ = Vector::Zero(nu);
+  u_prev_ = Vector::Zero(nu);
+  u_apply_ = Vector::Zero(nu);
+  x_hat_ = Vector::Zero(nx_hat);
+  d_hat_ = Vector::Zero(controller.nd() != 0 ? nd : 0);
+}
+
+Status ClosedLoop::step() {
+  if (k_ >= settings_.steps) return Status::Ok;
+  const double t = static_cast<double>(k_) * settings_.sample_time;
+  reference_.window(t, settings_.sample_time, window_);
+  plant_->state_into(x_);
+  x_ -= settings_.x_op;
+  plant_->output_into(y_);
+  y_ -= settings_.y_op;
+  Status est = Status::Ok;
+  if (estimator_ != nullptr) {
+    est = estimator_->update(u_prev_, y_);
+    x_hat_ = estimator_->x_hat();
+    if (d_hat_.size() > 0) d_hat_ = estimator_->d_hat();
+  }
+  const mpc::ControlResult& res = controller_->control(
+      estimator_ != nullptr ? VectorCRef(x_hat_) : VectorCRef(x_), window_, d_hat_);
+  u_ = res.u;
+  const auto k = static_cast<std::size_t>(k_);
+  Trace& tr = trace_;
+  tr.time(k_) = t;
+  tr.x.row(k_) = x_.transpose();
+  tr.u.row(k_) = u_.transpose();
+  tr.y.row(k_) = y_.transpose();
+  tr.r.row(k_) = window_.col(0).transpose();
+  if (res.x_s.size() == tr.x_s.cols()) tr.x_s.row(k_) = res.x_s.transpose();
+  if (res.y_s.size() == tr.r_a.cols()) tr.r_a.row(k_) = res.y_s.transpose();
+  if (estimator_ != nullptr) {
+    tr.x_hat.row(k_) = estimator_->x_hat().transpose();
+    tr.d_hat.row(k_) = estimator_->d_hat().transpose();
+  }
+  tr.status[k] = is_success(est) ? res.status : est;
+  tr.fallback[k] = res.fallback;
+  tr.cost(k_) = res.cost;
+  tr.iterations[k] = res.qp.iterations;
+  tr.solve_time_us(k_) = res.solve_time_us;
+  tr.rows = k_ + 1;
+  u_apply_ = settings_.u_op + u_;
+  plant_->step(u_apply_);
+  u_prev_ = u_;
+  plant_->state_into(tr.x_end);
+  tr.x_end -= settings_.x_op;
+  ++k_;
+  return k_ < settings_.steps ? Status::Working : Status::Ok;
+}
+
+const Trace& ClosedLoop::run(const ProgressFn& progress) {
+  while (k_ < settings_.steps) {
+    step();
+    if (progress) progress(k_, settings_.steps);
+  }
+  return trace_;
+}
+
+Trace ClosedLoop::take_trace() {
+  k_ = settings_.steps;
+  return std::move(trace_);
 }
 
 }  // namespace trackmpc::sim

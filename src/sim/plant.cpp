@@ -9,17 +9,6 @@
 
 namespace trackmpc::sim {
 
-PlantFns plant_fns(Plant& plant) {
-  PlantFns f;
-  f.nx = plant.nx();
-  f.nu = plant.nu();
-  f.ny = plant.ny();
-  f.state = [&plant](VectorRef x) { x = plant.state(); };
-  f.measure = [&plant](VectorRef y) { y = plant.output(); };
-  f.step = [&plant](VectorCRef u) { plant.step(Vector(u)); };
-  return f;
-}
-
 // ---------------------------------------------------------------- DisturbanceSignal
 
 DisturbanceSignal DisturbanceSignal::constant(Vector value) {
@@ -31,6 +20,15 @@ DisturbanceSignal DisturbanceSignal::step(Vector value, Index start) {
 DisturbanceSignal DisturbanceSignal::ramp(Vector slope_per_sample, Index start) {
   const Index n = slope_per_sample.size();
   return DisturbanceSignal{Vector::Zero(n), std::move(slope_per_sample), start};
+}
+
+void DisturbanceSignal::at_into(Index k, VectorRef w) const noexcept {
+  if (k < start) {
+    w.setZero();
+    return;
+  }
+  w = value;
+  if (slope.size()) w += slope * double(k - start);
 }
 
 Vector DisturbanceSignal::at(Index k) const {
@@ -53,12 +51,10 @@ void check_signal(const DisturbanceSignal& s) {
   if (s.start < 0) throw InvalidArgument("signal.start", "expected a sample index >= 0");
 }
 
-Vector draw(std::mt19937_64& rng, const Vector& stddev) {
-  if (stddev.size() == 0) return Vector();
+// v += stddev ∘ N(0, I) (no allocation).
+void add_draw(std::mt19937_64& rng, const Vector& stddev, VectorRef v) {
   std::normal_distribution<double> g(0.0, 1.0);
-  Vector v(stddev.size());
-  for (Index i = 0; i < v.size(); ++i) v[i] = stddev[i] * g(rng);
-  return v;
+  for (Index i = 0; i < v.size(); ++i) v[i] += stddev[i] * g(rng);
 }
 
 void check_stddev(const Vector& s, Index size) {
@@ -94,7 +90,7 @@ void LtiPlant::add_disturbance(DisturbanceSignal signal, Matrix Bw, Matrix Dw) {
   if (Dw.size() == 0) Dw = Matrix::Zero(model_.p(), nw);
   check_shape(Dw, model_.p(), nw, "Dw");
   check_finite(Dw, "Dw");
-  channels_.push_back({std::move(signal), std::move(Bw), std::move(Dw)});
+  channels_.push_back({std::move(signal), std::move(Bw), std::move(Dw), Vector::Zero(nw)});
 }
 
 void LtiPlant::set_measurement_noise(Vector stddev, std::uint64_t seed) {
@@ -104,21 +100,46 @@ void LtiPlant::set_measurement_noise(Vector stddev, std::uint64_t seed) {
   draw_noise();
 }
 
+void LtiPlant::set_process_noise(Vector stddev, std::uint64_t seed) {
+  check_size(stddev, model_.n(), "stddev");
+  check_stddev(stddev, model_.n());
+  process_std_ = std::move(stddev);
+  process_rng_.seed(seed);
+}
+
 void LtiPlant::draw_noise() {
-  noise_ = noise_std_.size() ? draw(rng_, noise_std_) : Vector::Zero(model_.p());
+  if (noise_.size() != model_.p()) noise_ = Vector::Zero(model_.p());
+  noise_.setZero();
+  if (noise_std_.size()) add_draw(rng_, noise_std_, noise_);
+}
+
+void LtiPlant::output_into(VectorRef y) const {
+  y.noalias() = model_.C() * x_;
+  y.noalias() += model_.D() * u_held_;
+  y += noise_;
+  for (const Channel& c : channels_) {
+    c.signal.at_into(k_, c.w);
+    y.noalias() += c.Dw * c.w;
+  }
 }
 
 Vector LtiPlant::output() const {
-  Vector y = model_.C() * x_ + model_.D() * u_held_ + noise_;
-  for (const Channel& c : channels_) y += c.Dw * c.signal.at(k_);
+  Vector y(model_.p());
+  output_into(y);
   return y;
 }
 
 void LtiPlant::step(const Vector& u) {
   check_size(u, model_.m(), "u");
-  Vector xn = model_.A() * x_ + model_.B() * u;
-  for (const Channel& c : channels_) xn += c.Bw * c.signal.at(k_);
-  x_ = std::move(xn);
+  if (xn_.size() != model_.n()) xn_ = Vector::Zero(model_.n());
+  xn_.noalias() = model_.A() * x_;
+  xn_.noalias() += model_.B() * u;
+  for (const Channel& c : channels_) {
+    c.signal.at_into(k_, c.w);
+    xn_.noalias() += c.Bw * c.w;
+  }
+  if (process_std_.size()) add_draw(process_rng_, process_std_, xn_);
+  x_.swap(xn_);
   u_held_ = u;
   ++k_;
   draw_noise();
@@ -217,7 +238,8 @@ void CstrPlant::reset(Vector x0) {
   }
   x_ = std::move(x0);
   k_ = 0;
-  noise_ = noise_std_.size() ? draw(rng_, noise_std_) : Vector::Zero(3);
+  noise_ = Vector::Zero(3);
+  if (noise_std_.size()) add_draw(rng_, noise_std_, noise_);
 }
 
 void CstrPlant::add_inlet_flow_disturbance(DisturbanceSignal signal) {
@@ -230,7 +252,8 @@ void CstrPlant::set_measurement_noise(Vector stddev, std::uint64_t seed) {
   check_stddev(stddev, 3);
   noise_std_ = std::move(stddev);
   rng_.seed(seed);
-  noise_ = draw(rng_, noise_std_);
+  noise_ = Vector::Zero(3);
+  add_draw(rng_, noise_std_, noise_);
 }
 
 double CstrPlant::inlet_flow(Index k) const {
@@ -260,7 +283,8 @@ void CstrPlant::step(const Vector& u) {
   }
   x_ = x;
   ++k_;
-  noise_ = noise_std_.size() ? draw(rng_, noise_std_) : Vector::Zero(3);
+  noise_ = Vector::Zero(3);
+  if (noise_std_.size()) add_draw(rng_, noise_std_, noise_);
 }
 
 }  // namespace trackmpc::sim

@@ -7,7 +7,10 @@
 
 namespace trackmpc::sim {
 
-Trace::Trace(Index capacity, Index nx, Index nu, Index ny, Index nx_hat, Index nd) {
+Trace::Trace(Index capacity, Index nx, Index nu, Index ny, Index nx_hat, Index nd, Index nx_s,
+             Index nr) {
+  if (nx_s < 0) nx_s = nx_hat > 0 ? nx_hat : nx;
+  if (nr < 0) nr = ny;
   if (capacity < 0 || nx < 0 || nu < 0 || ny < 0 || nx_hat < 0 || nd < 0) {
     throw InvalidArgument("Trace", "expected non-negative sizes");
   }
@@ -15,8 +18,12 @@ Trace::Trace(Index capacity, Index nx, Index nu, Index ny, Index nx_hat, Index n
   x = RowMatrix::Zero(capacity, nx);
   u = RowMatrix::Zero(capacity, nu);
   y = RowMatrix::Zero(capacity, ny);
-  r = RowMatrix::Zero(capacity, ny);
-  r_a = RowMatrix::Zero(capacity, ny);
+  r = RowMatrix::Zero(capacity, nr);
+  r_a = RowMatrix::Zero(capacity, nr);
+  x_s = RowMatrix::Zero(capacity, nx_s);
+  x_end = Vector::Zero(nx);
+  fallback.assign(static_cast<std::size_t>(capacity), mpc::Fallback::None);
+  iterations.assign(static_cast<std::size_t>(capacity), 0);
   x_hat = RowMatrix::Zero(capacity, nx_hat);
   d_hat = RowMatrix::Zero(capacity, nd);
   status.assign(static_cast<std::size_t>(capacity), Status::NotSetUp);

@@ -76,7 +76,7 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
   {
     MpcForTrackingSettings s;
     s.offset = OffsetCost::StateOneNorm;
-    s.terminal = TrackingTerminal::Equality;
+    s.terminal = TerminalKind::Equality;
     s.horizon = 10;
     MpcForTracking mft(di(), Z(), s);
     EXPECT_EQ(allocations(x0, 1000,
@@ -196,8 +196,25 @@ TEST(BadInputs, SetUpErrors) {
   TrackingMpcSettings eq;
   eq.terminal = TerminalKind::Equality;
   EXPECT_THROW(TrackingMpc(di(), Z(), eq).terminal_set(v1(0.0)), InvalidArgument);
-  EXPECT_THROW(ReferenceSchedule({1}, {v1(0.0)}), InvalidArgument);
-  EXPECT_THROW(ReferenceSchedule({0, 0}, {v1(0.0), v1(1.0)}), InvalidArgument);
+  EXPECT_THROW(Reference::piecewise({0.0, 0.0}, {v1(0.0), v1(1.0)}), InvalidArgument);
+  EXPECT_THROW(Reference::piecewise({0.0}, {v1(0.0), v1(1.0)}), InvalidArgument);
+  EXPECT_THROW(Reference::piecewise({0.0, 1.0}, {v1(0.0), v2(1.0, 2.0)}), DimensionError);
+  EXPECT_THROW(Reference::sine(v1(0.0), v1(1.0), 0.0), InvalidArgument);
+  EXPECT_THROW(Reference::sampled(Matrix(1, 0), 0.1), InvalidArgument);
+  EXPECT_THROW(Reference::sampled(Matrix::Zero(1, 3), -1.0), InvalidArgument);
+  EXPECT_THROW(RedesignedTrackingMpc(di(), Z(), {}, {3}), InvalidArgument);
+  EXPECT_THROW(RedesignedTrackingMpc(di(), Z(), {v1(0.0), v1(1.0)}, {3, 4, 5}), InvalidArgument);
+  // The controllers' target takes the controller's λ; a conflicting one is an error, not
+  // silently overridden.
+  TrackingMpcSettings lam;
+  lam.target.lambda = 0.5;
+  EXPECT_THROW(TrackingMpc(di(), Z(), lam), InvalidArgument);
+  MpcForTrackingSettings custom;
+  custom.target.use_custom_set = true;
+  EXPECT_THROW(MpcForTracking(di(), Z(), custom), InvalidArgument);
+  MpcForTrackingSettings none;
+  none.terminal = TerminalKind::None;
+  EXPECT_THROW(MpcForTracking(di(), Z(), none), InvalidArgument);
 }
 
 TEST(BadInputs, RunTimeStatuses) {

@@ -146,7 +146,7 @@ TEST(DoubleIntegrator, TerminalEqualityInfeasibleAtX0) {
 
   MpcForTrackingSettings s;
   s.horizon = 3;
-  s.terminal = TrackingTerminal::Equality;
+  s.terminal = TerminalKind::Equality;
   MpcForTracking mft(double_integrator(), seed_constraints(), s);
   EXPECT_FALSE(mft.is_feasible(kX0));
   EXPECT_EQ(mft.control(kX0, vec({kR2})).status, Status::PrimalInfeasible);
@@ -194,11 +194,10 @@ TEST(DoubleIntegrator, StandardMpcSwitchAndRedesign) {
   EXPECT_LT((f1.u - planned).norm(), 1e-12);
 
   // Redesign: N = 10 with X_f(r2).
-  ReferenceSchedule schedule({0}, {vec({kR2})});
-  RedesignedTrackingMpc redesign(double_integrator(), seed_constraints(), schedule, {10});
+  RedesignedTrackingMpc redesign(double_integrator(), seed_constraints(), {vec({kR2})}, {10});
   x = kX0;
   for (int k = 0; k < 80; ++k) {
-    const TrackingMpcResult& res = redesign.control(k, x);
+    const TrackingMpcResult& res = redesign.control(x, vec({kR2}));
     ASSERT_EQ(res.status, Status::Optimal) << "k = " << k;
     x = double_integrator().A() * x + double_integrator().B() * res.u;
   }
@@ -259,7 +258,7 @@ TEST(DoubleIntegrator, Fig2ClosedLoop) {
       EXPECT_LE(x.cwiseAbs().maxCoeff(), 5.0 + 1e-9);
       EXPECT_LE(res.u.cwiseAbs().maxCoeff(), 0.3 + 1e-9);
       if (k == 0) {
-        EXPECT_LT(res.r_a(0), 0.0) << to_string(offset);
+        EXPECT_LT(res.y_s(0), 0.0) << to_string(offset);
       }
       if (k > 0 && k != 31) {
         // V*(x+) − V*(x) <= −‖x − x_s‖²_Q − ‖u − u_s‖²_R of the previous step.
@@ -296,6 +295,6 @@ TEST(DoubleIntegrator, UnreachableReference) {
     }
     EXPECT_NEAR(x(0), 4.95, 1e-4) << to_string(offset);
     EXPECT_NEAR(x(1), 0.0, 1e-4);
-    EXPECT_NEAR(mft.result().r_a(0), 4.95, 1e-4);
+    EXPECT_NEAR(mft.result().y_s(0), 4.95, 1e-4);
   }
 }

@@ -108,7 +108,7 @@ TEST(RandomSystems, Theorem1MpcForTracking) {
     const OffsetCost offsets[] = {OffsetCost::StateQuadratic, OffsetCost::OutputQuadratic,
                                   OffsetCost::StateOneNorm, OffsetCost::StateInfNorm};
     s.offset = offsets[trial % 4];
-    s.terminal = (trial / 4) % 3 == 2 ? TrackingTerminal::Equality : TrackingTerminal::InvariantSet;
+    s.terminal = (trial / 4) % 3 == 2 ? TerminalKind::Equality : TerminalKind::InvariantSet;
     std::unique_ptr<MpcForTracking> mft;
     try {
       mft = std::make_unique<MpcForTracking>(c.model, c.Z, s);
@@ -235,7 +235,7 @@ TEST(RandomSystems, TrackingMpcLyapunovAndInclusion) {
         const TrackingMpcResult& res = mpc->control(x, r);
         ASSERT_EQ(res.status, Status::Optimal) << "trial " << trial << " k " << k;
         if (k > 0) {
-          const Vector dx = prev_x - res.x_r, du = prev_u - res.u_r;
+          const Vector dx = prev_x - res.x_s, du = prev_u - res.u_s;
           ASSERT_LE(res.cost - V_prev,
                     -(dx.dot(Q * dx) + du.dot(R * du)) + 1e-8 * std::max(1.0, V_prev))
               << "trial " << trial << " k " << k;

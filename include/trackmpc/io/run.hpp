@@ -13,13 +13,6 @@
 
 namespace trackmpc::io {
 
-/// The scenario's plant as sim::PlantFns: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D u⁻ + d_y
-/// + v, where d_u, d_x, d_y are the constant disturbances (acting from disturbance_start on),
-/// w, v zero-mean Gaussian with the given standard deviations (seeded: reproducible), and u⁻
-/// the input of the previous sample (the measurement precedes the new input). The plant starts
-/// at plant.x0; its time advances by sample_time per step.
-sim::PlantFns make_plant(const PlantSpec& plant, double sample_time);
-
 struct RunResult {
   sim::Trace trace;
   TraceStatistics statistics;

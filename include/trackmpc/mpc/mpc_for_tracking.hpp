@@ -20,6 +20,7 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/controller.hpp"
 #include "trackmpc/mpc/steady_state.hpp"
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/terminal.hpp"
@@ -38,20 +39,14 @@ enum class OffsetCost : std::uint8_t {
 };
 const char* to_string(OffsetCost kind) noexcept;
 
-/// Terminal constraint (8e).
-enum class TrackingTerminal : std::uint8_t {
-  InvariantSet,  ///< (x(N), θ) ∈ Γ = O^w_{∞,λ}, V_f = ‖x(N) − x_s‖²_P
-  Equality,      ///< x(N) = M_x θ (+ G_x d̂), M_θθ (+ G_d d̂) ∈ λZ, V_f = 0
-};
-const char* to_string(TrackingTerminal kind) noexcept;
-
 struct MpcForTrackingSettings {
   Index horizon = 3;  ///< N >= 1
   Matrix Q;           ///< n x n SPD; empty = identity
   Matrix R;           ///< m x m SPD; empty = identity
   Matrix K;           ///< terminal gain (u = Kx); empty = LQR(Q, R)
   Matrix P;           ///< terminal cost; empty = LQR Riccati solution
-  TrackingTerminal terminal = TrackingTerminal::InvariantSet;
+  /// (8e): InvariantSet, or Equality (x(N) = M_x θ, M_θθ ∈ λZ, V_f = 0); None is rejected.
+  TerminalKind terminal = TerminalKind::InvariantSet;
   double lambda = 0.99;  ///< the steady states are restricted to λZ (theory.md A.2)
   OffsetCost offset = OffsetCost::StateQuadratic;
   Matrix T;              ///< n x n SPD for StateQuadratic; empty = 100·P (theory.md B.2)
@@ -71,41 +66,39 @@ struct MpcForTrackingSettings {
   double tol_state = 1e-9;
 };
 
-struct MpcForTrackingResult {
-  Status status = Status::NotSetUp;
-  Fallback fallback = Fallback::None;
-  Vector u;         ///< input to apply
-  Vector r_a;       ///< artificial reference y_s = N_θθ (+ N_d d̂)
-  Vector x_s, u_s;  ///< artificial steady state
+/// The core's (x_s, u_s) is the artificial steady state and y_s = N_θθ (+ N_d d̂) the
+/// artificial reference r^a of (8).
+struct MpcForTrackingResult : ControlResult {
   Vector theta;
-  Vector x_t;     ///< target state used by the state offset costs (else empty-sized 0)
-  Matrix x_pred;  ///< n x (N+1)
-  Matrix u_pred;  ///< m x N
-  int plan_age = 0;
-  double cost = 0.0;           ///< optimal V_N including V_O (without ½)
-  double offset_cost = 0.0;    ///< V_O at the optimum
-  double solve_time_us = 0.0;  ///< whole control() call
-  int qp_iterations = 0;
+  Vector x_t;                ///< target state used by the state offset costs (else size 0)
+  double offset_cost = 0.0;  ///< V_O at the optimum (cost includes it)
 };
 
-class MpcForTracking {
+class MpcForTracking final : public Controller {
  public:
   /// Allocates: parametrisation, LQR, Γ (Gilbert–Tan), OcpQp, condensation, solver. Throws on
   /// invalid data (argument named).
   MpcForTracking(const model::LinearModel& model, const Constraints& constraints,
                  const MpcForTrackingSettings& settings = {},
                  const estimation::DisturbanceModel& disturbance = {});
-  ~MpcForTracking();
+  ~MpcForTracking() override;
   MpcForTracking(MpcForTracking&&) noexcept;
   MpcForTracking& operator=(MpcForTracking&&) noexcept;
 
-  /// Real-time safe: one target solve (state offset costs only) and one QP.
-  const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r) noexcept;
-  /// Disturbance-corrected (11) in (8b) and (9).
-  const MpcForTrackingResult& control(const VectorCRef& x, const VectorCRef& r,
-                                      const VectorCRef& d_hat) noexcept;
-  const MpcForTrackingResult& result() const noexcept;
-  void reset() noexcept;
+  const char* name() const noexcept override { return "mpc_for_tracking"; }
+  Index nx() const noexcept override;
+  Index nu() const noexcept override;
+  Index ny() const noexcept override;
+  Index nd() const noexcept override;
+  /// Real-time safe: one target solve (state offset costs only) and one QP. r: p x (>= 1),
+  /// column 0 = r(k); d_hat: size n_d or empty (d̂ = 0), the corrected model (11) in (8b), (9).
+  const MpcForTrackingResult& control(const VectorCRef& x, const MatrixCRef& r,
+                                      const VectorCRef& d_hat) noexcept override;
+  const MpcForTrackingResult& control(const VectorCRef& x, const MatrixCRef& r) noexcept {
+    return control(x, r, no_disturbance());
+  }
+  const MpcForTrackingResult& result() const noexcept override;
+  void reset() noexcept override;
 
   // ---- set-up-time analysis (allocating) ----
   /// The feasible (x, u(0..N−1), θ) of P_N^t as a polyhedron (independent of r).

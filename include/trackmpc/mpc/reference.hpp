@@ -1,80 +1,80 @@
 #pragma once
-// Reference schedules (piecewise-constant r(k)), the seed's "redesign" remedy for the standard
-// tracking MPC (a new horizon and terminal set for every setpoint, designed off-line when the
-// setpoint changes are known a priori; Findeisen et al. 2000, Wan & Kothare 2003), and nominal
-// closed-loop runs used by the demos, tests and Python bindings.
+// The reference r(t) a controller tracks, with preview: every controller receives a window
+// r(t), r(t + T_s), ..., r(t + h T_s) (columns), of which the set-point controllers read the
+// first column and the trajectory controllers as many as their preview() says.
+//
+// Kinds (set-up builds them, allocating and validating; evaluation is real-time safe):
+//   constant       r(t) = r0
+//   piecewise      r(t) = values[i] for times[i] <= t < times[i+1] (zero-order hold; values[0]
+//                  before times[0]); the seed's setpoint schedules (Fig. 1, Fig. 2)
+//   ramp           r(t) = initial + slope · max(0, t − start)
+//   sine           r(t) = offset + amplitude ∘ sin(2π t / period + phase)
+//   sampled        a planned trajectory sampled every dt from t0 (p x K samples), linear
+//                  interpolation, the last sample held after the end (or repeated with period
+//                  K·dt when periodic: the periodic references of Limon et al. 2016)
+// Times are in seconds; a discrete-time design with sample time 1 reads t as the sample index.
+#include <cstdint>
 #include <vector>
 
-#include "trackmpc/core/status.hpp"
 #include "trackmpc/core/types.hpp"
-#include "trackmpc/model/linear_model.hpp"
-#include "trackmpc/mpc/mpc_for_tracking.hpp"
-#include "trackmpc/mpc/tracking_mpc.hpp"
 
 namespace trackmpc::mpc {
 
-/// r(k) = values[i] for starts[i] <= k < starts[i+1] (the last value holds forever).
-class ReferenceSchedule {
+class Reference {
  public:
-  /// starts[0] must be 0, starts strictly increasing, values of one size and finite.
-  ReferenceSchedule(std::vector<Index> starts, std::vector<Vector> values);
-  /// A constant reference.
-  explicit ReferenceSchedule(const Vector& value);
+  enum class Kind : std::uint8_t { Constant, Piecewise, Ramp, Sine, Sampled };
 
-  /// Real-time safe.
-  const Vector& at(Index k) const noexcept { return values_[segment(k)]; }
-  /// Index of the segment that contains step k (real-time safe).
-  std::size_t segment(Index k) const noexcept;
-  std::size_t num_segments() const noexcept { return values_.size(); }
-  const std::vector<Index>& starts() const noexcept { return starts_; }
+  /// An empty (size 0) reference; a controller given it reports InvalidInput.
+  Reference() = default;
+
+  static Reference constant(Vector value);
+  /// times strictly increasing and finite, one finite value (all of one size) per time.
+  static Reference piecewise(std::vector<double> times, std::vector<Vector> values);
+  static Reference ramp(Vector initial, Vector slope, double start = 0.0);
+  /// period > 0; offset and amplitude of one size.
+  static Reference sine(Vector offset, Vector amplitude, double period, double phase = 0.0);
+  /// samples: p x K (K >= 1), dt > 0; sample j at t0 + j·dt.
+  static Reference sampled(Matrix samples, double dt, double t0 = 0.0, bool periodic = false);
+
+  Kind kind() const noexcept { return kind_; }
+  Index size() const noexcept { return size_; }  ///< p, the number of outputs
+
+  /// r(t) into r (size p). Real-time safe. A wrong-sized r or a NaN t leaves r unchanged.
+  void value(double t, VectorRef r) const noexcept;
+  /// Columns r(t + j·dt), j = 0..window.cols()−1, into `window` (p rows). Real-time safe.
+  void window(double t, double dt, MatrixRef window) const noexcept;
+
+  /// Piecewise only: the index of the segment that holds at t (0 for the other kinds).
+  std::size_t segment(double t) const noexcept;
+  /// Piecewise: the switching times and values; constant: {0} and {r0}. Empty otherwise.
+  const std::vector<double>& times() const noexcept { return times_; }
   const std::vector<Vector>& values() const noexcept { return values_; }
-  Index size() const noexcept { return values_.front().size(); }
+  /// The distinct values a piecewise or constant reference takes (in order of first use).
+  std::vector<Vector> distinct_values() const;
+  /// Ramp: initial, slope, start; sine: offset, amplitude, period, phase; sampled: samples, dt,
+  /// t0, periodic.
+  const Vector& initial() const noexcept { return a_; }
+  const Vector& slope() const noexcept { return b_; }
+  const Vector& offset() const noexcept { return a_; }
+  const Vector& amplitude() const noexcept { return b_; }
+  double start() const noexcept { return t0_; }
+  double period() const noexcept { return period_; }
+  double phase() const noexcept { return phase_; }
+  const Matrix& samples() const noexcept { return samples_; }
+  double sample_time() const noexcept { return dt_; }
+  bool periodic() const noexcept { return periodic_; }
 
  private:
-  std::vector<Index> starts_;
+  Kind kind_ = Kind::Constant;
+  Index size_ = 0;
+  std::vector<double> times_;
   std::vector<Vector> values_;
+  Vector a_, b_;
+  double t0_ = 0.0, period_ = 1.0, phase_ = 0.0, dt_ = 1.0;
+  Matrix samples_;
+  bool periodic_ = false;
 };
 
-/// One TrackingMpc per segment of a schedule, each with its own horizon (and its terminal set
-/// X_f(r_i), placed by the controller at that segment's setpoint), all built at construction.
-class RedesignedTrackingMpc {
- public:
-  /// horizons: one per segment (or a single value for all). Throws like TrackingMpc.
-  RedesignedTrackingMpc(const model::LinearModel& model, const Constraints& constraints,
-                        const ReferenceSchedule& schedule, const std::vector<Index>& horizons,
-                        const TrackingMpcSettings& settings = {});
-  /// Real-time safe: the controller of the segment of step k, with r = schedule.at(k).
-  const TrackingMpcResult& control(Index k, const VectorCRef& x) noexcept;
-  TrackingMpc& controller(std::size_t segment) { return controllers_.at(segment); }
-  const ReferenceSchedule& schedule() const noexcept { return schedule_; }
-
- private:
-  ReferenceSchedule schedule_;
-  std::vector<TrackingMpc> controllers_;
-};
-
-/// A nominal closed-loop run x(k+1) = A x(k) + B u(k) (+ B_d d) of a controller.
-struct ClosedLoopTrace {
-  Matrix x;     ///< n x (steps+1)
-  Matrix u;     ///< m x steps
-  Matrix r;     ///< p x steps, the reference
-  Matrix y;     ///< p x steps, y = C x + D u
-  Matrix r_a;   ///< p x steps: the artificial reference (MPC for tracking) or y_r of the target
-  Matrix x_s;   ///< n x steps: the (artificial) steady state used
-  Vector cost;  ///< optimal cost per step
-  Vector solve_time_us;
-  std::vector<Status> status;
-  std::vector<Fallback> fallback;
-  int failures = 0;  ///< steps whose status was not Optimal
-};
-
-/// Runs `steps` samples of `controller` on the plant `plant` from x0 with reference schedule.
-/// Allocates the trace once; the loop itself calls the real-time control().
-ClosedLoopTrace simulate(TrackingMpc& controller, const model::LinearModel& plant, const Vector& x0,
-                         const ReferenceSchedule& reference, Index steps);
-ClosedLoopTrace simulate(MpcForTracking& controller, const model::LinearModel& plant,
-                         const Vector& x0, const ReferenceSchedule& reference, Index steps);
-ClosedLoopTrace simulate(RedesignedTrackingMpc& controller, const model::LinearModel& plant,
-                         const Vector& x0, Index steps);
+const char* to_string(Reference::Kind kind) noexcept;
 
 }  // namespace trackmpc::mpc

@@ -23,6 +23,7 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/controller.hpp"
 #include "trackmpc/mpc/steady_state.hpp"
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/terminal.hpp"
@@ -30,23 +31,6 @@
 #include "trackmpc/sets/polyhedron.hpp"
 
 namespace trackmpc::mpc {
-
-/// Terminal ingredients of eq. (6d).
-enum class TerminalKind : std::uint8_t {
-  InvariantSet,  ///< V_f = ‖x(N) − x_r‖²_P and x(N) ∈ X_f(r) = x_r ⊕ O_∞(r) (LQR terminal law)
-  Equality,  ///< V_f = 0 and x(N) = x_r (the seed's "particular case")
-  None,      ///< V_f = ‖x(N) − x_r‖²_P, no terminal constraint (no stability guarantee)
-};
-const char* to_string(TerminalKind kind) noexcept;
-
-/// What control() applied when the QP could not be solved.
-enum class Fallback : std::uint8_t {
-  None,         ///< the optimal u*(0) was applied
-  ShiftedPlan,  ///< the previous optimal plan, shifted by the steps since it was computed
-  TerminalLaw,  ///< u = K(x − x_r) + u_r clipped to the input box (no plan left)
-  SteadyInput,  ///< u = u_r clipped to the input box (the state itself was invalid)
-};
-const char* to_string(Fallback fallback) noexcept;
 
 struct TrackingMpcSettings {
   Index horizon = 3;  ///< N >= 1
@@ -62,22 +46,13 @@ struct TrackingMpcSettings {
   double tol_state = 1e-9;       ///< x(0) ∈ X is checked with this tolerance
 };
 
-/// Output of control(); sized at construction and overwritten by every call.
-struct TrackingMpcResult {
-  Status status = Status::NotSetUp;  ///< QP status (Optimal, PrimalInfeasible, InvalidInput...)
-  Fallback fallback = Fallback::None;
-  Vector u;                        ///< the input to apply (u*(0), or the fallback's)
-  Vector x_r, u_r;                 ///< the setpoint used
+/// Output of control(); sized at construction and overwritten by every call. The core
+/// (ControlResult) holds the setpoint (x_s, u_s, y_s) = the target (x_r, u_r) of (5) used.
+struct TrackingMpcResult : ControlResult {
   bool target_admissible = false;  ///< r itself is reachable in Z_s
-  Matrix x_pred;                   ///< n x (N+1) predicted states (last optimal plan on fallback)
-  Matrix u_pred;                   ///< m x N predicted inputs (last optimal plan on fallback)
-  int plan_age = 0;                ///< steps since x_pred/u_pred were computed (0 when optimal)
-  double cost = 0.0;               ///< V_N of (6) at the optimum, without ½
-  double solve_time_us = 0.0;      ///< whole control() call, µs
-  int qp_iterations = 0;
 };
 
-class TrackingMpc {
+class TrackingMpc final : public Controller {
  public:
   /// Allocates and validates everything (throws InvalidArgument naming the argument: N = 0,
   /// weights not positive definite, empty constraint set, ...; NumericalError if O_∞ is not
@@ -85,18 +60,25 @@ class TrackingMpc {
   TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
               const TrackingMpcSettings& settings = {},
               const estimation::DisturbanceModel& disturbance = {});
-  ~TrackingMpc();
+  ~TrackingMpc() override;
   TrackingMpc(TrackingMpc&&) noexcept;
   TrackingMpc& operator=(TrackingMpc&&) noexcept;
 
-  /// Real-time safe. r of size p; a wrong size or NaN gives status InvalidInput and a fallback.
-  const TrackingMpcResult& control(const VectorCRef& x, const VectorCRef& r) noexcept;
-  /// With the disturbance-corrected model (11): target and predictions use B_d d̂ and D_d d̂.
-  const TrackingMpcResult& control(const VectorCRef& x, const VectorCRef& r,
-                                   const VectorCRef& d_hat) noexcept;
-  const TrackingMpcResult& result() const noexcept;
-  /// Forget the stored plan (fallback) and the solver's warm start. Real-time safe.
-  void reset() noexcept;
+  const char* name() const noexcept override { return "tracking_mpc"; }
+  Index nx() const noexcept override;
+  Index nu() const noexcept override;
+  Index ny() const noexcept override;
+  Index nd() const noexcept override;
+  /// Real-time safe. r: p x (>= 1) (column 0 = r(k) is used; a p-vector will do); d_hat: size
+  /// n_d or empty (d̂ = 0): with d̂ the target and predictions use the corrected model (11).
+  /// A wrong size or NaN gives status InvalidInput and a fallback.
+  const TrackingMpcResult& control(const VectorCRef& x, const MatrixCRef& r,
+                                   const VectorCRef& d_hat) noexcept override;
+  const TrackingMpcResult& control(const VectorCRef& x, const MatrixCRef& r) noexcept {
+    return control(x, r, no_disturbance());
+  }
+  const TrackingMpcResult& result() const noexcept override;
+  void reset() noexcept override;
 
   // ---- set-up-time analysis (allocating) ----
   /// X_f(r) in x coordinates (the slice of Γ at θ_r, irredundant). InvariantSet only.

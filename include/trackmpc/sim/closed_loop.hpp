@@ -1,75 +1,82 @@
 #pragma once
-// The closed-loop runner: plant + (optional) estimator + controller, one sample at a time.
+// The closed loop: a Plant, an optional offset-free estimator and any mpc::Controller tracking
+// an mpc::Reference, one sample at a time. Set up, then step, as ruckig's loop reads:
 //
-// The three parts are plain callables so that any controller of mpc/ (or a user's own) can be
-// plugged in without a common base class. Per sample k (t = k·sample_time):
-//   1. y(k) = plant.measure()                       (the sensor, before u(k) is known)
-//   2. (x̂, d̂) = estimate(y(k), u(k−1))             (skipped without an estimator: x̂ = x(k))
-//   3. status = control(x̂, d̂, r(k), u(k), info)    (timed: Trace::solve_time_us)
-//   4. record row k, then plant.step(u(k))
-// run() allocates the trace; the loop itself allocates nothing beyond what the callables do.
+//   sim::ClosedLoop loop(plant, controller, reference, {.steps = 60});
+//   while (loop.step() == Status::Working) {}
+//   const sim::Trace& trace = loop.trace();
+//
+// Per sample k (t = k·sample_time):
+//   1. y(k) = plant output (the sensor, before u(k) is known)
+//   2. (x̂, d̂) = estimator.update(u(k−1), y(k))   (without an estimator: x̂ = x(k), d̂ empty)
+//   3. u(k) = controller.control(x̂, [r(t), r(t+T_s), ..., r(t+h T_s)], d̂)   (h = preview)
+//   4. record row k of the trace, then plant.step(u(k))
+// With an operating point (x_op, u_op, y_op), the controller and the estimator work in
+// deviation variables: they see x − x_op and y − y_op and their u is applied as u_op + u; the
+// trace then holds deviation variables throughout (x, u, y, and r as given).
+// The controller's outputs (its ny, the reference's size) may differ from the plant's measured
+// outputs (the controlled variables are then a function of the state, e.g. H y); with an
+// estimator the plant's outputs are the estimator's measurements.
+// The constructor allocates everything (the trace included); step() allocates nothing beyond
+// what the plant's own step does.
 #include <functional>
 
 #include "trackmpc/core/status.hpp"
 #include "trackmpc/core/types.hpp"
+#include "trackmpc/estimation/offset_free_estimator.hpp"
+#include "trackmpc/mpc/controller.hpp"
+#include "trackmpc/mpc/reference.hpp"
 #include "trackmpc/sim/trace.hpp"
 
 namespace trackmpc::sim {
 
-/// What a controller reports besides its input. Sized by ClosedLoop (y_artificial has ny
-/// entries, preset to r(k) so a controller without an artificial reference may leave it).
-struct StepInfo {
-  Vector y_artificial;  ///< r_a(k): the output of the steady state the controller steers to
-  double cost = 0.0;    ///< optimal cost (NaN if none)
-  int iterations = 0;   ///< solver iterations
-};
+class Plant;
 
-/// The controller: from the state (or its estimate), the disturbance estimate (size 0 without
-/// an estimator) and the reference, write u (size nu). Must not throw; a controller that cannot
-/// solve returns a non-success Status and still writes its fallback input.
-using ControlFn = std::function<Status(VectorCRef x, VectorCRef d_hat, VectorCRef r, VectorRef u,
-                                       StepInfo& info)>;
-/// The estimator: from the measurement y(k) and the previous input u(k−1) (0 at k = 0), write
-/// the state and disturbance estimates x̂(k|k), d̂(k|k).
-using EstimateFn =
-    std::function<Status(VectorCRef y, VectorCRef u_prev, VectorRef x_hat, VectorRef d_hat)>;
-/// r(t) into r (size ny).
-using ReferenceFn = std::function<void(double t, VectorRef r)>;
 /// Called after each sample with (samples done, total).
 using ProgressFn = std::function<void(Index done, Index total)>;
 
-/// The simulated plant as three callables (see io::make_plant for the scenario plant).
-struct PlantFns {
-  Index nx = 0, nu = 0, ny = 0;
-  std::function<void(VectorRef x)> state;    ///< the true state x(k)
-  std::function<void(VectorRef y)> measure;  ///< the measured output at the current state
-  std::function<void(VectorCRef u)> step;    ///< x(k+1) from x(k) and u(k)
+struct ClosedLoopSettings {
+  Index steps = 0;           ///< samples to run (>= 1)
+  double sample_time = 1.0;  ///< s (> 0); the reference is read at t = k·sample_time
+  /// Reference samples beyond r(k) passed to the controller; −1 = the controller's preview().
+  Index preview = -1;
+  /// Operating point of the plant (empty = 0): sizes nx, nu, ny of the plant.
+  Vector x_op, u_op, y_op;
 };
 
 class ClosedLoop {
  public:
-  /// `estimate` may be empty (state feedback); then nx_hat and nd must be 0 and the controller
-  /// receives x(k). With an estimator, the controller receives x̂ (nx_hat entries, the
-  /// controller's state dimension) and d̂ (nd entries). Throws InvalidArgument for missing
-  /// callables or inconsistent sizes.
-  ClosedLoop(PlantFns plant, ControlFn control, ReferenceFn reference, EstimateFn estimate = {},
-             Index nx_hat = 0, Index nd = 0);
+  /// The plant, controller and estimator must outlive the loop. Throws InvalidArgument /
+  /// DimensionError naming the argument for inconsistent sizes (controller vs plant, reference
+  /// size vs ny, estimator vs controller), steps < 1, sample_time <= 0 or a negative preview.
+  ClosedLoop(Plant& plant, mpc::Controller& controller, mpc::Reference reference,
+             const ClosedLoopSettings& settings,
+             estimation::OffsetFreeEstimator* estimator = nullptr);
 
-  /// Runs `steps` samples of `sample_time` s from the plant's current state. Allocates the
-  /// trace. Throws InvalidArgument for steps < 1 or sample_time <= 0.
-  Trace run(Index steps, double sample_time, const ProgressFn& progress = {});
-  /// The same into a trace allocated by the caller (capacity >= steps, matching sizes); the loop
-  /// does not allocate.
-  void run(Index steps, double sample_time, Trace& trace, const ProgressFn& progress = {});
+  /// One sample. Returns Status::Working while samples remain, Status::Ok once the last one is
+  /// recorded (and from then on, doing nothing). The controller's own status of each sample is
+  /// in trace().status (an estimator failure taints it).
+  Status step();
+  /// All remaining samples; `progress` is called after each.
+  const Trace& run(const ProgressFn& progress = {});
+
+  Index sample() const noexcept { return k_; }  ///< samples done
+  Index steps() const noexcept { return settings_.steps; }
+  const Trace& trace() const noexcept { return trace_; }
+  /// Moves the trace out (the loop is finished afterwards).
+  Trace take_trace();
+  const mpc::Reference& reference() const noexcept { return reference_; }
 
  private:
-  PlantFns plant_;
-  ControlFn control_;
-  ReferenceFn reference_;
-  EstimateFn estimate_;
-  Index nx_hat_, nd_;
-  Vector x_, y_, u_, u_prev_, r_, x_hat_, d_hat_;
-  StepInfo info_;
+  Plant* plant_;
+  mpc::Controller* controller_;
+  mpc::Reference reference_;
+  ClosedLoopSettings settings_;
+  estimation::OffsetFreeEstimator* estimator_;
+  Trace trace_;
+  Index k_ = 0;
+  Matrix window_;
+  Vector x_, y_, u_, u_prev_, x_hat_, d_hat_, u_apply_;
 };
 
 }  // namespace trackmpc::sim

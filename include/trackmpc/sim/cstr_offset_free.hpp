@@ -1,7 +1,8 @@
 #pragma once
 // The offset-free CSTR closed loop of Pannocchia & Rawlings (AIChE J. 49(2), 2003, example 1;
 // theory.md D): the nonlinear reactor (CstrPlant), a linear controller around the steady state
-// (exact steady-state target for the controlled outputs c and h, LQR regulator) and the
+// (mpc::TargetLqr: the exact steady-state target for the controlled outputs c and h, the LQR
+// regulator) and the
 // offset-free Kalman estimator, with a step in the unmeasured inlet flow F0. Shared by the demo
 // "offset_free" and tests/estimation/test_cstr_offset_free.cpp. Simulation code (allocates).
 #include <vector>
@@ -26,7 +27,7 @@ CstrDisturbanceModels cstr_disturbance_models(const CstrLinearisation& lin);
 /// One closed loop, in deviation variables from cstr_steady_state(p).
 struct CstrOffsetFreeRun {
   std::vector<Vector> y, u, d_hat;    ///< per sample: measured output, applied input, estimate
-  Index estimator_failures = 0;       ///< samples whose estimator update was not Status::Ok
+  Index estimator_failures = 0;       ///< samples whose estimator update (or target) failed
   double offset_c = 0, offset_h = 0;  ///< |c − c_s|, |h − h_s| after the last step
   double max_innovation = 0;          ///< max |innovation| of the last update
 };

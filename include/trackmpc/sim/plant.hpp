@@ -9,7 +9,6 @@
 
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
-#include "trackmpc/sim/closed_loop.hpp"
 
 namespace trackmpc::sim {
 
@@ -25,10 +24,11 @@ class Plant {
   virtual Vector output() const = 0;       ///< the measured y(k)
   virtual void step(const Vector& u) = 0;  ///< apply u(k) for one sample: x(k) -> x(k+1)
   virtual Index sample() const = 0;        ///< k, the number of steps taken
+  /// state() and output() into preallocated storage (sizes nx, ny); the defaults copy, plants
+  /// that can do so override them without allocating (sim::ClosedLoop uses these).
+  virtual void state_into(VectorRef x) const { x = state(); }
+  virtual void output_into(VectorRef y) const { y = output(); }
 };
-
-/// The three callables sim::ClosedLoop expects, bound to `plant` (which must outlive them).
-PlantFns plant_fns(Plant& plant);
 
 /// An unmeasured disturbance signal w(k) (size nw):
 ///   w(k) = 0 for k < start,   w(k) = value + slope·(k − start) for k ≥ start.
@@ -42,6 +42,8 @@ struct DisturbanceSignal {
   static DisturbanceSignal ramp(Vector slope_per_sample, Index start);  ///< slow drift
   Index size() const { return value.size(); }
   Vector at(Index k) const;
+  /// at(k) into w (size(); no allocation).
+  void at_into(Index k, VectorRef w) const noexcept;
 };
 
 /// x(k+1) = A x + B u + Σ_i Bw_i w_i(k),   y(k) = C x + D u_held + Σ_i Dw_i w_i(k) + v(k),
@@ -58,6 +60,9 @@ class LtiPlant : public Plant {
   void add_disturbance(DisturbanceSignal signal, Matrix Bw, Matrix Dw = Matrix());
   /// Gaussian measurement noise with per-output standard deviations (size p, >= 0).
   void set_measurement_noise(Vector stddev, std::uint64_t seed);
+  /// Gaussian process noise w(k) added to x(k+1), per-state standard deviations (size n, >= 0),
+  /// drawn from its own std::mt19937_64(seed).
+  void set_process_noise(Vector stddev, std::uint64_t seed);
   /// Sets the state and restarts the sample counter at 0.
   void reset(Vector x0);
 
@@ -66,20 +71,24 @@ class LtiPlant : public Plant {
   Index ny() const override { return model_.p(); }
   Vector state() const override { return x_; }
   Vector output() const override;
+  /// Allocates nothing (the buffers are sized by the constructor and add_disturbance).
   void step(const Vector& u) override;
   Index sample() const override { return k_; }
+  void state_into(VectorRef x) const override { x = x_; }
+  void output_into(VectorRef y) const override;
   const model::LinearModel& model() const { return model_; }
 
  private:
   struct Channel {
     DisturbanceSignal signal;
     Matrix Bw, Dw;
+    mutable Vector w;  ///< workspace of size nw
   };
   void draw_noise();
   model::LinearModel model_;
-  Vector x_, u_held_, noise_, noise_std_;
+  Vector x_, u_held_, noise_, noise_std_, process_std_, xn_;
   std::vector<Channel> channels_;
-  std::mt19937_64 rng_;
+  std::mt19937_64 rng_, process_rng_;
   Index k_ = 0;
 };
 

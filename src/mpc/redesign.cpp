@@ -1,0 +1,64 @@
+#include "trackmpc/mpc/redesign.hpp"
+
+#include <limits>
+
+#include "trackmpc/core/check.hpp"
+#include "trackmpc/core/error.hpp"
+
+namespace trackmpc::mpc {
+
+RedesignedTrackingMpc::RedesignedTrackingMpc(const model::LinearModel& model,
+                                             const Constraints& constraints,
+                                             std::vector<Vector> setpoints,
+                                             const std::vector<Index>& horizons,
+                                             const TrackingMpcSettings& settings)
+    : setpoints_(std::move(setpoints)) {
+  const std::size_t ns = setpoints_.size();
+  if (ns == 0) throw InvalidArgument("setpoints", "expected at least one setpoint");
+  if (horizons.size() != ns && horizons.size() != 1) {
+    throw InvalidArgument("horizons", "expected one horizon per setpoint (" + std::to_string(ns) +
+                                          ") or a single one, got " +
+                                          std::to_string(horizons.size()));
+  }
+  for (std::size_t i = 0; i < ns; ++i) {
+    const std::string name = "setpoints[" + std::to_string(i) + "]";
+    check_size(setpoints_[i], model.p(), name);
+    check_finite(setpoints_[i], name);
+  }
+  controllers_.reserve(ns);
+  for (std::size_t i = 0; i < ns; ++i) {
+    TrackingMpcSettings s = settings;
+    s.horizon = horizons.size() == 1 ? horizons[0] : horizons[i];
+    controllers_.emplace_back(model, constraints, s);
+  }
+}
+
+std::size_t RedesignedTrackingMpc::select(const VectorCRef& r) const noexcept {
+  std::size_t best = 0;
+  double dist = std::numeric_limits<double>::infinity();
+  if (r.size() != setpoints_.front().size()) return best;
+  for (std::size_t i = 0; i < setpoints_.size(); ++i) {
+    const double d = (setpoints_[i] - r).lpNorm<Eigen::Infinity>();
+    if (d < dist) {
+      dist = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+const TrackingMpcResult& RedesignedTrackingMpc::control(const VectorCRef& x, const MatrixCRef& r,
+                                                        const VectorCRef& d_hat) noexcept {
+  if (r.cols() >= 1) last_ = select(r.col(0));
+  return controllers_[last_].control(x, r, d_hat);
+}
+
+const TrackingMpcResult& RedesignedTrackingMpc::result() const noexcept {
+  return controllers_[last_].result();
+}
+
+void RedesignedTrackingMpc::reset() noexcept {
+  for (TrackingMpc& c : controllers_) c.reset();
+}
+
+}  // namespace trackmpc::mpc
