@@ -46,3 +46,17 @@ add_test(NAME consumer_install
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_install PROPERTIES LABELS install)
+
+# The README's C++ quick start, extracted from README.md (its first ```cpp block) at configure
+# time, compiled and run: it closes the loop and exits non-zero unless it converged.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/README.md)
+file(READ ${PROJECT_SOURCE_DIR}/README.md TRACKMPC_README)
+string(REGEX MATCH "```cpp\n([^`]*)```" TRACKMPC_README_CPP "${TRACKMPC_README}")
+if(NOT CMAKE_MATCH_1)
+  message(FATAL_ERROR "README.md: no ```cpp quick start block found")
+endif()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/readme_quickstart.cpp "${CMAKE_MATCH_1}")
+add_executable(readme_quickstart ${CMAKE_CURRENT_BINARY_DIR}/readme_quickstart.cpp)
+target_link_libraries(readme_quickstart PRIVATE trackmpc::trackmpc trackmpc_warnings)
+add_test(NAME readme_quickstart_cpp COMMAND readme_quickstart)
+set_tests_properties(readme_quickstart_cpp PROPERTIES LABELS readme)
