@@ -84,6 +84,50 @@ TimeAllocationResult TimeAllocator::optimize(const Eigen::Ref<const Points>& way
   return optimize(waypoints, initial_durations, rest_, rest_);
 }
 
+double TimeAllocator::lbfgs_direction(int& stored, int newest, double gnorm) noexcept {
+  const int mem = settings_.memory;
+  // Two-loop recursion: direction = −H ∇K.
+  direction_ = grad_;
+  for (int k = 0; k < stored; ++k) {
+    const int idx = (newest - k + mem) % mem;
+    alpha_(idx) = rho_(idx) * S_.col(idx).dot(direction_);
+    direction_.noalias() -= alpha_(idx) * Y_.col(idx);
+  }
+  if (stored > 0) {
+    direction_ *= S_.col(newest).dot(Y_.col(newest)) / Y_.col(newest).squaredNorm();
+  } else {
+    direction_ /= std::max(1.0, gnorm);  // first step: at most 1 in τ per segment
+  }
+  for (int k = stored - 1; k >= 0; --k) {
+    const int idx = (newest - k + mem) % mem;
+    const double beta = rho_(idx) * Y_.col(idx).dot(direction_);
+    direction_.noalias() += (alpha_(idx) - beta) * S_.col(idx);
+  }
+  direction_ = -direction_;
+  double slope = grad_.dot(direction_);
+  if (!(slope < 0.0)) {  // not a descent direction: restart from steepest descent
+    stored = 0;
+    direction_ = -grad_ / std::max(1.0, gnorm);
+    slope = grad_.dot(direction_);
+  }
+  return slope;
+}
+
+void TimeAllocator::lbfgs_store(int& stored, int& newest) noexcept {
+  const int mem = settings_.memory;
+  const int previous = newest;
+  newest = (newest + 1) % mem;
+  S_.col(newest) = trial_tau_ - tau_;
+  Y_.col(newest) = trial_grad_ - grad_;
+  const double sy = S_.col(newest).dot(Y_.col(newest));
+  if (sy > 1e-12 * S_.col(newest).norm() * Y_.col(newest).norm()) {
+    rho_(newest) = 1.0 / sy;
+    stored = std::min(stored + 1, mem);
+  } else {
+    newest = previous;  // skip a pair without positive curvature
+  }
+}
+
 TimeAllocationResult TimeAllocator::optimize(
     const Eigen::Ref<const Points>& waypoints, VectorCRef initial_durations,
     const Eigen::Ref<const EndDerivatives>& head,
@@ -109,7 +153,6 @@ TimeAllocationResult TimeAllocator::optimize(
     return res;
   }
   res.initial_objective = K;
-  const int mem = settings_.memory;
   int stored = 0, newest = -1;
   res.status = Status::MaxIterations;
   int it = 0, stalls = 0;
@@ -119,30 +162,7 @@ TimeAllocationResult TimeAllocator::optimize(
       res.status = Status::Optimal;
       break;
     }
-    // Two-loop recursion: direction = −H ∇K.
-    direction_ = grad_;
-    for (int k = 0; k < stored; ++k) {
-      const int idx = (newest - k + mem) % mem;
-      alpha_(idx) = rho_(idx) * S_.col(idx).dot(direction_);
-      direction_.noalias() -= alpha_(idx) * Y_.col(idx);
-    }
-    if (stored > 0) {
-      direction_ *= S_.col(newest).dot(Y_.col(newest)) / Y_.col(newest).squaredNorm();
-    } else {
-      direction_ /= std::max(1.0, gnorm);  // first step: at most 1 in τ per segment
-    }
-    for (int k = stored - 1; k >= 0; --k) {
-      const int idx = (newest - k + mem) % mem;
-      const double beta = rho_(idx) * Y_.col(idx).dot(direction_);
-      direction_.noalias() += (alpha_(idx) - beta) * S_.col(idx);
-    }
-    direction_ = -direction_;
-    double slope = grad_.dot(direction_);
-    if (!(slope < 0.0)) {  // not a descent direction: restart from steepest descent
-      stored = 0;
-      direction_ = -grad_ / std::max(1.0, gnorm);
-      slope = grad_.dot(direction_);
-    }
+    const double slope = lbfgs_direction(stored, newest, gnorm);
     // Armijo backtracking.
     double step = 1.0, K_trial = K;
     bool accepted = false;
@@ -160,17 +180,7 @@ TimeAllocationResult TimeAllocator::optimize(
       res.status = gnorm <= 1e-5 * (1.0 + std::abs(K)) ? Status::Optimal : Status::NumericalFailure;
       break;
     }
-    const int previous = newest;
-    newest = (newest + 1) % mem;
-    S_.col(newest) = trial_tau_ - tau_;
-    Y_.col(newest) = trial_grad_ - grad_;
-    const double sy = S_.col(newest).dot(Y_.col(newest));
-    if (sy > 1e-12 * S_.col(newest).norm() * Y_.col(newest).norm()) {
-      rho_(newest) = 1.0 / sy;
-      stored = std::min(stored + 1, mem);
-    } else {
-      newest = previous;  // skip a pair without positive curvature
-    }
+    lbfgs_store(stored, newest);
     tau_ = trial_tau_;
     grad_ = trial_grad_;
     // Progress below the rounding of K (≈ machine epsilon · |K|) twice in a row: K is

@@ -73,6 +73,12 @@ class TimeAllocator {
   bool evaluate(const Eigen::Ref<const Points>& q, const Eigen::Ref<const EndDerivatives>& head,
                 const Eigen::Ref<const EndDerivatives>& tail, const Vector& tau, double& value,
                 Vector& grad_tau) noexcept;
+  // L-BFGS: direction_ = −H ∇K by the two-loop recursion over the `stored` newest pairs (a
+  // scaled steepest descent when there are none, or when the result is no descent direction);
+  // returns the slope ∇Kᵀ direction_.
+  double lbfgs_direction(int& stored, int newest, double gnorm) noexcept;
+  // Stores the pair (Δτ, Δ∇K) of an accepted step if its curvature is positive.
+  void lbfgs_store(int& stored, int& newest) noexcept;
 
   TimeAllocationSettings settings_;
   int m_ = 0;
