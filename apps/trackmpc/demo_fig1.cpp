@@ -46,19 +46,23 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
 
   // Closed loop of κ_3(·, r1) from x0, and the switch to r2 at k1 = 10 (infeasible: fallback).
   const Index steps = 40, k1 = 10;
-  ClosedLoopTrace loop = simulate(mpc3, mdl, x0, ReferenceSchedule(vec1(r1)), steps);
+  const sim::Trace loop = nominal_closed_loop(mpc3, mdl, x0, Reference::constant(vec1(r1)), steps);
+  const Index loop_failures = loop.failed_steps();
+  const Vector loop_final = loop.x_end;
   TrackingMpc probe(mdl, Z, s3);
-  const TrackingMpcResult& sw = probe.control(loop.x.col(k1), vec1(r2));
+  const TrackingMpcResult& sw = probe.control(trajectory_state(loop, k1), vec1(r2));
   const bool switch_infeasible = sw.status == Status::PrimalInfeasible;
   // The redesign: N = 10 and X_f(r2) steer x0 to r2.
-  RedesignedTrackingMpc redesign(mdl, Z, ReferenceSchedule(vec1(r2)), {10});
-  ClosedLoopTrace red = simulate(redesign, mdl, x0, 60);
+  RedesignedTrackingMpc redesign(mdl, Z, {vec1(r2)}, {10});
+  const sim::Trace red = nominal_closed_loop(redesign, mdl, x0, Reference::constant(vec1(r2)), 60);
+  const Index red_failures = red.failed_steps();
+  const Vector red_final = red.x_end;
 
   std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12) << "k,x1,x2,u1,u2,status\n";
   for (Index k = 0; k < steps; ++k) {
-    csv << k << "," << loop.x(0, k) << "," << loop.x(1, k) << "," << loop.u(0, k) << ","
-        << loop.u(1, k) << "," << trackmpc::to_string(loop.status[static_cast<std::size_t>(k)])
+    csv << k << "," << loop.x(k, 0) << "," << loop.x(k, 1) << "," << loop.u(k, 0) << ","
+        << loop.u(k, 1) << "," << trackmpc::to_string(loop.status[static_cast<std::size_t>(k)])
         << "\n";
   }
   nlohmann::json summary = {
@@ -78,8 +82,8 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
       {"terminal_facets",
        {{"X_f(r1)", mpc3.terminal_set(vec1(r1)).num_constraints()},
         {"X_f(r2)", mpc3.terminal_set(vec1(r2)).num_constraints()}}},
-      {"trajectory_r1", columns_json(loop.x)},
-      {"trajectory_redesign_r2", columns_json(red.x)},
+      {"trajectory_r1", trajectory_json(loop)},
+      {"trajectory_redesign_r2", trajectory_json(red)},
       {"facts",
        {{"x0_in_X3_r1", in31},
         {"x0_in_X3_r2", in32},
@@ -88,10 +92,10 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
         {"switch_step", k1},
         {"switch_to_r2_infeasible", switch_infeasible},
         {"switch_fallback", to_string(sw.fallback)},
-        {"closed_loop_r1_failures", loop.failures},
-        {"redesign_failures", red.failures},
-        {"final_state_r1", vector_json(loop.x.col(steps))},
-        {"final_state_redesign", vector_json(red.x.col(red.x.cols() - 1))}}},
+        {"closed_loop_r1_failures", loop_failures},
+        {"redesign_failures", red_failures},
+        {"final_state_r1", vector_json(loop_final)},
+        {"final_state_redesign", vector_json(red_final)}}},
       {"weights", "Q = R = I, LQR K and P, lambda = 0.99 (theory.md B.2)"},
       {"files", {"closed_loop_r1.csv"}}};
   io::write_text_atomic(dir / "closed_loop_r1.csv", csv.str());
@@ -108,13 +112,13 @@ int run_fig1(const std::filesystem::path& dir, std::ostream& out) {
       << (in32 ? "yes" : "no") << "; X_3(r1) and X_3(r2) disjoint: " << (disjoint ? "yes" : "no")
       << "\n"
       << "  smallest N with x0 in X_N(r2): " << smallest << "\n"
-      << "  closed loop to r1: " << loop.failures << " infeasible steps, final state ("
-      << loop.x(0, steps) << ", " << loop.x(1, steps) << ")\n"
+      << "  closed loop to r1: " << loop_failures << " infeasible steps, final state ("
+      << loop_final(0) << ", " << loop_final(1) << ")\n"
       << "  switching to r2 at k = " << k1 << ": " << trackmpc::to_string(sw.status)
-      << " (fallback: " << to_string(sw.fallback) << "); redesign N = 10 reaches ("
-      << red.x(0, red.x.cols() - 1) << ", " << red.x(1, red.x.cols() - 1) << ")\n";
+      << " (fallback: " << to_string(sw.fallback) << "); redesign N = 10 reaches (" << red_final(0)
+      << ", " << red_final(1) << ")\n";
   const bool ok = in31 && !in32 && disjoint && smallest == 10 && switch_infeasible &&
-                  loop.failures == 0 && red.failures == 0;
+                  loop_failures == 0 && red_failures == 0;
   return ok ? 0 : 1;
 }
 

@@ -39,12 +39,14 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
                         X3r2.to_polyhedron().is_subset_of(Xt.to_polyhedron(), 1e-6);
 
   const Index steps = 70, k_switch = 31;  // r(k) = r2 for k <= 30, r1 afterwards
-  ReferenceSchedule schedule({0, k_switch}, {vec1(r2), vec1(r1)});
-  ClosedLoopTrace loop = simulate(mft, mdl, x0, schedule, steps);
+  const Reference schedule =
+      Reference::piecewise({0.0, static_cast<double>(k_switch)}, {vec1(r2), vec1(r1)});
+  const sim::Trace loop = nominal_closed_loop(mft, mdl, x0, schedule, steps);
+  const Index failures = loop.failed_steps();
   double max_x = 0.0, max_u = 0.0, worst_increase = -1e300;
   for (Index k = 0; k < steps; ++k) {
-    max_x = std::max(max_x, loop.x.col(k).cwiseAbs().maxCoeff());
-    max_u = std::max(max_u, loop.u.col(k).cwiseAbs().maxCoeff());
+    max_x = std::max(max_x, loop.x.row(k).cwiseAbs().maxCoeff());
+    max_u = std::max(max_u, loop.u.row(k).cwiseAbs().maxCoeff());
   }
   double median_us = 0.0, worst_us = 0.0;
   {
@@ -61,13 +63,13 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
   std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12) << "k,r,y,r_a,x1,x2,u1,u2,xs1,xs2,cost,solve_us,status\n";
   for (Index k = 0; k < steps; ++k) {
-    csv << k << "," << loop.r(0, k) << "," << loop.y(0, k) << "," << loop.r_a(0, k) << ","
-        << loop.x(0, k) << "," << loop.x(1, k) << "," << loop.u(0, k) << "," << loop.u(1, k) << ","
-        << loop.x_s(0, k) << "," << loop.x_s(1, k) << "," << loop.cost(k) << ","
+    csv << k << "," << loop.r(k, 0) << "," << loop.y(k, 0) << "," << loop.r_a(k, 0) << ","
+        << loop.x(k, 0) << "," << loop.x(k, 1) << "," << loop.u(k, 0) << "," << loop.u(k, 1) << ","
+        << loop.x_s(k, 0) << "," << loop.x_s(k, 1) << "," << loop.cost(k) << ","
         << loop.solve_time_us(k) << ","
         << trackmpc::to_string(loop.status[static_cast<std::size_t>(k)]) << "\n";
   }
-  const Vector xf = loop.x.col(steps);
+  const Vector xf = loop.x_end;
   nlohmann::json summary = {
       {"kind", "fig2"},
       {"title", "MPC for tracking (8) of the double integrator, N = 3 (seed Fig. 2)"},
@@ -84,9 +86,9 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
       {"gamma",
        {{"gilbert_tan_iterations", mft.invariant_set().iterations},
         {"facets", mft.invariant_set().gamma.num_constraints()}}},
-      {"trajectory", columns_json(loop.x)},
+      {"trajectory", trajectory_json(loop)},
       {"facts",
-       {{"feasible_every_step", loop.failures == 0},
+       {{"feasible_every_step", failures == 0},
         {"max_abs_x", max_x},
         {"max_abs_u", max_u},
         {"final_state", vector_json(xf)},
@@ -102,11 +104,11 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
   out << "  Gamma: " << mft.invariant_set().iterations << " Gilbert-Tan steps, "
       << mft.invariant_set().gamma.num_constraints() << " facets; X_3^t contains X_3(r1) and "
       << "X_3(r2): " << (contains ? "yes" : "no") << "\n"
-      << "  closed loop (r = 4.5 for k <= 30, -2 after): " << loop.failures
+      << "  closed loop (r = 4.5 for k <= 30, -2 after): " << failures
       << " infeasible steps, max |x| " << max_x << ", max |u| " << max_u << "\n"
       << "  r^a(0) = " << loop.r_a(0, 0) << ", final state (" << xf(0) << ", " << xf(1) << ")\n"
       << "  control(): median " << median_us << " us, worst " << worst_us << " us\n";
-  const bool ok = loop.failures == 0 && contains && max_u <= 0.3 + 1e-9 && max_x <= 5 + 1e-9 &&
+  const bool ok = failures == 0 && contains && max_u <= 0.3 + 1e-9 && max_x <= 5 + 1e-9 &&
                   loop.r_a(0, 0) < 0.0 && std::abs(xf(0) + 2.0) < 1e-4 && std::abs(xf(1)) < 1e-4 &&
                   worst_increase <= 1e-9;
   return ok ? 0 : 1;

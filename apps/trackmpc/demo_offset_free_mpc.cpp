@@ -5,8 +5,8 @@
 //   * with the disturbance model B_d = B[:,0] (the output disturbance is rejected by the rank
 //     test), the offset-free Kalman estimator and the corrected MPC for tracking (8)+(11);
 //   * without: the nominal MPC for tracking fed the true state.
-// Writes offset_free.csv (t, r, y, d̂ and u of both loops, the true disturbance) and prints the
-// final offsets.
+// Both run in sim::ClosedLoop (the first with the estimator). Writes offset_free.csv (t, r, y, d̂
+// and u of both loops, the true disturbance) and prints the final offsets.
 #include <cmath>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -19,7 +19,9 @@
 #include "trackmpc/io/write.hpp"
 #include "trackmpc/model.hpp"
 #include "trackmpc/mpc.hpp"
+#include "trackmpc/sim/closed_loop.hpp"
 #include "trackmpc/sim/plant.hpp"
+#include "trackmpc/sim/trace.hpp"
 
 namespace {
 
@@ -56,34 +58,36 @@ int run_offset_free(const std::filesystem::path& dir, std::ostream& out) {
   mpc::MpcForTracking with(m, Z, {}, dm);
   mpc::MpcForTracking without(m, Z);
 
+  // Both loops read the same reference r(t) = 2 for t < 120, -1.5 afterwards.
+  const mpc::Reference reference =
+      mpc::Reference::piecewise({0.0, double(r_switch) * m.sample_time()},
+                                {Vector::Constant(1, 2.0), Vector::Constant(1, -1.5)});
+  sim::ClosedLoopSettings settings;
+  settings.steps = steps;
+  settings.sample_time = m.sample_time();
   sim::LtiPlant p1 = make_plant(), p2 = make_plant();
+  sim::ClosedLoop loop_with(p1, with, reference, settings, &est);
+  sim::ClosedLoop loop_without(p2, without, reference, settings);
+  const sim::Trace& a = loop_with.run();
+  const sim::Trace& b = loop_without.run();
+  const Index failures = a.failed_steps() + b.failed_steps();
+
   std::ostringstream csv;  // written atomically with the summary
   csv << std::setprecision(12);
   csv << "t,r,y_with,y_without,dhat,d_true,ra_with,ra_without,u1_with,u2_with,u1_without,"
          "u2_without,status_with,status_without\n";
-  Vector u1 = Vector::Zero(2), r(1);
-  int failures = 0;
-  double y1 = 0, y2 = 0;
   for (Index k = 0; k < steps; ++k) {
-    r[0] = k < r_switch ? 2.0 : -1.5;
-    y1 = p1.output()[0];
-    y2 = p2.output()[0];
-    est.update(u1, p1.output());
-    const mpc::MpcForTrackingResult& a = with.control(est.x_hat(), r, est.d_hat());
-    const mpc::MpcForTrackingResult& b = without.control(p2.state(), r);
-    failures += !is_success(a.status) + !is_success(b.status);
+    const auto i = static_cast<std::size_t>(k);
     // The disturbance the model sees: B_d d = B_p[:,0] w and the gain error (B_p − B) u
     // together; d_true is the disturbance part alone (in the model's input units).
     const double d_true = k >= w_start ? gain * w : 0.0;
-    csv << double(k) * m.sample_time() << "," << r[0] << "," << y1 << "," << y2 << ","
-        << est.d_hat()[0] << "," << d_true << "," << a.r_a[0] << "," << b.r_a[0] << "," << a.u[0]
-        << "," << a.u[1] << "," << b.u[0] << "," << b.u[1] << "," << to_string(a.status) << ","
-        << to_string(b.status) << "\n";
-    u1 = a.u;
-    p1.step(a.u);
-    p2.step(b.u);
+    csv << a.time(k) << "," << a.r(k, 0) << "," << a.y(k, 0) << "," << b.y(k, 0) << ","
+        << a.d_hat(k, 0) << "," << d_true << "," << a.r_a(k, 0) << "," << b.r_a(k, 0) << ","
+        << a.u(k, 0) << "," << a.u(k, 1) << "," << b.u(k, 0) << "," << b.u(k, 1) << ","
+        << to_string(a.status[i]) << "," << to_string(b.status[i]) << "\n";
   }
-  const double off_with = std::abs(y1 - r[0]), off_without = std::abs(y2 - r[0]);
+  const double r_end = a.r(steps - 1, 0), y1 = a.y(steps - 1, 0), y2 = b.y(steps - 1, 0);
+  const double off_with = std::abs(y1 - r_end), off_without = std::abs(y2 - r_end);
   nlohmann::json summary = {
       {"kind", "offset_free_mpc"},
       {"description",

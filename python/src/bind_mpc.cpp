@@ -1,9 +1,18 @@
 // Python bindings of the mpc layer: constraints, steady-state parametrisation and target (5),
-// the tracking MPC (6), the MPC for tracking (8)-(9), reference schedules and closed loops.
-// numpy in/out; control() returns a copy of the result; closed-loop runs release the GIL.
+// the Controller interface and its implementations (the tracking MPC (6), the MPC for tracking
+// (8)-(9), the target + LQR baseline, the redesigned tracking MPC) and the reference r(t).
+// numpy in/out; control() returns a copy of the result (of the controller's own result type);
+// r may be a p-vector or a p x (1 + preview) window.
 #include <optional>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
 #include "bindings.hpp"
 
+#include "trackmpc/core.hpp"
 #include "trackmpc/mpc.hpp"
 
 namespace trackmpc::python {
@@ -14,6 +23,43 @@ using trackmpc::estimation::DisturbanceModel;
 
 Vector or_empty(const std::optional<Vector>& v) {
   return v ? *v : Vector();
+}
+
+std::vector<Vector> scalars_to_vectors(const std::vector<double>& values) {
+  std::vector<Vector> out;
+  out.reserve(values.size());
+  for (double v : values) out.push_back(Vector::Constant(1, v));
+  return out;
+}
+
+std::string format_vector(const Vector& v) {
+  std::ostringstream s;
+  s << "[";
+  for (Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v(i);
+  s << "]";
+  return s.str();
+}
+
+constexpr const char* kControlDoc =
+    "u for the state x, the reference r (a p-vector r(k), or a p x (1 + preview) window with "
+    "r(k+j) in column j) and the disturbance estimate d_hat (None: d_hat = 0). Never raises: "
+    "wrong sizes or NaN give status InvalidInput and the fallback input. Returns a copy of the "
+    "result.";
+
+/// control(x, r, d_hat=None) and result() of a concrete controller, returning its own result
+/// type (TrackingMpcResult, MpcForTrackingResult, ...) by value.
+template <class Ctl>
+void def_controller(py::class_<Ctl, Controller>& c) {
+  using Result = std::decay_t<decltype(std::declval<const Ctl&>().result())>;
+  c.def(
+       "control",
+       [](Ctl& ctl, const Vector& x, const Matrix& r, const std::optional<Vector>& d) {
+         return Result(ctl.control(x, r, or_empty(d)));
+       },
+       py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none(), kControlDoc)
+      .def(
+          "result", [](const Ctl& ctl) { return Result(ctl.result()); },
+          "A copy of the last control() result.");
 }
 }  // namespace
 
@@ -79,7 +125,8 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("tol_reached", &TargetSettings::tol_reached)
       .def_readwrite("regularisation", &TargetSettings::regularisation)
       .def_readwrite("require_every_output_reachable",
-                     &TargetSettings::require_every_output_reachable);
+                     &TargetSettings::require_every_output_reachable)
+      .def_readwrite("qp", &TargetSettings::qp);
 
   py::class_<TargetResult>(m, "TargetResult")
       .def_readonly("status", &TargetResult::status)
@@ -108,24 +155,87 @@ void bind_mpc(py::module_& m) {
       .def_property_readonly("steady_state_set", &SteadyStateTarget::steady_state_set)
       .def_property_readonly("reachability_message", &SteadyStateTarget::reachability_message);
 
-  py::enum_<TerminalKind>(m, "TerminalKind")
+  py::enum_<TerminalKind>(m, "TerminalKind",
+                          "Terminal ingredients of (6d) / (8e), shared by both MPCs.")
       .value("InvariantSet", TerminalKind::InvariantSet)
       .value("Equality", TerminalKind::Equality)
-      .value("NoTerminal", TerminalKind::None);
-  py::enum_<Fallback>(m, "Fallback")
+      .value("NoTerminal", TerminalKind::None)
+      .def_property_readonly("text", [](TerminalKind k) { return std::string(to_string(k)); });
+  py::enum_<Fallback>(m, "Fallback", "What control() applied when the QP could not be solved.")
       .value("NoFallback", Fallback::None)
       .value("ShiftedPlan", Fallback::ShiftedPlan)
       .value("TerminalLaw", Fallback::TerminalLaw)
-      .value("SteadyInput", Fallback::SteadyInput);
+      .value("SteadyInput", Fallback::SteadyInput)
+      .def_property_readonly("text", [](Fallback f) { return std::string(to_string(f)); });
   py::enum_<OffsetCost>(m, "OffsetCost")
       .value("StateQuadratic", OffsetCost::StateQuadratic)
       .value("OutputQuadratic", OffsetCost::OutputQuadratic)
       .value("StateOneNorm", OffsetCost::StateOneNorm)
       .value("StateInfNorm", OffsetCost::StateInfNorm);
-  py::enum_<TrackingTerminal>(m, "TrackingTerminal")
-      .value("InvariantSet", TrackingTerminal::InvariantSet)
-      .value("Equality", TrackingTerminal::Equality);
 
+  // ---- results: the core every controller fills, and what each adds ----
+  py::class_<ControlResult>(m, "ControlResult",
+                            "The result core every Controller fills (a copy in Python).")
+      .def_readonly("status", &ControlResult::status, "Optimal, or why not (fallback applied)")
+      .def_readonly("fallback", &ControlResult::fallback)
+      .def_readonly("u", &ControlResult::u, "the input to apply, size m")
+      .def_readonly("x_s", &ControlResult::x_s, "the (artificial) steady state steered to")
+      .def_readonly("u_s", &ControlResult::u_s)
+      .def_readonly("y_s", &ControlResult::y_s, "its output: the (artificial) reference r^a")
+      .def_readonly("x_pred", &ControlResult::x_pred, "n x (N+1) predicted states")
+      .def_readonly("u_pred", &ControlResult::u_pred, "m x N predicted inputs")
+      .def_readonly("plan_age", &ControlResult::plan_age)
+      .def_readonly("cost", &ControlResult::cost, "optimal cost (without 1/2)")
+      .def_readonly("qp", &ControlResult::qp, "the last QP solve (a QpInfo)")
+      .def_readonly("solve_time_us", &ControlResult::solve_time_us, "whole control() call, µs")
+      .def("__repr__", [](const ControlResult& r) {
+        return "<ControlResult status=" + std::string(to_string(r.status)) +
+               " fallback=" + to_string(r.fallback) + " u=" + format_vector(r.u) +
+               " y_s=" + format_vector(r.y_s) + ">";
+      });
+  py::class_<TrackingMpcResult, ControlResult>(m, "TrackingMpcResult",
+                                               "(x_s, u_s, y_s) is the target (x_r, u_r) of (5).")
+      .def_readonly("target_admissible", &TrackingMpcResult::target_admissible,
+                    "r itself is reachable in Z_s");
+  py::class_<MpcForTrackingResult, ControlResult>(
+      m, "MpcForTrackingResult",
+      "(x_s, u_s) is the artificial steady state, y_s = r_a the artificial reference of (8).")
+      .def_readonly("theta", &MpcForTrackingResult::theta)
+      .def_readonly("x_t", &MpcForTrackingResult::x_t)
+      .def_readonly("offset_cost", &MpcForTrackingResult::offset_cost)
+      .def_property_readonly(
+          "r_a", [](const MpcForTrackingResult& r) { return r.y_s; },
+          "the artificial reference r^a (= y_s)");
+  py::class_<TargetLqrResult, ControlResult>(m, "TargetLqrResult")
+      .def_readonly("target_admissible", &TargetLqrResult::target_admissible);
+
+  // ---- the interface ----
+  py::class_<Controller>(m, "Controller",
+                         "Abstract base of every controller: control(x, r, d_hat), result(), "
+                         "reset(); what sim.ClosedLoop drives.")
+      .def_property_readonly("name", [](const Controller& c) { return std::string(c.name()); })
+      .def_property_readonly("nx", &Controller::nx, "state size n")
+      .def_property_readonly("nu", &Controller::nu, "input size m")
+      .def_property_readonly("ny", &Controller::ny, "output (reference) size p")
+      .def_property_readonly("nd", &Controller::nd, "disturbance-estimate size (0: none)")
+      .def_property_readonly("preview", &Controller::preview, "reference samples read beyond r(k)")
+      .def(
+          "control",
+          [](Controller& c, const Vector& x, const Matrix& r, const std::optional<Vector>& d) {
+            return ControlResult(c.control(x, r, or_empty(d)));
+          },
+          py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none(), kControlDoc)
+      .def(
+          "result", [](const Controller& c) { return ControlResult(c.result()); },
+          "A copy of the last control() result.")
+      .def("reset", &Controller::reset,
+           "Forget the stored plan (fallback) and the solver's warm start.")
+      .def("__repr__", [](const Controller& c) {
+        return "<" + std::string(c.name()) + " nx=" + std::to_string(c.nx()) +
+               " nu=" + std::to_string(c.nu()) + " ny=" + std::to_string(c.ny()) + ">";
+      });
+
+  // ---- the standard tracking MPC (6) ----
   py::class_<TrackingMpcSettings>(m, "TrackingMpcSettings")
       .def(py::init<>())
       .def_readwrite("horizon", &TrackingMpcSettings::horizon)
@@ -135,34 +245,18 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("P", &TrackingMpcSettings::P)
       .def_readwrite("terminal", &TrackingMpcSettings::terminal)
       .def_readwrite("lam", &TrackingMpcSettings::lambda)
-      .def_readwrite("target", &TrackingMpcSettings::target);
+      .def_readwrite("target", &TrackingMpcSettings::target)
+      .def_readwrite("qp", &TrackingMpcSettings::qp)
+      .def_readwrite("max_set_iterations", &TrackingMpcSettings::max_set_iterations)
+      .def_readwrite("tol_state", &TrackingMpcSettings::tol_state);
 
-  py::class_<TrackingMpcResult>(m, "TrackingMpcResult")
-      .def_readonly("status", &TrackingMpcResult::status)
-      .def_readonly("fallback", &TrackingMpcResult::fallback)
-      .def_readonly("u", &TrackingMpcResult::u)
-      .def_readonly("x_r", &TrackingMpcResult::x_r)
-      .def_readonly("u_r", &TrackingMpcResult::u_r)
-      .def_readonly("target_admissible", &TrackingMpcResult::target_admissible)
-      .def_readonly("x_pred", &TrackingMpcResult::x_pred)
-      .def_readonly("u_pred", &TrackingMpcResult::u_pred)
-      .def_readonly("plan_age", &TrackingMpcResult::plan_age)
-      .def_readonly("cost", &TrackingMpcResult::cost)
-      .def_readonly("solve_time_us", &TrackingMpcResult::solve_time_us)
-      .def_readonly("qp_iterations", &TrackingMpcResult::qp_iterations);
-
-  py::class_<TrackingMpc>(m, "TrackingMpc", "Tracking MPC (6) with terminal set X_f(r).")
+  py::class_<TrackingMpc, Controller> tracking(m, "TrackingMpc",
+                                               "Tracking MPC (6) with terminal set X_f(r).");
+  tracking
       .def(py::init<const model::LinearModel&, const Constraints&, const TrackingMpcSettings&,
                     const DisturbanceModel&>(),
            py::arg("model"), py::arg("constraints"), py::arg("settings") = TrackingMpcSettings{},
            py::arg("disturbance") = DisturbanceModel{})
-      .def(
-          "control",
-          [](TrackingMpc& c, const Vector& x, const Vector& r, std::optional<Vector> d) {
-            return d ? TrackingMpcResult(c.control(x, r, *d)) : TrackingMpcResult(c.control(x, r));
-          },
-          py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none())
-      .def("reset", &TrackingMpc::reset)
       .def(
           "feasible_set",
           [](const TrackingMpc& c, const Vector& r, Index i, Index j, std::optional<Vector> d) {
@@ -188,8 +282,16 @@ void bind_mpc(py::module_& m) {
           py::arg("r"))
       .def_property_readonly("horizon", &TrackingMpc::horizon)
       .def_property_readonly("K", &TrackingMpc::K)
-      .def_property_readonly("P", &TrackingMpc::P);
+      .def_property_readonly("P", &TrackingMpc::P)
+      .def_property_readonly(
+          "settings", [](const TrackingMpc& c) { return c.settings(); },
+          "a copy of the settings used")
+      .def_property_readonly("target", &TrackingMpc::target,
+                             py::return_value_policy::reference_internal,
+                             "the target calculator (5) the controller uses");
+  def_controller(tracking);
 
+  // ---- the MPC for tracking (8)-(9) ----
   py::class_<MpcForTrackingSettings>(m, "MpcForTrackingSettings")
       .def(py::init<>())
       .def_readwrite("horizon", &MpcForTrackingSettings::horizon)
@@ -197,45 +299,27 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("R", &MpcForTrackingSettings::R)
       .def_readwrite("K", &MpcForTrackingSettings::K)
       .def_readwrite("P", &MpcForTrackingSettings::P)
-      .def_readwrite("terminal", &MpcForTrackingSettings::terminal)
+      .def_readwrite("terminal", &MpcForTrackingSettings::terminal,
+                     "InvariantSet or Equality (NoTerminal is rejected)")
       .def_readwrite("lam", &MpcForTrackingSettings::lambda)
       .def_readwrite("offset", &MpcForTrackingSettings::offset)
       .def_readwrite("T", &MpcForTrackingSettings::T)
       .def_readwrite("Q_s", &MpcForTrackingSettings::Q_s)
       .def_readwrite("R_s", &MpcForTrackingSettings::R_s)
       .def_readwrite("alpha", &MpcForTrackingSettings::alpha)
-      .def_readwrite("target", &MpcForTrackingSettings::target);
+      .def_readwrite("epigraph_regularisation", &MpcForTrackingSettings::epigraph_regularisation)
+      .def_readwrite("theta_regularisation", &MpcForTrackingSettings::theta_regularisation)
+      .def_readwrite("target", &MpcForTrackingSettings::target)
+      .def_readwrite("qp", &MpcForTrackingSettings::qp)
+      .def_readwrite("max_set_iterations", &MpcForTrackingSettings::max_set_iterations)
+      .def_readwrite("tol_state", &MpcForTrackingSettings::tol_state);
 
-  py::class_<MpcForTrackingResult>(m, "MpcForTrackingResult")
-      .def_readonly("status", &MpcForTrackingResult::status)
-      .def_readonly("fallback", &MpcForTrackingResult::fallback)
-      .def_readonly("u", &MpcForTrackingResult::u)
-      .def_readonly("r_a", &MpcForTrackingResult::r_a)
-      .def_readonly("x_s", &MpcForTrackingResult::x_s)
-      .def_readonly("u_s", &MpcForTrackingResult::u_s)
-      .def_readonly("theta", &MpcForTrackingResult::theta)
-      .def_readonly("x_t", &MpcForTrackingResult::x_t)
-      .def_readonly("x_pred", &MpcForTrackingResult::x_pred)
-      .def_readonly("u_pred", &MpcForTrackingResult::u_pred)
-      .def_readonly("plan_age", &MpcForTrackingResult::plan_age)
-      .def_readonly("cost", &MpcForTrackingResult::cost)
-      .def_readonly("offset_cost", &MpcForTrackingResult::offset_cost)
-      .def_readonly("solve_time_us", &MpcForTrackingResult::solve_time_us)
-      .def_readonly("qp_iterations", &MpcForTrackingResult::qp_iterations);
-
-  py::class_<MpcForTracking>(m, "MpcForTracking", "MPC for tracking (8)-(9), Limon et al. 2008.")
-      .def(py::init<const model::LinearModel&, const Constraints&, const MpcForTrackingSettings&,
-                    const DisturbanceModel&>(),
-           py::arg("model"), py::arg("constraints"), py::arg("settings") = MpcForTrackingSettings{},
-           py::arg("disturbance") = DisturbanceModel{})
-      .def(
-          "control",
-          [](MpcForTracking& c, const Vector& x, const Vector& r, std::optional<Vector> d) {
-            return d ? MpcForTrackingResult(c.control(x, r, *d))
-                     : MpcForTrackingResult(c.control(x, r));
-          },
-          py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none())
-      .def("reset", &MpcForTracking::reset)
+  py::class_<MpcForTracking, Controller> mft(m, "MpcForTracking",
+                                             "MPC for tracking (8)-(9), Limon et al. 2008.");
+  mft.def(py::init<const model::LinearModel&, const Constraints&, const MpcForTrackingSettings&,
+                   const DisturbanceModel&>(),
+          py::arg("model"), py::arg("constraints"), py::arg("settings") = MpcForTrackingSettings{},
+          py::arg("disturbance") = DisturbanceModel{})
       .def(
           "feasible_set",
           [](const MpcForTracking& c, Index i, Index j, std::optional<Vector> d) {
@@ -264,47 +348,142 @@ void bind_mpc(py::module_& m) {
       .def_property_readonly("horizon", &MpcForTracking::horizon)
       .def_property_readonly("K", &MpcForTracking::K)
       .def_property_readonly("P", &MpcForTracking::P)
+      .def_property_readonly(
+          "settings", [](const MpcForTracking& c) { return c.settings(); },
+          "a copy of the settings used")
+      .def_property_readonly("target", &MpcForTracking::target,
+                             py::return_value_policy::reference_internal)
+      .def_property_readonly("qp_variables", &MpcForTracking::qp_variables)
+      .def_property_readonly("qp_constraints", &MpcForTracking::qp_constraints)
       .def_property_readonly("gamma_iterations",
                              [](const MpcForTracking& c) { return c.invariant_set().iterations; })
       .def_property_readonly("gamma_facets", [](const MpcForTracking& c) {
         return c.invariant_set().gamma.num_constraints();
       });
+  def_controller(mft);
 
-  py::class_<ReferenceSchedule>(m, "ReferenceSchedule", "Piecewise-constant r(k).")
-      .def(py::init<std::vector<Index>, std::vector<Vector>>(), py::arg("starts"),
-           py::arg("values"))
-      .def(py::init<const Vector&>(), py::arg("value"))
-      .def("at", &ReferenceSchedule::at, py::arg("k"))
-      .def_property_readonly("starts", &ReferenceSchedule::starts)
-      .def_property_readonly("values", &ReferenceSchedule::values);
+  // ---- target + LQR (the two-layer baseline) ----
+  py::class_<TargetLqrSettings>(m, "TargetLqrSettings")
+      .def(py::init<>())
+      .def_readwrite("Q", &TargetLqrSettings::Q)
+      .def_readwrite("R", &TargetLqrSettings::R)
+      .def_readwrite("K", &TargetLqrSettings::K)
+      .def_readwrite("lam", &TargetLqrSettings::lambda)
+      .def_readwrite("target", &TargetLqrSettings::target);
 
-  py::class_<ClosedLoopTrace>(m, "ClosedLoopTrace")
-      .def_readonly("x", &ClosedLoopTrace::x)
-      .def_readonly("u", &ClosedLoopTrace::u)
-      .def_readonly("r", &ClosedLoopTrace::r)
-      .def_readonly("y", &ClosedLoopTrace::y)
-      .def_readonly("r_a", &ClosedLoopTrace::r_a)
-      .def_readonly("x_s", &ClosedLoopTrace::x_s)
-      .def_readonly("cost", &ClosedLoopTrace::cost)
-      .def_readonly("solve_time_us", &ClosedLoopTrace::solve_time_us)
-      .def_readonly("status", &ClosedLoopTrace::status)
-      .def_readonly("fallback", &ClosedLoopTrace::fallback)
-      .def_readonly("failures", &ClosedLoopTrace::failures);
+  py::class_<TargetLqr, Controller> tlqr(
+      m, "TargetLqr",
+      "The target (5) for r and the LQR law around it, u = u_s + K(x - x_s), clipped to the "
+      "input box (no state constraint enforced: a baseline).");
+  tlqr.def(py::init<const model::LinearModel&, const Constraints&, const TargetLqrSettings&,
+                    const DisturbanceModel&>(),
+           py::arg("model"), py::arg("constraints"), py::arg("settings") = TargetLqrSettings{},
+           py::arg("disturbance") = DisturbanceModel{})
+      .def_property_readonly("K", &TargetLqr::K)
+      .def_property_readonly("P", &TargetLqr::P, "the LQR cost (empty when K was given)")
+      .def_property_readonly(
+          "settings", [](const TargetLqr& c) { return c.settings(); },
+          "a copy of the settings used")
+      .def_property_readonly("target", &TargetLqr::target,
+                             py::return_value_policy::reference_internal);
+  def_controller(tlqr);
 
-  m.def(
-      "simulate",
-      [](TrackingMpc& c, const model::LinearModel& plant, const Vector& x0,
-         const ReferenceSchedule& ref, Index steps) { return simulate(c, plant, x0, ref, steps); },
-      py::arg("controller"), py::arg("plant"), py::arg("x0"), py::arg("reference"),
-      py::arg("steps"), py::call_guard<py::gil_scoped_release>(),
-      "Nominal closed loop of a TrackingMpc (releases the GIL).");
-  m.def(
-      "simulate",
-      [](MpcForTracking& c, const model::LinearModel& plant, const Vector& x0,
-         const ReferenceSchedule& ref, Index steps) { return simulate(c, plant, x0, ref, steps); },
-      py::arg("controller"), py::arg("plant"), py::arg("x0"), py::arg("reference"),
-      py::arg("steps"), py::call_guard<py::gil_scoped_release>(),
-      "Nominal closed loop of an MpcForTracking (releases the GIL).");
+  // ---- the redesign remedy: one TrackingMpc per known setpoint ----
+  py::class_<RedesignedTrackingMpc, Controller> redesign(
+      m, "RedesignedTrackingMpc",
+      "One TrackingMpc per setpoint known a priori, each with its own horizon and X_f(r_i); "
+      "control() uses the controller of the setpoint nearest to r(k).");
+  redesign
+      .def(py::init<const model::LinearModel&, const Constraints&, std::vector<Vector>,
+                    const std::vector<Index>&, const TrackingMpcSettings&>(),
+           py::arg("model"), py::arg("constraints"), py::arg("setpoints"), py::arg("horizons"),
+           py::arg("settings") = TrackingMpcSettings{})
+      .def(py::init([](const model::LinearModel& mdl, const Constraints& z,
+                       const std::vector<double>& setpoints, const std::vector<Index>& horizons,
+                       const TrackingMpcSettings& s) {
+             return new RedesignedTrackingMpc(mdl, z, scalars_to_vectors(setpoints), horizons, s);
+           }),
+           py::arg("model"), py::arg("constraints"), py::arg("setpoints"), py::arg("horizons"),
+           py::arg("settings") = TrackingMpcSettings{}, "Scalar setpoints (p = 1).")
+      .def(
+          "select", [](const RedesignedTrackingMpc& c, const Vector& r) { return c.select(r); },
+          py::arg("r"), "The index of the controller control() would use for r.")
+      .def("controller", &RedesignedTrackingMpc::controller, py::arg("i"),
+           py::return_value_policy::reference_internal)
+      .def_property_readonly("setpoints", &RedesignedTrackingMpc::setpoints);
+  def_controller(redesign);
+
+  // ---- the reference r(t) ----
+  py::class_<Reference> ref(m, "Reference",
+                            "The reference r(t) a controller tracks: constant, piecewise (zero-"
+                            "order hold), ramp, sine or sampled (linear interpolation). Times in "
+                            "s; with sample time 1, t is the sample index.");
+  py::enum_<Reference::Kind>(ref, "Kind")
+      .value("Constant", Reference::Kind::Constant)
+      .value("Piecewise", Reference::Kind::Piecewise)
+      .value("Ramp", Reference::Kind::Ramp)
+      .value("Sine", Reference::Kind::Sine)
+      .value("Sampled", Reference::Kind::Sampled);
+  ref.def(py::init<>(), "An empty (size 0) reference.")
+      .def_static("constant", &Reference::constant, py::arg("value"))
+      .def_static(
+          "constant", [](double v) { return Reference::constant(Vector::Constant(1, v)); },
+          py::arg("value"), "A scalar reference (p = 1).")
+      .def_static("piecewise", &Reference::piecewise, py::arg("times"), py::arg("values"),
+                  "r(t) = values[i] for times[i] <= t < times[i+1] (values[0] before times[0]).")
+      .def_static(
+          "piecewise",
+          [](std::vector<double> times, const std::vector<double>& values) {
+            return Reference::piecewise(std::move(times), scalars_to_vectors(values));
+          },
+          py::arg("times"), py::arg("values"), "Scalar values (p = 1).")
+      .def_static("ramp", &Reference::ramp, py::arg("initial"), py::arg("slope"),
+                  py::arg("start") = 0.0, "r(t) = initial + slope * max(0, t - start)")
+      .def_static("sine", &Reference::sine, py::arg("offset"), py::arg("amplitude"),
+                  py::arg("period"), py::arg("phase") = 0.0,
+                  "r(t) = offset + amplitude * sin(2 pi t / period + phase)")
+      .def_static("sampled", &Reference::sampled, py::arg("samples"), py::arg("dt"),
+                  py::arg("t0") = 0.0, py::arg("periodic") = false,
+                  "samples p x K (sample j at t0 + j dt), linear interpolation, the last sample "
+                  "held (or repeated with period K dt when periodic).")
+      .def(
+          "value",
+          [](const Reference& r, double t) {
+            Vector v = Vector::Zero(r.size());
+            r.value(t, v);
+            return v;
+          },
+          py::arg("t"), "r(t), size p.")
+      .def(
+          "window",
+          [](const Reference& r, double t, double dt, Index cols) {
+            if (cols < 1) throw InvalidArgument("cols", "expected >= 1 columns");
+            Matrix w = Matrix::Zero(r.size(), cols);
+            r.window(t, dt, w);
+            return w;
+          },
+          py::arg("t"), py::arg("dt"), py::arg("cols"),
+          "p x cols: the columns r(t + j dt), j = 0..cols-1.")
+      .def("segment", &Reference::segment, py::arg("t"))
+      .def("distinct_values", &Reference::distinct_values)
+      .def_property_readonly("kind", &Reference::kind)
+      .def_property_readonly("size", &Reference::size, "p, the number of outputs")
+      .def_property_readonly("times", &Reference::times)
+      .def_property_readonly("values", &Reference::values)
+      .def_property_readonly("initial", &Reference::initial)
+      .def_property_readonly("slope", &Reference::slope)
+      .def_property_readonly("offset", &Reference::offset)
+      .def_property_readonly("amplitude", &Reference::amplitude)
+      .def_property_readonly("start", &Reference::start)
+      .def_property_readonly("period", &Reference::period)
+      .def_property_readonly("phase", &Reference::phase)
+      .def_property_readonly("samples", &Reference::samples)
+      .def_property_readonly("sample_time", &Reference::sample_time)
+      .def_property_readonly("periodic", &Reference::periodic)
+      .def("__repr__", [](const Reference& r) {
+        return "<Reference " + std::string(to_string(r.kind())) + " p=" + std::to_string(r.size()) +
+               ">";
+      });
 }
 
 }  // namespace trackmpc::python

@@ -16,3 +16,8 @@ def test_exception_hierarchy():
     assert issubclass(trackmpc.NumericalError, trackmpc.Error)
     with pytest.raises(trackmpc.Error):
         raise trackmpc.InvalidArgument("A: expected a 2x2 matrix, got 2x3")
+
+
+def test_working_status():
+    assert trackmpc.Status.Working.text == "working"
+    assert not trackmpc.is_success(trackmpc.Status.Working)

@@ -52,22 +52,293 @@ def test_tracking_mpc_fig1_facts():
     assert np.all(np.abs(bad.u) <= 0.3 + 1e-12)
 
 
-def test_mpc_for_tracking_fig2_closed_loop():
+def fig2_loop(steps=70, switch=31, x0=X0):
+    """The seed's Fig. 2 closed loop: r = 4.5 for k < switch, -2 afterwards."""
     mft = t.MpcForTracking(di(), Z())
+    plant = t.LtiPlant(di(), x0)
+    ref = t.Reference.piecewise([0, switch], [np.array([4.5]), np.array([-2.0])])
+    return mft, t.ClosedLoop(plant, mft, ref, t.ClosedLoopSettings(steps=steps))
+
+
+def test_mpc_for_tracking_fig2_closed_loop():
+    mft, loop = fig2_loop()
     assert mft.gamma_iterations >= 1 and mft.gamma_facets > 4
-    ref = t.ReferenceSchedule([0, 31], [np.array([4.5]), np.array([-2.0])])
-    trace = t.simulate(mft, di(), X0, ref, 70)
-    assert trace.failures == 0
-    assert trace.x.shape == (2, 71)
+    trace = loop.run()
+    assert len(trace) == 70 and loop.sample == 70
+    assert trace.failed_steps() == 0
+    assert all(s == t.Status.Optimal for s in trace.status)
+    assert all(f == t.Fallback.NoFallback for f in trace.fallback)
+    assert trace.x.shape == (70, 2) and trace.u.shape == (70, 2) and trace.x_s.shape == (70, 2)
+    np.testing.assert_allclose(trace.x[0], X0)
+    np.testing.assert_allclose(trace.time, np.arange(70.0))
     assert np.max(np.abs(trace.u)) <= 0.3 + 1e-9
     assert np.max(np.abs(trace.x)) <= 5.0 + 1e-9
-    assert trace.r_a[0, 0] < 0.0
-    np.testing.assert_allclose(trace.x[:, -1], [-2.0, 0.0], atol=1e-4)
+    assert trace.r_a[0, 0] < 0.0  # theory.md B.5: the artificial reference starts negative
+    np.testing.assert_allclose(trace.r[:31, 0], 4.5)
+    np.testing.assert_allclose(trace.r[31:, 0], -2.0)
+    np.testing.assert_allclose(trace.y[:, 0], trace.x[:, 0], atol=1e-15)  # y = x1, D = 0
+    assert trace.iterations[0] >= 1 and min(trace.iterations) >= 0  # hot starts may need 0
+    # x_end is the state after the last step: A x(69) + B u(69)
+    np.testing.assert_allclose(trace.x_end, di().A @ trace.x[-1] + di().B @ trace.u[-1],
+                               atol=1e-12)
+    np.testing.assert_allclose(trace.x_end, [-2.0, 0.0], atol=1e-6)
     Xt = mft.feasible_set()
     Zs = mft.steady_state_projection()
     assert Zs.shape == (2, 4)
     np.testing.assert_allclose(np.max(Zs[1]), 0.1485, atol=1e-7)
     assert Xt.shape[0] == 2
+
+
+def test_fig2_converges_to_each_setpoint():
+    # Long enough holds for both setpoints: y -> 4.5 before the switch, then -> -2.
+    _, loop = fig2_loop(steps=160, switch=80)
+    statuses = []
+    while True:
+        st = loop.step()
+        statuses.append(st)
+        if st != t.Status.Working:
+            break
+    assert statuses[-1] == t.Status.Ok and statuses[:-1] == [t.Status.Working] * 159
+    assert loop.step() == t.Status.Ok  # finished: does nothing
+    tr = loop.trace
+    assert len(tr) == 160
+    assert all(s == t.Status.Optimal for s in tr.status)
+    np.testing.assert_allclose(tr.x[79], [4.5, 0.0], atol=1e-6)
+    np.testing.assert_allclose(tr.r_a[79], [4.5], atol=1e-6)
+    np.testing.assert_allclose(tr.x_end, [-2.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(tr.r_a[-1], [-2.0], atol=1e-6)
+
+
+def test_closed_loop_matches_a_hand_loop():
+    # ClosedLoop with a fresh controller gives the same inputs as calling control() by hand.
+    _, loop = fig2_loop(steps=40)
+    tr = loop.run()
+    mft = t.MpcForTracking(di(), Z())
+    x = X0.copy()
+    for k in range(40):
+        r = np.array([4.5 if k < 31 else -2.0])
+        res = mft.control(x, r)
+        np.testing.assert_allclose(tr.u[k], res.u, atol=1e-12)
+        np.testing.assert_allclose(tr.r_a[k], res.y_s, atol=1e-12)
+        np.testing.assert_allclose(tr.x_s[k], res.x_s, atol=1e-12)
+        assert tr.iterations[k] == res.qp.iterations
+        x = di().A @ x + di().B @ res.u
+    np.testing.assert_allclose(tr.x_end, x, atol=1e-12)
+
+
+def test_controllers_share_the_interface():
+    ctls = [t.TrackingMpc(di(), Z()), t.MpcForTracking(di(), Z()), t.TargetLqr(di(), Z()),
+            t.RedesignedTrackingMpc(di(), Z(), [-2.0, 4.5], [3, 10])]
+    names = ["tracking_mpc", "mpc_for_tracking", "target_lqr", "redesigned_tracking_mpc"]
+    results = [t.TrackingMpcResult, t.MpcForTrackingResult, t.TargetLqrResult,
+               t.TrackingMpcResult]
+    for ctl, name, cls in zip(ctls, names, results):
+        assert isinstance(ctl, t.Controller)
+        assert ctl.name == name
+        assert (ctl.nx, ctl.nu, ctl.ny, ctl.nd, ctl.preview) == (2, 2, 1, 0, 0)
+        x = np.array([0.5, 0.0])
+        a = ctl.control(x, np.array([1.0]))  # r as a p-vector
+        b = ctl.control(x, np.array([[1.0, 3.0, -7.0]]))  # r as a p x 3 window: column 0 used
+        assert type(a) is cls and isinstance(a, t.ControlResult)
+        assert a.status == t.Status.Optimal and b.status == t.Status.Optimal
+        np.testing.assert_allclose(a.u, b.u, atol=1e-12)
+        if name != "mpc_for_tracking":  # the target of (5): r itself (admissible)
+            np.testing.assert_allclose(a.y_s, [1.0], atol=1e-7)
+        np.testing.assert_allclose(ctl.result().u, b.u)
+        assert isinstance(a.qp, t.QpInfo) and a.qp.status == t.Status.Optimal
+        assert a.qp.iterations >= 0 and a.solve_time_us >= 0.0
+        bad = ctl.control(x, np.array([1.0, 2.0]))  # wrong size: never raises
+        assert bad.status == t.Status.InvalidInput
+        ctl.reset()
+    with pytest.raises(TypeError):
+        t.Controller()
+
+
+def test_result_fields():
+    mft = t.MpcForTracking(di(), Z())
+    res = mft.control(X0, np.array([4.5]))
+    assert res.status == t.Status.Optimal
+    np.testing.assert_array_equal(res.r_a, res.y_s)  # the README's alias
+    # y_s = C x_s for D = 0; (x_s, u_s) is a steady state of the model
+    np.testing.assert_allclose(res.y_s, di().C @ res.x_s, atol=1e-9)
+    np.testing.assert_allclose(di().A @ res.x_s + di().B @ res.u_s, res.x_s, atol=1e-9)
+    assert res.theta.shape == (2,) and res.x_t.shape == (2,)
+    assert res.cost >= res.offset_cost >= 0.0
+    assert res.x_pred.shape == (2, 4) and res.u_pred.shape == (2, 3)
+    np.testing.assert_allclose(res.x_pred[:, 0], X0)
+    assert res.qp.iterations >= 1 and res.qp.primal_residual < 1e-6
+    mpc = t.TrackingMpc(di(), Z())
+    r = mpc.control(np.zeros(2), np.array([-2.0]))
+    assert r.target_admissible
+    np.testing.assert_allclose(r.x_s, [-2.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(r.y_s, [-2.0], atol=1e-7)
+    for old in ("x_r", "u_r", "qp_iterations"):
+        assert not hasattr(r, old)
+    assert "status=optimal" in repr(r)
+
+
+def test_settings_bind_every_field():
+    s = t.TrackingMpcSettings()
+    assert s.max_set_iterations == 200 and s.tol_state == 1e-9 and s.lam == 0.99
+    s.qp.max_iterations = 7
+    s.target.qp.tol_primal = 1e-7
+    s.max_set_iterations = 150
+    s.tol_state = 1e-8
+    s.terminal = t.TerminalKind.Equality
+    assert s.qp.max_iterations == 7 and s.target.qp.tol_primal == 1e-7
+    mpc = t.TrackingMpc(di(), Z(), s)
+    assert mpc.settings.qp.max_iterations == 7 and mpc.settings.max_set_iterations == 150
+    assert mpc.settings.terminal == t.TerminalKind.Equality
+    copy = mpc.settings  # a copy: changing it leaves the controller alone
+    copy.horizon = 9
+    assert mpc.horizon == 3 and mpc.settings.horizon == 3
+    m = t.MpcForTrackingSettings()
+    assert m.epigraph_regularisation == 1e-6 and m.theta_regularisation == 1e-10
+    m.epigraph_regularisation = 1e-5
+    m.theta_regularisation = 1e-9
+    m.qp.warm_start = False
+    m.max_set_iterations = 100
+    m.tol_state = 1e-7
+    mft = t.MpcForTracking(di(), Z(), m)
+    assert mft.settings.epigraph_regularisation == 1e-5 and not mft.settings.qp.warm_start
+    ts = t.TargetSettings()
+    ts.qp.max_iterations = 50
+    assert ts.qp.max_iterations == 50 and ts.regularisation == 1e-8
+    ls = t.TargetLqrSettings()
+    assert ls.lam == 0.99 and ls.K.size == 0
+    ls.Q = 10 * np.eye(2)
+    ls.target.R_s = np.zeros((2, 2))
+    lqr = t.TargetLqr(di(), Z(), ls)
+    np.testing.assert_allclose(lqr.K, t.lqr(di().A, di().B, 10 * np.eye(2), np.eye(2)).K,
+                               atol=1e-9)
+    assert not hasattr(t, "TrackingTerminal")
+    assert t.TerminalKind.NoTerminal.text == "none"
+
+
+def test_target_lqr_law_by_hand():
+    ctl = t.TargetLqr(di(), Z())
+    target = t.SteadyStateTarget(di(), Z())  # the same lambda = 0.99 and weights
+    K = ctl.K
+    np.testing.assert_allclose(K, t.lqr(di().A, di().B, np.eye(2), np.eye(2)).K, atol=1e-9)
+    for x, r in ((np.array([1.0, 0.05]), 1.2), (np.array([-0.3, 0.1]), -0.5),
+                 (np.array([3.0, -1.0]), 4.5)):
+        res = ctl.control(x, np.array([r]))
+        tr = target.solve(np.array([r]))
+        assert res.status == t.Status.Optimal and res.fallback == t.Fallback.NoFallback
+        np.testing.assert_allclose(res.x_s, tr.x_s, atol=1e-10)
+        np.testing.assert_allclose(res.u_s, tr.u_s, atol=1e-10)
+        u = np.clip(tr.u_s + K @ (x - tr.x_s), -0.3, 0.3)
+        np.testing.assert_allclose(res.u, u, atol=1e-10)
+    # an inadmissible r: the target is the nearest admissible steady state
+    far = ctl.control(np.zeros(2), np.array([6.0]))
+    assert not far.target_admissible
+    np.testing.assert_allclose(far.x_s, [4.95, 0.0], atol=1e-7)
+
+
+def test_target_lqr_converges_on_the_double_integrator():
+    ctl = t.TargetLqr(di(), Z())
+    plant = t.LtiPlant(di(), np.array([0.5, 0.0]))
+    loop = t.ClosedLoop(plant, ctl, t.Reference.constant(2.0), t.ClosedLoopSettings(steps=120))
+    tr = loop.run()
+    assert tr.failed_steps() == 0
+    assert np.max(np.abs(tr.u)) <= 0.3 + 1e-12
+    np.testing.assert_allclose(tr.x_end, [2.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(tr.r_a[-1], [2.0], atol=1e-9)
+    np.testing.assert_allclose(tr.y[-1], [2.0], atol=1e-6)
+
+
+def test_redesign_reaches_r2_where_n3_fails():
+    # seed Fig. 1: x0 is not in X_3(4.5) but in X_10(4.5); the N = 10 redesign steers it there.
+    n3 = t.TrackingMpc(di(), Z())
+    assert n3.control(X0, np.array([4.5])).status == t.Status.PrimalInfeasible
+    red = t.RedesignedTrackingMpc(di(), Z(), [np.array([-2.0]), np.array([4.5])], [3, 10])
+    assert red.select(np.array([4.0])) == 1 and red.select(np.array([-1.0])) == 0
+    assert red.controller(1).horizon == 10 and red.controller(0).horizon == 3
+    assert len(red.setpoints) == 2
+    loop = t.ClosedLoop(t.LtiPlant(di(), X0), red, t.Reference.constant(np.array([4.5])),
+                        t.ClosedLoopSettings(steps=60))
+    tr = loop.run()
+    assert tr.failed_steps() == 0
+    np.testing.assert_allclose(tr.x_end, [4.5, 0.0], atol=1e-6)
+    with pytest.raises(t.InvalidArgument, match="horizons"):
+        t.RedesignedTrackingMpc(di(), Z(), [1.0, 2.0], [3, 4, 5])
+
+
+def test_reference_kinds():
+    c = t.Reference.constant(np.array([1.0, -2.0]))
+    assert c.kind == t.Reference.Kind.Constant and c.size == 2
+    np.testing.assert_array_equal(c.value(123.0), [1.0, -2.0])
+    pw = t.Reference.piecewise([0.0, 31.0], [4.5, -2.0])
+    assert pw.kind == t.Reference.Kind.Piecewise
+    assert pw.value(30.999)[0] == 4.5 and pw.value(31.0)[0] == -2.0 and pw.value(-5.0)[0] == 4.5
+    assert pw.segment(40.0) == 1
+    np.testing.assert_array_equal(pw.window(29.0, 1.0, 4), [[4.5, 4.5, -2.0, -2.0]])
+    ramp = t.Reference.ramp(np.array([1.0]), np.array([0.5]), start=2.0)
+    assert ramp.value(1.0)[0] == 1.0 and ramp.value(6.0)[0] == pytest.approx(3.0)
+    sine = t.Reference.sine(np.array([1.0]), np.array([2.0]), period=4.0)
+    assert sine.value(1.0)[0] == pytest.approx(3.0) and sine.value(3.0)[0] == pytest.approx(-1.0)
+    with pytest.raises(t.InvalidArgument, match="times"):
+        t.Reference.piecewise([0.0, 0.0], [1.0, 2.0])
+    assert t.Reference().size == 0
+
+
+def test_reference_sampled_interpolates_and_holds():
+    samples = np.array([[0.0, 1.0, 3.0], [10.0, 20.0, 40.0]])
+    ref = t.Reference.sampled(samples, dt=0.5, t0=1.0)
+    assert ref.kind == t.Reference.Kind.Sampled and ref.size == 2
+    np.testing.assert_allclose(ref.value(1.0), [0.0, 10.0])
+    np.testing.assert_allclose(ref.value(1.25), [0.5, 15.0])  # halfway between samples 0, 1
+    np.testing.assert_allclose(ref.value(1.875), [2.5, 35.0])  # 3/4 between samples 1, 2
+    np.testing.assert_allclose(ref.value(2.0), [3.0, 40.0])
+    np.testing.assert_allclose(ref.value(100.0), [3.0, 40.0])  # the last sample is held
+    np.testing.assert_allclose(ref.value(0.0), [0.0, 10.0])  # before t0: the first
+    w = ref.window(1.0, 0.25, 6)
+    np.testing.assert_allclose(w[0], [0.0, 0.5, 1.0, 2.0, 3.0, 3.0])
+    per = t.Reference.sampled(samples, dt=0.5, t0=1.0, periodic=True)
+    np.testing.assert_allclose(per.value(1.0 + 1.5 + 0.25), ref.value(1.25))  # period K dt
+    assert per.periodic and per.sample_time == 0.5
+    np.testing.assert_array_equal(per.samples, samples)
+
+
+def test_closed_loop_validates_and_keeps_alive():
+    import gc
+
+    with pytest.raises(t.InvalidArgument, match="steps"):
+        t.ClosedLoop(t.LtiPlant(di()), t.TargetLqr(di(), Z()), t.Reference.constant(1.0),
+                     t.ClosedLoopSettings(steps=0))
+    with pytest.raises(t.Error, match="reference"):
+        t.ClosedLoop(t.LtiPlant(di()), t.TargetLqr(di(), Z()),
+                     t.Reference.constant(np.array([1.0, 2.0])), t.ClosedLoopSettings(steps=5))
+    # plant and controller are temporaries: the loop must keep them alive
+    loop = t.ClosedLoop(t.LtiPlant(di(), X0), t.MpcForTracking(di(), Z()),
+                        t.Reference.constant(-2.0), t.ClosedLoopSettings(steps=30))
+    gc.collect()
+    seen = []
+    tr = loop.run(lambda done, total: seen.append((done, total)))
+    assert seen == [(k, 30) for k in range(1, 31)]
+    assert tr.failed_steps() == 0
+    taken = loop.take_trace()
+    assert len(taken) == 30
+    assert loop.step() == t.Status.Ok
+
+
+def test_closed_loop_with_estimator_is_offset_free():
+    # plant with 10 % less input gain and an unmeasured input disturbance (the demo
+    # offset_free_mpc): with the disturbance model and the estimator, y -> r exactly.
+    m = di()
+    plant = t.LtiPlant(t.LinearModel(m.A, 0.9 * m.B, m.C))
+    plant.add_disturbance(t.DisturbanceSignal.step(np.array([0.03]), 20), 0.9 * m.B[:, :1])
+    dm = t.input_disturbance(m, [0])
+    dm.d_max = np.array([0.1])
+    est = t.OffsetFreeEstimator(m, dm)
+    ctl = t.MpcForTracking(m, Z(), t.MpcForTrackingSettings(), dm)
+    assert ctl.nd == 1
+    loop = t.ClosedLoop(plant, ctl, t.Reference.constant(2.0), t.ClosedLoopSettings(steps=150),
+                        est)
+    tr = loop.run()
+    assert tr.failed_steps() == 0
+    assert tr.x_hat.shape == (150, 2) and tr.d_hat.shape == (150, 1)
+    assert abs(tr.y[-1, 0] - 2.0) < 1e-6
 
 
 def test_offset_costs_and_disturbance():
