@@ -32,7 +32,7 @@ void bind_io(py::module_& m) {
           "reference_at",
           [](const Scenario& s, double t) {
             Vector r(s.model.p());
-            io::reference_at(s.reference, t, r);
+            s.reference.value(t, r);
             return r;
           },
           py::arg("t"), "The reference r(t) of the schedule.")

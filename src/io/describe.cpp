@@ -67,7 +67,7 @@ void describe_controller(std::ostringstream& os, const Scenario& s) {
   os << "controller   " << to_string(s.controller_kind());
   const mpc::TargetSettings* target = nullptr;
   const qp::QpSettings* qp = nullptr;
-  if (const auto* t = std::get_if<TargetLqrSettings>(&s.controller)) {
+  if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
     os << ", LQR Q = " << weight(t->Q) << ", R = " << weight(t->R) << "\n";
     target = &t->target;
     qp = &t->target.qp;
@@ -125,11 +125,10 @@ std::string describe(const Scenario& s) {
     os << ", noise (seed " << p.seed << ")";
   }
   os << "\n";
-  const ReferenceSpec& r = s.reference;
-  os << "reference    " << to_string(r.kind);
-  if (r.kind == ReferenceSpec::Kind::PiecewiseConstant || r.kind == ReferenceSpec::Kind::Csv) {
-    os << ", " << r.times.size() << " value(s)";
-    if (r.kind == ReferenceSpec::Kind::Csv) os << " from " << r.csv_file;
+  os << "reference    " << s.reference_kind();
+  if (s.reference.kind() == mpc::Reference::Kind::Piecewise) {
+    os << ", " << s.reference.times().size() << " value(s)";
+    if (!s.reference_file.empty()) os << " from " << s.reference_file;
   }
   os << "\n";
   os << "duration     " << s.duration << " s (" << s.steps() << " samples)\n";

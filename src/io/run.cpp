@@ -2,10 +2,12 @@
 // closed loop -> results; and the controller's sets.
 #include "trackmpc/io/run.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <memory>
-#include <random>
 #include <sstream>
+#include <variant>
 
 #include "io/json_util.hpp"
 #include "trackmpc/core/check.hpp"
@@ -16,8 +18,10 @@
 #include "trackmpc/mpc/constraints.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
 #include "trackmpc/mpc/target.hpp"
+#include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
 #include "trackmpc/sets/polyhedron.hpp"
+#include "trackmpc/sim/plant.hpp"
 
 namespace trackmpc::io {
 namespace {
@@ -28,7 +32,7 @@ using nlohmann::json;
 
 // The part of the scenario being set up when the library threw: it decides what the library's
 // argument names ("settings.Q", "constraints.x_max", ...) mean in the file.
-enum class Part { Target, Controller, Estimator, Plant };
+enum class Part { Target, Controller, Estimator, Plant, Loop };
 
 const char* part_key(Part part) {
   switch (part) {
@@ -36,6 +40,7 @@ const char* part_key(Part part) {
     case Part::Controller: return "controller";
     case Part::Estimator: return "estimator";
     case Part::Plant: return "plant";
+    case Part::Loop: return "reference";
   }
   return "";
 }
@@ -75,6 +80,7 @@ std::string file_key(const Scenario& s, Part part, const std::string& arg) {
       {"settings.Q_s", "controller.offset_cost.Qs"},
       {"settings.R_s", "controller.offset_cost.Rs"},
       {"settings.alpha", "controller.offset_cost.alpha"},
+      {"settings.terminal", "controller.terminal"},
   };
   static const std::map<std::string, std::string> target = {
       {"settings.Q_s", "controller.target.Qs"},
@@ -86,11 +92,17 @@ std::string file_key(const Scenario& s, Part part, const std::string& arg) {
       {"settings.Rv", "estimator.Rv"}, {"x", "estimator.x0"},
       {"d", "estimator.d0"},           {"model", "estimator"},
   };
-  static const std::map<std::string, std::string> plant = {{"x0", "plant.x0"}};
+  static const std::map<std::string, std::string> plant = {{"x0", "plant.x0"},
+                                                           {"stddev", "plant.noise"}};
+  static const std::map<std::string, std::string> loop = {{"reference", "reference"},
+                                                          {"settings.steps", "duration"},
+                                                          {"controller", "plant"},
+                                                          {"estimator", "estimator"}};
   const std::map<std::string, std::string>* own = part == Part::Target       ? &target
                                                   : part == Part::Controller ? &controller
                                                   : part == Part::Estimator  ? &estimator
-                                                                             : &plant;
+                                                  : part == Part::Plant      ? &plant
+                                                                             : &loop;
   if (part == Part::Controller && arg == "settings.T") {
     return s.T_scale ? "controller.offset_cost.T_scale" : "controller.offset_cost.T";
   }
@@ -161,142 +173,57 @@ void check_target(const Scenario& s, const Settings& c) {
   });
 }
 
-// The controller as a sim::ControlFn and its set-up facts; the callable owns the controller.
-struct Controller {
-  sim::ControlFn control;
-  json facts;
-  std::shared_ptr<mpc::TrackingMpc> tracking_mpc;
-  std::shared_ptr<mpc::MpcForTracking> mpc_for_tracking;
-};
-
-Controller make_target_lqr(const Scenario& s, const TargetLqrSettings& c) {
-  const estimation::DisturbanceModel dm = disturbance_of(s);
-  const bool with_d = dm.nd() > 0;
-  // The two-layer scheme without an MPC: the target (5) and the LQR law around it,
-  // u = u_s + K(x − x_s), clipped to the input box.
-  auto target = located(s, Part::Target, [&] {
-    return std::make_shared<mpc::SteadyStateTarget>(s.model, s.constraints, c.target, dm);
-  });
-  const model::LqrResult l = located(s, Part::Controller, [&] {
-    const Matrix Q = c.Q.size() ? c.Q : Matrix::Identity(s.model.n(), s.model.n());
-    const Matrix R = c.R.size() ? c.R : Matrix::Identity(s.model.m(), s.model.m());
-    check_positive_definite(Q, "settings.Q");
-    check_positive_definite(R, "settings.R");
-    return model::lqr(s.model.A(), s.model.B(), Q, R);
-  });
-  struct State {
-    Matrix K;
-    Vector u_min, u_max, x_s, u_s, e;
-  };
-  auto st = std::make_shared<State>();
-  st->K = l.K;
-  st->u_min = s.constraints.u_min;
-  st->u_max = s.constraints.u_max;
-  st->x_s = Vector::Zero(s.model.n());
-  st->u_s = Vector::Zero(s.model.m());
-  st->e = Vector::Zero(s.model.n());
-  Controller out;
-  out.facts["kind"] = to_string(s.controller_kind());
-  out.facts["K"] = detail::mat_json(l.K);
-  out.facts["P"] = detail::mat_json(l.P);
-  out.facts["n_theta"] = target->parametrisation().n_theta();
-  out.control = [target, st, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                                     sim::StepInfo& info) {
-    const mpc::TargetResult& res = with_d ? target->solve(r, d) : target->solve(r);
-    if (is_success(res.status)) {
-      st->x_s = res.x_s;
-      st->u_s = res.u_s;
-      info.y_artificial = res.y_s;
-      info.cost = res.cost;
-    }
-    info.iterations = res.iterations;
-    st->e = x - st->x_s;
-    u = st->u_s;
-    u.noalias() += st->K * st->e;
-    u = u.cwiseMax(st->u_min).cwiseMin(st->u_max);
-    return res.status;
-  };
-  return out;
+template <class C>
+void add_invariant_set_facts(const C& ctl, json& facts) {
+  if (ctl.settings().terminal == mpc::TerminalKind::InvariantSet) {
+    facts["invariant_set_rows"] = ctl.invariant_set().gamma.num_constraints();
+    facts["invariant_set_iterations"] = ctl.invariant_set().iterations;
+  }
 }
 
-Controller make_tracking_mpc(const Scenario& s, const mpc::TrackingMpcSettings& c) {
-  check_target(s, c);
+// The scenario's controller through the mpc::Controller interface, and its set-up facts.
+std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts) {
   const estimation::DisturbanceModel dm = disturbance_of(s);
-  const bool with_d = dm.nd() > 0;
-  Controller out;
+  facts["kind"] = to_string(s.controller_kind());
+  std::visit([&](const auto& c) { check_target(s, c); }, s.controller);
+  if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
+    auto ctl = located(s, Part::Controller, [&] {
+      return std::make_unique<mpc::TargetLqr>(s.model, s.constraints, *t, dm);
+    });
+    facts["K"] = detail::mat_json(ctl->K());
+    facts["P"] = detail::mat_json(ctl->P());
+    facts["n_theta"] = ctl->target().parametrisation().n_theta();
+    return ctl;
+  }
+  if (const auto* t = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
+    auto ctl = located(s, Part::Controller, [&] {
+      return std::make_unique<mpc::TrackingMpc>(s.model, s.constraints, *t, dm);
+    });
+    facts["K"] = detail::mat_json(ctl->K());
+    facts["P"] = detail::mat_json(ctl->P());
+    facts["n_theta"] = ctl->target().parametrisation().n_theta();
+    add_invariant_set_facts(*ctl, facts);
+    return ctl;
+  }
+  const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
   auto ctl = located(s, Part::Controller, [&] {
-    return std::make_shared<mpc::TrackingMpc>(s.model, s.constraints, c, dm);
+    return std::make_unique<mpc::MpcForTracking>(s.model, s.constraints, resolve_T_scale(s, m), dm);
   });
-  out.tracking_mpc = ctl;
-  out.facts["kind"] = to_string(s.controller_kind());
-  out.facts["K"] = detail::mat_json(ctl->K());
-  out.facts["P"] = detail::mat_json(ctl->P());
-  out.facts["n_theta"] = ctl->target().parametrisation().n_theta();
-  if (c.terminal == mpc::TerminalKind::InvariantSet) {
-    out.facts["invariant_set_rows"] = ctl->invariant_set().gamma.num_constraints();
-    out.facts["invariant_set_iterations"] = ctl->invariant_set().iterations;
-  }
-  out.control = [ctl, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                              sim::StepInfo& info) {
-    const mpc::TrackingMpcResult& res = with_d ? ctl->control(x, r, d) : ctl->control(x, r);
-    u = res.u;
-    info.y_artificial = ctl->target().result().y_s;
-    info.cost = res.cost;
-    info.iterations = res.qp_iterations;
-    return res.status;
-  };
-  return out;
-}
-
-Controller make_mpc_for_tracking(const Scenario& s, const mpc::MpcForTrackingSettings& settings) {
-  check_target(s, settings);
-  const estimation::DisturbanceModel dm = disturbance_of(s);
-  const bool with_d = dm.nd() > 0;
-  Controller out;
-  auto ctl = located(s, Part::Controller, [&] {
-    return std::make_shared<mpc::MpcForTracking>(s.model, s.constraints,
-                                                 resolve_T_scale(s, settings), dm);
-  });
-  out.mpc_for_tracking = ctl;
-  out.facts["kind"] = to_string(s.controller_kind());
-  out.facts["K"] = detail::mat_json(ctl->K());
-  out.facts["P"] = detail::mat_json(ctl->P());
-  out.facts["n_theta"] = ctl->parametrisation().n_theta();
-  out.facts["qp_variables"] = ctl->qp_variables();
-  out.facts["qp_constraints"] = ctl->qp_constraints();
-  if (settings.terminal == mpc::TrackingTerminal::InvariantSet) {
-    out.facts["invariant_set_rows"] = ctl->invariant_set().gamma.num_constraints();
-    out.facts["invariant_set_iterations"] = ctl->invariant_set().iterations;
-  }
-  out.control = [ctl, with_d](VectorCRef x, VectorCRef d, VectorCRef r, VectorRef u,
-                              sim::StepInfo& info) {
-    const mpc::MpcForTrackingResult& res = with_d ? ctl->control(x, r, d) : ctl->control(x, r);
-    u = res.u;
-    info.y_artificial = res.r_a;
-    info.cost = res.cost;
-    info.iterations = res.qp_iterations;
-    return res.status;
-  };
-  return out;
-}
-
-Controller make_controller(const Scenario& s) {
-  switch (s.controller_kind()) {
-    case ControllerKind::Target:
-      return make_target_lqr(s, std::get<TargetLqrSettings>(s.controller));
-    case ControllerKind::TrackingMpc:
-      return make_tracking_mpc(s, std::get<mpc::TrackingMpcSettings>(s.controller));
-    case ControllerKind::MpcForTracking: break;
-  }
-  return make_mpc_for_tracking(s, std::get<mpc::MpcForTrackingSettings>(s.controller));
+  facts["K"] = detail::mat_json(ctl->K());
+  facts["P"] = detail::mat_json(ctl->P());
+  facts["n_theta"] = ctl->parametrisation().n_theta();
+  facts["qp_variables"] = ctl->qp_variables();
+  facts["qp_constraints"] = ctl->qp_constraints();
+  add_invariant_set_facts(*ctl, facts);
+  return ctl;
 }
 
 // The offset-free estimator of theory.md D: a steady-state Kalman filter (filter form) on the
-// augmented model (10), started at the file's x0, d0.
-sim::EstimateFn make_estimator(const Scenario& s) {
+// augmented model (10), started at the file's x0, d0 (when given).
+std::unique_ptr<estimation::OffsetFreeEstimator> make_estimator(const Scenario& s) {
   const EstimatorConfig& e = s.estimator;
   auto est = located(s, Part::Estimator, [&] {
-    return std::make_shared<estimation::OffsetFreeEstimator>(s.model, e.disturbance, e.kalman);
+    return std::make_unique<estimation::OffsetFreeEstimator>(s.model, e.disturbance, e.kalman);
   });
   if (e.x0.size() > 0 || e.d0.size() > 0) {
     located(s, Part::Estimator, [&] {
@@ -304,12 +231,37 @@ sim::EstimateFn make_estimator(const Scenario& s) {
                  e.d0.size() ? e.d0 : Vector(Vector::Zero(e.disturbance.nd())));
     });
   }
-  return [est](VectorCRef y, VectorCRef u_prev, VectorRef x_hat, VectorRef d_hat) {
-    const Status st = est->update(u_prev, y);
-    x_hat = est->x_hat();
-    d_hat = est->d_hat();
-    return st;
-  };
+  return est;
+}
+
+// The scenario's plant as a sim::LtiPlant: x⁺ = A x + B (u + d_u) + d_x + w,
+// y = C x + D (u⁻ + d_u) + d_y + v, the constant disturbances acting from the first sample at
+// or after disturbance_start, w and v seeded Gaussian noise.
+std::unique_ptr<sim::LtiPlant> make_plant(const Scenario& s) {
+  const PlantSpec& p = s.plant;
+  const model::LinearModel& lm = p.model ? *p.model : s.model;
+  return located(s, Part::Plant, [&] {
+    auto plant = std::make_unique<sim::LtiPlant>(lm, p.x0);
+    const Index n = lm.n(), q = lm.p();
+    const auto start = static_cast<Index>(
+        std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / lm.sample_time()));
+    auto nonzero = [](const Vector& v) { return v.size() > 0 && !v.isZero(0.0); };
+    if (nonzero(p.input_disturbance)) {
+      plant->add_disturbance(sim::DisturbanceSignal::step(p.input_disturbance, start), lm.B(),
+                             lm.D());
+    }
+    if (nonzero(p.state_disturbance)) {
+      plant->add_disturbance(sim::DisturbanceSignal::step(p.state_disturbance, start),
+                             Matrix::Identity(n, n), Matrix::Zero(q, n));
+    }
+    if (nonzero(p.output_disturbance)) {
+      plant->add_disturbance(sim::DisturbanceSignal::step(p.output_disturbance, start),
+                             Matrix::Zero(n, q), Matrix::Identity(q, q));
+    }
+    if (nonzero(p.measurement_noise)) plant->set_measurement_noise(p.measurement_noise, p.seed);
+    if (nonzero(p.process_noise)) plant->set_process_noise(p.process_noise, p.seed + 1);
+    return plant;
+  });
 }
 
 json polygon_json(const std::string& name, const std::string& label, const sets::Polygon& p,
@@ -326,112 +278,51 @@ std::string r_text(const Vector& r) {
   return os.str();
 }
 
-// The scenario's plant: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D u⁻ + d_y + v, where
-// d_u, d_x, d_y are the constant disturbances (acting from disturbance_start on), w, v
-// zero-mean Gaussian with the given standard deviations (seeded: reproducible), and u⁻ the
-// input of the previous sample (the measurement precedes the new input).
-sim::PlantFns make_plant(const Scenario& s) {
-  const PlantSpec& p = s.plant;
-  const model::LinearModel& m = p.model ? *p.model : s.model;
-  const double sample_time = s.model.sample_time();
-  struct State {
-    Matrix A, B, C, D;
-    Vector x, u_prev, du, dx, dy, w_std, v_std, tmp;
-    double t = 0.0, start = 0.0, Ts = 1.0;
-    std::mt19937_64 rng;
-    std::normal_distribution<double> normal{0.0, 1.0};
-  };
-  auto st = std::make_shared<State>();
-  st->A = m.A();
-  st->B = m.B();
-  st->C = m.C();
-  st->D = m.D();
-  st->x = p.x0;
-  st->u_prev = Vector::Zero(m.m());
-  st->du = p.input_disturbance;
-  st->dx = p.state_disturbance;
-  st->dy = p.output_disturbance;
-  st->w_std = p.process_noise;
-  st->v_std = p.measurement_noise;
-  st->tmp = Vector::Zero(m.m());
-  st->start = p.disturbance_start;
-  st->Ts = sample_time;
-  st->rng.seed(p.seed);
-  sim::PlantFns f;
-  f.nx = m.n();
-  f.nu = m.m();
-  f.ny = m.p();
-  f.state = [st](VectorRef x) { x = st->x; };
-  f.measure = [st](VectorRef y) {
-    y.noalias() = st->C * st->x;
-    y.noalias() += st->D * st->u_prev;
-    if (st->t >= st->start - 1e-12) y += st->dy;
-    for (Index i = 0; i < y.size(); ++i) {
-      if (st->v_std(i) > 0) y(i) += st->v_std(i) * st->normal(st->rng);
-    }
-  };
-  f.step = [st](VectorCRef u) {
-    const bool on = st->t >= st->start - 1e-12;
-    st->tmp = u;
-    if (on) st->tmp += st->du;
-    Vector& x = st->x;
-    // x⁺ = A x + B (u + d_u) + d_x + w; A x is formed in place through a lazy product.
-    x = (st->A * x).eval();
-    x.noalias() += st->B * st->tmp;
-    if (on) x += st->dx;
-    for (Index i = 0; i < x.size(); ++i) {
-      if (st->w_std(i) > 0) x(i) += st->w_std(i) * st->normal(st->rng);
-    }
-    st->u_prev = u;
-    st->t += st->Ts;
-  };
-  return f;
-}
-
-// The one place that turns a scenario into controller + estimator + plant + reference: what
-// check_scenario, run_scenario and compute_sets_json all do first.
-struct Loop {
-  Controller controller;
-  sim::EstimateFn estimate;
-  sim::PlantFns plant;
-  sim::ReferenceFn reference;
-};
-
-Loop set_up_loop(const Scenario& s) {
-  Loop loop;
-  loop.controller = make_controller(s);
-  if (s.estimator.enabled) loop.estimate = make_estimator(s);
-  loop.plant = make_plant(s);
-  const ReferenceSpec reference = s.reference;
-  loop.reference = [reference](double t, VectorRef r) { reference_at(reference, t, r); };
-  return loop;
-}
-
 }  // namespace
 
+SetUp set_up(const Scenario& s) {
+  SetUp out;
+  json facts;
+  out.controller = make_controller(s, facts);
+  out.controller_json = facts.dump();
+  if (s.estimator.enabled) out.estimator = make_estimator(s);
+  out.plant = make_plant(s);
+  // The loop checks the reference against the controller's ny and the plant against the
+  // controller (sizes), and allocates the trace.
+  sim::ClosedLoopSettings cl;
+  cl.steps = s.steps();
+  cl.sample_time = s.model.sample_time();
+  out.loop = located(s, Part::Loop, [&] {
+    return std::make_unique<sim::ClosedLoop>(*out.plant, *out.controller, s.reference, cl,
+                                             out.estimator.get());
+  });
+  return out;
+}
+
 void check_scenario(const Scenario& s) {
-  (void)set_up_loop(s);
+  (void)set_up(s);
 }
 
 RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
-  Loop l = set_up_loop(s);
-  const bool with_estimator = static_cast<bool>(l.estimate);
-  sim::ClosedLoop loop(std::move(l.plant), l.controller.control, l.reference, l.estimate,
-                       with_estimator ? s.model.n() : 0,
-                       with_estimator ? s.estimator.disturbance.nd() : 0);
+  SetUp setup = set_up(s);
+  setup.loop->run(progress);
   RunResult out;
-  out.trace = loop.run(s.steps(), s.model.sample_time(), progress);
+  out.trace = setup.loop->take_trace();
   out.statistics = trace_statistics(out.trace, s.constraints);
-  out.controller_json = l.controller.facts.dump();
+  out.controller_json = setup.controller_json;
   // The settings as the library resolved them (empty weights filled in: Q, R, K, P, T, ...).
   out.resolved = s;
-  if (const auto& c = l.controller.tracking_mpc) {
+  if (auto* c = dynamic_cast<mpc::TrackingMpc*>(setup.controller.get())) {
     mpc::TrackingMpcSettings t = c->settings();
     t.target = c->target().settings();
     out.resolved->controller = t;
-  } else if (const auto& m = l.controller.mpc_for_tracking) {
+  } else if (auto* m = dynamic_cast<mpc::MpcForTracking*>(setup.controller.get())) {
     mpc::MpcForTrackingSettings t = m->settings();
     t.target = m->target().settings();
+    out.resolved->controller = t;
+  } else if (auto* l = dynamic_cast<mpc::TargetLqr*>(setup.controller.get())) {
+    mpc::TargetLqrSettings t = l->settings();
+    t.target = l->target().settings();
     out.resolved->controller = t;
   }
   return out;
@@ -459,7 +350,7 @@ std::string compute_sets_json(const Scenario& s) {
   }
   // The same set-up as run (every error located at its key); the sets are those of the
   // nominal controller (d̂ = 0).
-  const Loop loop = set_up_loop(s);
+  const SetUp setup = set_up(s);
   mpc::TrackingMpcSettings tracking;
   bool invariant = true;
   if (const auto* t = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
@@ -473,8 +364,8 @@ std::string compute_sets_json(const Scenario& s) {
     tracking.lambda = m.lambda;
     tracking.target = m.target;
     tracking.qp = m.qp;
-    invariant = m.terminal == mpc::TrackingTerminal::InvariantSet;
-    tracking.terminal = invariant ? mpc::TerminalKind::InvariantSet : mpc::TerminalKind::Equality;
+    invariant = m.terminal == mpc::TerminalKind::InvariantSet;
+    tracking.terminal = m.terminal;
   }
   json out;
   out["kind"] = "sets";
@@ -505,7 +396,7 @@ std::string compute_sets_json(const Scenario& s) {
     });
     terminal_done = true;
   }
-  if (const auto& ctl = loop.controller.mpc_for_tracking) {
+  if (const auto* ctl = dynamic_cast<const mpc::MpcForTracking*>(setup.controller.get())) {
     located(s, Part::Controller, [&] {
       const std::string name = "X_" + std::to_string(ctl->horizon()) + "^t";
       out["sets"].push_back(

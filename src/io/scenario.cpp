@@ -293,8 +293,8 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
   const std::string tp = YamlReader::join(path, "terminal");
   if (kind == "target") {
     forbid_others(in, node, path, what, {"kind", "Q", "R", "lambda", "target", "solver"});
-    TargetLqrSettings s;
-    parse_common(in, node, path, d, s.Q, s.R, s.target.lambda, s.target, nullptr, sc.solver);
+    mpc::TargetLqrSettings s;
+    parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, nullptr, sc.solver);
     sc.controller = s;
   } else if (kind == "tracking_mpc") {
     forbid_others(in, node, path, what,
@@ -313,9 +313,10 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     parse_horizon(in, node, path, s);
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
     if (node["terminal"].IsDefined()) {
-      s.terminal =
-          enum_choice(in, node["terminal"], tp,
-                      {mpc::TrackingTerminal::InvariantSet, mpc::TrackingTerminal::Equality});
+      // `none` reads (one name per mpc::TerminalKind); the controller rejects it at set-up.
+      s.terminal = enum_choice(
+          in, node["terminal"], tp,
+          {mpc::TerminalKind::InvariantSet, mpc::TerminalKind::Equality, mpc::TerminalKind::None});
     }
     parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), d, s,
                       sc.T_scale);
@@ -459,19 +460,22 @@ PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::s
   return p;
 }
 
-ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                              Index ny, const std::string& file) {
+// r(t) as an mpc::Reference (validated by its factories); `csv_file` gets the CSV's path.
+mpc::Reference parse_reference(const YamlReader& in, const YAML::Node& node,
+                               const std::string& path, Index ny, const std::string& file,
+                               std::string& csv_file) {
   in.expect_map(node, path,
                 {"kind", "steps", "initial", "slope", "start", "offset", "amplitude", "period",
                  "phase", "file"});
-  ReferenceSpec r;
+  mpc::Reference r;
+  std::vector<double> times;
+  std::vector<Vector> values;
   const std::string kind =
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
                 {"piecewise_constant", "ramp", "sine", "csv"});
   const std::string what = "a '" + kind + "' reference";
 
   if (kind == "piecewise_constant") {
-    r.kind = ReferenceSpec::Kind::PiecewiseConstant;
     forbid_others(in, node, path, what, {"kind", "steps"});
     const std::string sp = YamlReader::join(path, "steps");
     const YAML::Node steps = in.required(node, path, "steps");
@@ -482,54 +486,56 @@ ReferenceSpec parse_reference(const YamlReader& in, const YAML::Node& node, cons
       const std::string ip = sp + "[" + std::to_string(i) + "]";
       in.expect_map(steps[i], ip, {"time", "value"});
       const double t = in.number(in.required(steps[i], ip, "time"), YamlReader::join(ip, "time"));
-      if (!r.times.empty() && !(t > r.times.back())) {
+      if (!times.empty() && !(t > times.back())) {
         in.fail(steps[i]["time"], YamlReader::join(ip, "time"),
                 "expected times in increasing order");
       }
-      r.times.push_back(t);
-      r.values.push_back(
+      times.push_back(t);
+      values.push_back(
           in.vector(in.required(steps[i], ip, "value"), YamlReader::join(ip, "value"), ny));
     }
+    checked(in, steps, sp, [&] { r = mpc::Reference::piecewise(times, values); });
   } else if (kind == "ramp") {
-    r.kind = ReferenceSpec::Kind::Ramp;
     forbid_others(in, node, path, what, {"kind", "initial", "slope", "start"});
-    r.initial =
+    const Vector initial =
         in.vector(in.required(node, path, "initial"), YamlReader::join(path, "initial"), ny);
-    r.slope = in.vector(in.required(node, path, "slope"), YamlReader::join(path, "slope"), ny);
-    if (node["start"].IsDefined())
-      r.start = in.number(node["start"], YamlReader::join(path, "start"));
+    const Vector slope =
+        in.vector(in.required(node, path, "slope"), YamlReader::join(path, "slope"), ny);
+    const double start =
+        node["start"].IsDefined() ? in.number(node["start"], YamlReader::join(path, "start")) : 0;
+    checked(in, node, path, [&] { r = mpc::Reference::ramp(initial, slope, start); });
   } else if (kind == "sine") {
-    r.kind = ReferenceSpec::Kind::Sine;
     forbid_others(in, node, path, what, {"kind", "offset", "amplitude", "period", "phase"});
-    r.offset = node["offset"].IsDefined()
-                   ? in.vector(node["offset"], YamlReader::join(path, "offset"), ny)
-                   : Vector::Zero(ny);
-    r.amplitude =
+    const Vector offset = node["offset"].IsDefined()
+                              ? in.vector(node["offset"], YamlReader::join(path, "offset"), ny)
+                              : Vector(Vector::Zero(ny));
+    const Vector amplitude =
         in.vector(in.required(node, path, "amplitude"), YamlReader::join(path, "amplitude"), ny);
     const std::string pp = YamlReader::join(path, "period");
-    r.period = in.number(in.required(node, path, "period"), pp);
-    if (!(r.period > 0)) in.fail(node["period"], pp, "expected a positive number");
-    if (node["phase"].IsDefined())
-      r.phase = in.number(node["phase"], YamlReader::join(path, "phase"));
+    const double period = in.number(in.required(node, path, "period"), pp);
+    if (!(period > 0)) in.fail(node["period"], pp, "expected a positive number");
+    const double phase =
+        node["phase"].IsDefined() ? in.number(node["phase"], YamlReader::join(path, "phase")) : 0;
+    checked(in, node, path, [&] { r = mpc::Reference::sine(offset, amplitude, period, phase); });
   } else {
-    r.kind = ReferenceSpec::Kind::Csv;
     forbid_others(in, node, path, what, {"kind", "file"});
     const std::string fp = YamlReader::join(path, "file");
     const YAML::Node fnode = in.required(node, path, "file");
     std::filesystem::path csv = in.text(fnode, fp);
     if (csv.is_relative()) csv = std::filesystem::path(file).parent_path() / csv;
-    r.csv_file = csv.lexically_normal().string();
+    csv_file = csv.lexically_normal().string();
     try {
-      detail::read_reference_csv(r.csv_file, ny, r.times, r.values);
+      detail::read_reference_csv(csv_file, ny, times, values);
     } catch (const ParseError& e) {
       in.fail(fnode, fp, std::string("cannot use the reference file: ") + e.what());
     }
+    checked(in, fnode, fp, [&] { r = mpc::Reference::piecewise(times, values); });
   }
   return r;
 }
 
 SetsSpec parse_sets(const YamlReader& in, const YAML::Node& node, const std::string& path, Index ny,
-                    int N, const ReferenceSpec& reference) {
+                    int N, std::vector<Vector> default_references) {
   SetsSpec s;
   if (node.IsDefined()) {
     in.expect_map(node, path, {"references", "horizons"});
@@ -552,13 +558,7 @@ SetsSpec parse_sets(const YamlReader& in, const YAML::Node& node, const std::str
       }
     }
   }
-  if (s.references.empty() && reference.kind == ReferenceSpec::Kind::PiecewiseConstant) {
-    for (const Vector& v : reference.values) {
-      const bool seen = std::any_of(s.references.begin(), s.references.end(),
-                                    [&](const Vector& w) { return w == v; });
-      if (!seen) s.references.push_back(v);
-    }
-  }
+  if (s.references.empty()) s.references = std::move(default_references);
   if (s.horizons.empty()) s.horizons.push_back(N);
   return s;
 }
@@ -593,47 +593,10 @@ const char* file_name(mpc::TerminalKind kind) noexcept {
   return "unknown";
 }
 
-const char* file_name(mpc::TrackingTerminal kind) noexcept {
-  switch (kind) {
-    case mpc::TrackingTerminal::InvariantSet: return "invariant_set";
-    case mpc::TrackingTerminal::Equality: return "equality";
-  }
-  return "unknown";
-}
-
 const std::vector<std::string>& solver_names() {
   static const std::vector<std::string> names = {"auto", "dense_active_set", "riccati_ipm",
                                                  "ocp_solver"};
   return names;
-}
-
-const char* to_string(ReferenceSpec::Kind kind) noexcept {
-  switch (kind) {
-    case ReferenceSpec::Kind::PiecewiseConstant: return "piecewise_constant";
-    case ReferenceSpec::Kind::Ramp: return "ramp";
-    case ReferenceSpec::Kind::Sine: return "sine";
-    case ReferenceSpec::Kind::Csv: return "csv";
-  }
-  return "unknown";
-}
-
-void reference_at(const ReferenceSpec& ref, double t, VectorRef r) noexcept {
-  switch (ref.kind) {
-    case ReferenceSpec::Kind::PiecewiseConstant:
-    case ReferenceSpec::Kind::Csv: {
-      std::size_t i = 0;
-      const auto it = std::upper_bound(ref.times.begin(), ref.times.end(), t);
-      if (it != ref.times.begin()) i = static_cast<std::size_t>(it - ref.times.begin()) - 1;
-      r = ref.values[i];
-      break;
-    }
-    case ReferenceSpec::Kind::Ramp:
-      r = ref.initial + ref.slope * std::max(0.0, t - ref.start);
-      break;
-    case ReferenceSpec::Kind::Sine:
-      r = ref.offset + ref.amplitude * std::sin(2.0 * M_PI * t / ref.period + ref.phase);
-      break;
-  }
 }
 
 Index Scenario::horizon() const noexcept {
@@ -644,6 +607,18 @@ Index Scenario::horizon() const noexcept {
     case ControllerKind::Target: break;
   }
   return 0;
+}
+
+const char* Scenario::reference_kind() const noexcept {
+  switch (reference.kind()) {
+    case mpc::Reference::Kind::Constant:
+    case mpc::Reference::Kind::Piecewise:
+      return reference_file.empty() ? "piecewise_constant" : "csv";
+    case mpc::Reference::Kind::Ramp: return "ramp";
+    case mpc::Reference::Kind::Sine: return "sine";
+    case mpc::Reference::Kind::Sampled: break;
+  }
+  return "sampled";
 }
 
 Index Scenario::steps() const {
@@ -689,7 +664,8 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   parse_controller(in, in.required(root, "", "controller"), "controller", d, s);
   s.estimator = parse_estimator(in, root["estimator"], "estimator", s.model);
   s.plant = parse_plant(in, root["plant"], "plant", s.model);
-  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference", d.ny, file);
+  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference", d.ny, file,
+                                s.reference_file);
   const YAML::Node dn = in.required(root, "", "duration");
   s.duration = in.number(dn, "duration");
   if (!(s.duration > 0)) in.fail(dn, "duration", "expected a positive duration in seconds");
@@ -698,7 +674,10 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
             "expected at least one sample period (sample_time " +
                 std::to_string(s.model.sample_time()) + " s)");
   }
-  s.sets = parse_sets(in, root["sets"], "sets", d.ny, static_cast<int>(s.horizon()), s.reference);
+  // Default references of the sets: the values of a piecewise-constant schedule (not a CSV's).
+  s.sets =
+      parse_sets(in, root["sets"], "sets", d.ny, static_cast<int>(s.horizon()),
+                 s.reference_file.empty() ? s.reference.distinct_values() : std::vector<Vector>());
   s.locations = std::move(locations);
   return s;
 }

@@ -197,10 +197,10 @@ json target_json(const mpc::TargetSettings& t) {
 json controller_json(const Scenario& s) {
   json c;
   c["kind"] = to_string(s.controller_kind());
-  if (const auto* t = std::get_if<TargetLqrSettings>(&s.controller)) {
+  if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
     c["Q"] = mat_or_default(t->Q);
     c["R"] = mat_or_default(t->R);
-    c["lambda"] = t->target.lambda;
+    c["lambda"] = t->lambda;
     c["target"] = target_json(t->target);
     c["solver"] = qp_json(s.solver, t->target.qp);
   } else if (const auto* k = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
@@ -232,31 +232,38 @@ json controller_json(const Scenario& s) {
   return c;
 }
 
-json reference_json(const ReferenceSpec& r) {
+json reference_json(const Scenario& s) {
+  const mpc::Reference& r = s.reference;
   json ref;
-  ref["kind"] = to_string(r.kind);
-  switch (r.kind) {
-    case ReferenceSpec::Kind::PiecewiseConstant: {
+  ref["kind"] = s.reference_kind();
+  switch (r.kind()) {
+    case mpc::Reference::Kind::Constant:
+    case mpc::Reference::Kind::Piecewise:
+      if (!s.reference_file.empty()) {
+        ref["file"] = s.reference_file;
+        ref["rows"] = r.times().size();
+        break;
+      }
       ref["steps"] = json::array();
-      for (std::size_t i = 0; i < r.times.size(); ++i) {
-        ref["steps"].push_back({{"time", r.times[i]}, {"value", detail::vec_json(r.values[i])}});
+      for (std::size_t i = 0; i < r.times().size(); ++i) {
+        ref["steps"].push_back(
+            {{"time", r.times()[i]}, {"value", detail::vec_json(r.values()[i])}});
       }
       break;
-    }
-    case ReferenceSpec::Kind::Csv:
-      ref["file"] = r.csv_file;
-      ref["rows"] = r.times.size();
+    case mpc::Reference::Kind::Ramp:
+      ref["initial"] = detail::vec_json(r.initial());
+      ref["slope"] = detail::vec_json(r.slope());
+      ref["start"] = r.start();
       break;
-    case ReferenceSpec::Kind::Ramp:
-      ref["initial"] = detail::vec_json(r.initial);
-      ref["slope"] = detail::vec_json(r.slope);
-      ref["start"] = r.start;
+    case mpc::Reference::Kind::Sine:
+      ref["offset"] = detail::vec_json(r.offset());
+      ref["amplitude"] = detail::vec_json(r.amplitude());
+      ref["period"] = r.period();
+      ref["phase"] = r.phase();
       break;
-    case ReferenceSpec::Kind::Sine:
-      ref["offset"] = detail::vec_json(r.offset);
-      ref["amplitude"] = detail::vec_json(r.amplitude);
-      ref["period"] = r.period;
-      ref["phase"] = r.phase;
+    case mpc::Reference::Kind::Sampled:
+      ref["samples"] = detail::mat_json(r.samples());
+      ref["dt"] = r.sample_time();
       break;
   }
   return ref;
@@ -310,7 +317,7 @@ json scenario_object(const Scenario& s) {
                     {"measurement", detail::vec_json(p.measurement_noise)},
                     {"seed", p.seed}};
   j["plant"] = plant;
-  j["reference"] = reference_json(s.reference);
+  j["reference"] = reference_json(s);
   j["duration"] = s.duration;
   j["steps"] = s.steps();
   json sets;

@@ -146,8 +146,12 @@ TEST(Check, KeysOfAnotherKindAreErrors) {
   expect_parse_error(target, "N: 3", "controller.N", "not a key of a 'target' controller");
   expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  offset_cost: {alpha: 3}\n"), "alpha",
                      "controller.offset_cost.alpha", "not a key of a 'state_quadratic'");
-  expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  terminal: none\n"), "none",
-                     "controller.terminal", "expected one of invariant_set, equality");
+  // `none` is a terminal kind of the library (for the tracking MPC): it reads, and the MPC for
+  // tracking rejects it at set-up, at the key.
+  expect_setup_error(replace(kBase, "  N: 3\n", "  N: 3\n  terminal: none\n"), "none",
+                     "controller.terminal", "needs a terminal constraint");
+  expect_parse_error(replace(kBase, "  N: 3\n", "  N: 3\n  terminal: equal\n"), "equal\n",
+                     "controller.terminal", "expected one of invariant_set, equality, none");
 }
 
 TEST(Check, OffsetCostNamesAreTheLibrarysOneToOne) {

@@ -95,9 +95,9 @@ TEST(Scenario, SeedExampleValuesAndDefaults) {
   EXPECT_DOUBLE_EQ(s.constraints.x_min(0), -5);
   ASSERT_EQ(s.sets.references.size(), 2u);
   Vector r(1);
-  io::reference_at(s.reference, 30.0, r);
+  s.reference.value(30.0, r);
   EXPECT_DOUBLE_EQ(r(0), 4.5);
-  io::reference_at(s.reference, 31.0, r);
+  s.reference.value(31.0, r);
   EXPECT_DOUBLE_EQ(r(0), -2.0);
   // Locations of keys are recorded for later (build-time) errors.
   EXPECT_GT(s.locate("controller.N").line, 0);
@@ -205,15 +205,15 @@ TEST(Scenario, ReferenceKinds) {
               "", "");
   io::Scenario s = io::parse_scenario(ramp);
   Vector r(1);
-  io::reference_at(s.reference, 1.0, r);
+  s.reference.value(1.0, r);
   EXPECT_DOUBLE_EQ(r(0), 1.0);
-  io::reference_at(s.reference, 6.0, r);
+  s.reference.value(6.0, r);
   EXPECT_DOUBLE_EQ(r(0), 3.0);
   const std::string sine =
       replace(kBase, "  kind: piecewise_constant\n  steps:\n    - {time: 0, value: 4.5}",
               "  kind: sine\n  offset: 1\n  amplitude: 2\n  period: 8");
   s = io::parse_scenario(sine);
-  io::reference_at(s.reference, 2.0, r);
+  s.reference.value(2.0, r);
   EXPECT_NEAR(r(0), 3.0, 1e-12);
   expect_error(replace(sine, "period: 8", "period: 0"), 15, 11, "reference.period", "positive");
 }
@@ -230,9 +230,9 @@ TEST(Scenario, ReferenceFromCsv) {
               "  kind: csv\n  file: r.csv");
   const io::Scenario s = io::parse_scenario(text, (dir / "s.yaml").string());
   Vector r(1);
-  io::reference_at(s.reference, 9.9, r);
+  s.reference.value(9.9, r);
   EXPECT_DOUBLE_EQ(r(0), 1.5);
-  io::reference_at(s.reference, 10.0, r);
+  s.reference.value(10.0, r);
   EXPECT_DOUBLE_EQ(r(0), -2.0);
   {
     std::ofstream f(dir / "r.csv");

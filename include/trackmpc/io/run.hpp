@@ -4,22 +4,41 @@
 // compute the controller's sets for `trackmpc sets`. All of this is set-up code (allocates,
 // throws); the simulated loop itself calls only the real-time functions of the controller.
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "trackmpc/estimation/offset_free_estimator.hpp"
 #include "trackmpc/io/scenario.hpp"
 #include "trackmpc/io/write.hpp"
+#include "trackmpc/mpc/controller.hpp"
 #include "trackmpc/sim/closed_loop.hpp"
+#include "trackmpc/sim/plant.hpp"
 #include "trackmpc/sim/trace.hpp"
 
 namespace trackmpc::io {
 
-/// The whole set-up `run` would do, without simulating: the controller (and its target),
-/// the estimator, the plant and the reference, each built by the library from the scenario's
-/// settings. Throws SetUpError at the file key the library's complaint concerns (its
-/// InvalidArgument names arguments like "settings.Q": reported at controller.Q), so that
-/// everything run_scenario rejects is rejected here, with file, line and column. `trackmpc
-/// check` calls this after load_scenario().
+/// What a scenario sets up: the controller (through the mpc::Controller interface), the
+/// estimator (null without one), the plant and the closed loop over them (built, not run).
+/// All owned here; the loop refers to the others, which stay where they are when a SetUp moves.
+struct SetUp {
+  std::unique_ptr<mpc::Controller> controller;
+  std::unique_ptr<estimation::OffsetFreeEstimator> estimator;
+  std::unique_ptr<sim::LtiPlant> plant;
+  std::unique_ptr<sim::ClosedLoop> loop;
+  /// Set-up facts of the controller as a JSON object text (kind, K, P, n_θ, QP size, ...).
+  std::string controller_json;
+};
+
+/// The one place that turns a scenario into controller + estimator + plant + reference, shared
+/// by check_scenario, run_scenario and compute_sets_json. Each part is built by the library
+/// from the scenario's settings (nothing is simulated). Throws SetUpError at the file key the
+/// library's complaint concerns: its InvalidArgument names arguments like "settings.Q", which is
+/// reported at controller.Q; a key not in the file at its closest parent.
+SetUp set_up(const Scenario& scenario);
+
+/// The whole set-up `run` would do, without simulating (`trackmpc check`): everything
+/// run_scenario rejects is rejected here, with file, line and column.
 void check_scenario(const Scenario& scenario);
 
 struct RunResult {
@@ -32,8 +51,8 @@ struct RunResult {
   std::optional<Scenario> resolved;
 };
 
-/// Builds the controller (+ estimator) and the plant exactly as check_scenario() does (throwing
-/// its SetUpError), then simulates scenario.steps() samples.
+/// set_up() (throwing its SetUpError), then simulates scenario.steps() samples with
+/// sim::ClosedLoop.
 RunResult run_scenario(const Scenario& scenario, const sim::ProgressFn& progress = {});
 
 /// Writes DIR/trace.csv and DIR/summary.json (kind "closed_loop"); creates DIR.

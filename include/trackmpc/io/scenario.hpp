@@ -8,13 +8,13 @@
 // library); what is kept beside the settings is the location of every key read, so that the
 // set-up (io/run.hpp: set_up, check_scenario) can report the library's own errors at the key.
 // The few things without a library counterpart are io-only and say so: the plant's
-// disturbances and noise, the reference schedule, the sets section, the solver name and T_scale.
+// disturbances and noise, the sets section, the solver name and T_scale; the reference is read
+// into mpc::Reference, with only the CSV file name kept beside it.
 // docs/scenarios.md describes every key.
 //
 // Reading errors are trackmpc::ParseError naming the file, line and column (1-based) and the
 // key path (e.g. "controller.Q"). Unknown keys, and keys that the chosen kind does not use, are
-// errors. All functions here allocate (set-up code), except reference_at(), which is real-time
-// safe.
+// errors. All functions here allocate (set-up code).
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -29,7 +29,9 @@
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
+#include "trackmpc/mpc/reference.hpp"
 #include "trackmpc/mpc/target.hpp"
+#include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
 
 namespace trackmpc::io {
@@ -69,25 +71,17 @@ enum class ControllerKind {
 /// The file's names: "target", "tracking_mpc", "mpc_for_tracking".
 const char* to_string(ControllerKind kind) noexcept;
 
-/// The target + LQR controller: the target (5) and u = u_s + K(x − x_s), K = LQR(Q, R), clipped
-/// to the input box. (To be replaced by mpc::TargetLqrSettings.)
-struct TargetLqrSettings {
-  Matrix Q;                    ///< n x n SPD; empty = identity
-  Matrix R;                    ///< m x m SPD; empty = identity
-  mpc::TargetSettings target;  ///< the target calculator (its lambda is the file's lambda)
-};
-
 /// The settings of the controller the file asks for; the alternative's index is its
 /// ControllerKind.
 using ControllerSettings =
-    std::variant<TargetLqrSettings, mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings>;
+    std::variant<mpc::TargetLqrSettings, mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings>;
 
 /// File names of the offset costs, one per mpc::OffsetCost value: state_quadratic,
 /// output_quadratic, state_one_norm, state_inf_norm.
 const char* file_name(mpc::OffsetCost kind) noexcept;
-/// File names of the terminal ingredients: invariant_set, equality (, none for tracking_mpc).
+/// File names of the terminal ingredients, one per mpc::TerminalKind value: invariant_set,
+/// equality, none.
 const char* file_name(mpc::TerminalKind kind) noexcept;
-const char* file_name(mpc::TrackingTerminal kind) noexcept;
 
 /// The QP solver names a file may give (`auto`: the library's default, the dense active set).
 const std::vector<std::string>& solver_names();
@@ -117,26 +111,6 @@ struct PlantSpec {
   unsigned seed = 1;                          ///< noise generator seed
 };
 
-/// io-only: a reference schedule r(t) (size ny).
-struct ReferenceSpec {
-  enum class Kind { PiecewiseConstant, Ramp, Sine, Csv };
-  Kind kind = Kind::PiecewiseConstant;
-  /// PiecewiseConstant and Csv: r(t) = values[i] for the last times[i] <= t (zero-order hold;
-  /// values[0] before times[0]). times strictly increasing.
-  std::vector<double> times;
-  std::vector<Vector> values;
-  Vector initial, slope;     ///< Ramp: r(t) = initial + slope·max(0, t − start)
-  double start = 0.0;        ///< Ramp start time, s
-  Vector offset, amplitude;  ///< Sine: r(t) = offset + amplitude·sin(2π t/period + phase)
-  double period = 1.0;       ///< s
-  double phase = 0.0;        ///< rad
-  std::string csv_file;      ///< Csv: the file read (absolute path)
-};
-const char* to_string(ReferenceSpec::Kind kind) noexcept;
-
-/// r(t) into `r` (size ny). Real-time safe: no allocation, no throw.
-void reference_at(const ReferenceSpec& reference, double t, VectorRef r) noexcept;
-
 /// io-only: the optional `sets:` section, read by `trackmpc sets`.
 struct SetsSpec {
   std::vector<Vector> references;  ///< references r for X_f(r) and X_N(r) (default: the
@@ -160,8 +134,10 @@ struct Scenario {
   std::optional<double> T_scale;
   EstimatorConfig estimator;
   PlantSpec plant;
-  ReferenceSpec reference;
-  double duration = 0.0;  ///< s
+  /// r(t), read into the library's reference (piecewise for piecewise_constant and csv).
+  mpc::Reference reference;
+  std::string reference_file;  ///< io-only: the CSV file read (absolute path; csv only)
+  double duration = 0.0;       ///< s
   SetsSpec sets;
   /// Location of every key read, by key path ("controller.N", "plant.x0", ...); "" is the
   /// top-level map.
@@ -172,6 +148,8 @@ struct Scenario {
   }
   /// The controller's horizon N (0 for the target controller).
   Index horizon() const noexcept;
+  /// The file's name of the reference kind: piecewise_constant, ramp, sine or csv.
+  const char* reference_kind() const noexcept;
   /// Number of closed-loop samples: round(duration / sample_time).
   Index steps() const;
   /// Location of a key path, or of the closest parent that has one (the top-level map, else
