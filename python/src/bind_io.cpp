@@ -5,8 +5,12 @@
 
 namespace trackmpc::python {
 
-void bind_io(py::module_& m) {
+namespace {
+
+/// Scenario files: the Scenario type, loading, parsing and text output.
+void bind_scenario(py::module_& m) {
   using io::Scenario;
+
   py::class_<Scenario>(m, "Scenario",
                        "A parsed and validated scenario file (see docs/scenarios.md).")
       .def_readonly("file", &Scenario::file)
@@ -67,6 +71,11 @@ void bind_io(py::module_& m) {
       },
       py::arg("path"), py::arg("text"),
       "Writes text via a temporary file and a rename: never a partial file.");
+}
+
+/// Running a scenario: its statistics and result.
+void bind_scenario_run(py::module_& m) {
+  using io::Scenario;
 
   py::class_<io::TraceStatistics>(m, "TraceStatistics", "Statistics of a closed-loop run.")
       .def_readonly("steps", &io::TraceStatistics::steps)
@@ -99,7 +108,10 @@ void bind_io(py::module_& m) {
       },
       py::arg("scenario"),
       "The controller's sets in the (x1, x2) plane as JSON text (kind 'sets').");
+}
 
+/// Plan files (multicopter trajectories): spec, result, loading and running.
+void bind_plan(py::module_& m) {
   py::class_<io::PlanSpec>(m, "PlanSpec", "A parsed plan file (multicopter trajectory).")
       .def_readonly("name", &io::PlanSpec::name)
       .def_readonly("file", &io::PlanSpec::file)
@@ -124,6 +136,14 @@ void bind_io(py::module_& m) {
       },
       py::arg("plan"), py::arg("out_dir") = "",
       "Generates the plan (GIL released); with out_dir, writes trajectory.csv and summary.json.");
+}
+
+}  // namespace
+
+void bind_io(py::module_& m) {
+  bind_scenario(m);
+  bind_scenario_run(m);
+  bind_plan(m);
 }
 
 }  // namespace trackmpc::python

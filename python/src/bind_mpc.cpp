@@ -61,9 +61,9 @@ void def_controller(py::class_<Ctl, Controller>& c) {
           "result", [](const Ctl& ctl) { return Result(ctl.result()); },
           "A copy of the last control() result.");
 }
-}  // namespace
 
-void bind_mpc(py::module_& m) {
+/// Constraints Z and the steady-state parametrisation M_theta.
+void bind_constraints(py::module_& m) {
   py::class_<Constraints>(m, "Constraints",
                           "Z = {(x,u): x_min <= x <= x_max, u_min <= u <= u_max, "
                           "H_x x + H_u u <= h} (seed eq. (2)).")
@@ -113,7 +113,10 @@ void bind_mpc(py::module_& m) {
                              &SteadyStateParametrisation::constrained_outputs)
       .def_property_readonly("reachability_message",
                              &SteadyStateParametrisation::reachability_message);
+}
 
+/// The steady-state target optimiser (5): settings, result and solver.
+void bind_target(py::module_& m) {
   py::class_<TargetSettings>(m, "TargetSettings")
       .def(py::init<>())
       .def_readwrite("Q_s", &TargetSettings::Q_s)
@@ -154,7 +157,10 @@ void bind_mpc(py::module_& m) {
                              py::return_value_policy::reference_internal)
       .def_property_readonly("steady_state_set", &SteadyStateTarget::steady_state_set)
       .def_property_readonly("reachability_message", &SteadyStateTarget::reachability_message);
+}
 
+/// TerminalKind, Fallback and OffsetCost.
+void bind_mpc_enums(py::module_& m) {
   py::enum_<TerminalKind>(m, "TerminalKind",
                           "Terminal ingredients of (6d) / (8e), shared by both MPCs.")
       .value("InvariantSet", TerminalKind::InvariantSet)
@@ -172,8 +178,10 @@ void bind_mpc(py::module_& m) {
       .value("OutputQuadratic", OffsetCost::OutputQuadratic)
       .value("StateOneNorm", OffsetCost::StateOneNorm)
       .value("StateInfNorm", OffsetCost::StateInfNorm);
+}
 
-  // ---- results: the core every controller fills, and what each adds ----
+/// The results: the core every controller fills, and what each adds.
+void bind_mpc_results(py::module_& m) {
   py::class_<ControlResult>(m, "ControlResult",
                             "The result core every Controller fills (a copy in Python).")
       .def_readonly("status", &ControlResult::status, "Optimal, or why not (fallback applied)")
@@ -208,8 +216,10 @@ void bind_mpc(py::module_& m) {
           "the artificial reference r^a (= y_s)");
   py::class_<TargetLqrResult, ControlResult>(m, "TargetLqrResult")
       .def_readonly("target_admissible", &TargetLqrResult::target_admissible);
+}
 
-  // ---- the interface ----
+/// The Controller interface (the base class of every controller below).
+void bind_controller(py::module_& m) {
   py::class_<Controller>(m, "Controller",
                          "Abstract base of every controller: control(x, r, d_hat), result(), "
                          "reset(); what sim.ClosedLoop drives.")
@@ -234,8 +244,10 @@ void bind_mpc(py::module_& m) {
         return "<" + std::string(c.name()) + " nx=" + std::to_string(c.nx()) +
                " nu=" + std::to_string(c.nu()) + " ny=" + std::to_string(c.ny()) + ">";
       });
+}
 
-  // ---- the standard tracking MPC (6) ----
+/// The standard tracking MPC (6): settings and controller.
+void bind_tracking_mpc(py::module_& m) {
   py::class_<TrackingMpcSettings>(m, "TrackingMpcSettings")
       .def(py::init<>())
       .def_readwrite("horizon", &TrackingMpcSettings::horizon)
@@ -290,8 +302,10 @@ void bind_mpc(py::module_& m) {
                              py::return_value_policy::reference_internal,
                              "the target calculator (5) the controller uses");
   def_controller(tracking);
+}
 
-  // ---- the MPC for tracking (8)-(9) ----
+/// The MPC for tracking (8)-(9): settings and controller.
+void bind_mpc_for_tracking(py::module_& m) {
   py::class_<MpcForTrackingSettings>(m, "MpcForTrackingSettings")
       .def(py::init<>())
       .def_readwrite("horizon", &MpcForTrackingSettings::horizon)
@@ -361,8 +375,10 @@ void bind_mpc(py::module_& m) {
         return c.invariant_set().gamma.num_constraints();
       });
   def_controller(mft);
+}
 
-  // ---- target + LQR (the two-layer baseline) ----
+/// Target + LQR (the two-layer baseline): settings and controller.
+void bind_target_lqr(py::module_& m) {
   py::class_<TargetLqrSettings>(m, "TargetLqrSettings")
       .def(py::init<>())
       .def_readwrite("Q", &TargetLqrSettings::Q)
@@ -387,8 +403,10 @@ void bind_mpc(py::module_& m) {
       .def_property_readonly("target", &TargetLqr::target,
                              py::return_value_policy::reference_internal);
   def_controller(tlqr);
+}
 
-  // ---- the redesign remedy: one TrackingMpc per known setpoint ----
+/// The redesign remedy: one TrackingMpc per known setpoint.
+void bind_redesigned_tracking_mpc(py::module_& m) {
   py::class_<RedesignedTrackingMpc, Controller> redesign(
       m, "RedesignedTrackingMpc",
       "One TrackingMpc per setpoint known a priori, each with its own horizon and X_f(r_i); "
@@ -412,8 +430,10 @@ void bind_mpc(py::module_& m) {
            py::return_value_policy::reference_internal)
       .def_property_readonly("setpoints", &RedesignedTrackingMpc::setpoints);
   def_controller(redesign);
+}
 
-  // ---- the reference r(t) ----
+/// The reference r(t) and its Kind.
+void bind_reference(py::module_& m) {
   py::class_<Reference> ref(m, "Reference",
                             "The reference r(t) a controller tracks: constant, piecewise (zero-"
                             "order hold), ramp, sine or sampled (linear interpolation). Times in "
@@ -484,6 +504,21 @@ void bind_mpc(py::module_& m) {
         return "<Reference " + std::string(to_string(r.kind())) + " p=" + std::to_string(r.size()) +
                ">";
       });
+}
+
+}  // namespace
+
+void bind_mpc(py::module_& m) {
+  bind_constraints(m);
+  bind_target(m);
+  bind_mpc_enums(m);
+  bind_mpc_results(m);
+  bind_controller(m);
+  bind_tracking_mpc(m);
+  bind_mpc_for_tracking(m);
+  bind_target_lqr(m);
+  bind_redesigned_tracking_mpc(m);
+  bind_reference(m);
 }
 
 }  // namespace trackmpc::python

@@ -35,6 +35,42 @@ void raise_on(Status s, const char* what) {
   throw NumericalError(std::string(what) + ": " + to_string(s));
 }
 
+/// FlatTrajectory.sample(): the samples at rate_hz as a dict of numpy arrays.
+py::dict sample_dict(const FlatTrajectory& tr, double rate, const Vehicle& v) {
+  const auto s = tr.sample(rate, v);
+  const Index n = s.time.size();
+  Matrix pos(n, 3), vel(n, 3), acc(n, 3), rates(n, 3), alpha(n, 3), torque(n, 3), quat(n, 4);
+  Vector yaw(n), thrust(n);
+  std::vector<Status> status;
+  for (Index k = 0; k < n; ++k) {
+    const auto& o = s.outputs[static_cast<std::size_t>(k)];
+    const auto& st = s.states[static_cast<std::size_t>(k)];
+    pos.row(k) = o.position.transpose();
+    vel.row(k) = o.velocity.transpose();
+    acc.row(k) = o.acceleration.transpose();
+    yaw(k) = o.yaw;
+    thrust(k) = st.thrust;
+    rates.row(k) = st.body_rates.transpose();
+    alpha.row(k) = st.angular_acceleration.transpose();
+    torque.row(k) = st.torque.transpose();
+    quat.row(k) << st.quaternion.w(), st.quaternion.x(), st.quaternion.y(), st.quaternion.z();
+    status.push_back(st.status);
+  }
+  py::dict d;
+  d["time"] = s.time;
+  d["position"] = pos;
+  d["velocity"] = vel;
+  d["acceleration"] = acc;
+  d["yaw"] = yaw;
+  d["thrust"] = thrust;
+  d["body_rates"] = rates;
+  d["angular_acceleration"] = alpha;
+  d["torque"] = torque;
+  d["quaternion"] = quat;
+  d["status"] = status;
+  return d;
+}
+
 template <int Dim>
 void bind_pp(py::module_& m, const char* name, const char* doc) {
   using PP = PiecewisePolynomialT<Dim>;
@@ -95,12 +131,8 @@ void bind_pp(py::module_& m, const char* name, const char* doc) {
       .def("scale_time", &PP::scale_time, py::arg("k"), "T -> kT (d-th derivative / k^d).");
 }
 
-}  // namespace
-
-void bind_multicopter_poly(py::module_& m) {
-  // Idempotent: bind_multicopter() calls this once; a second call must not re-register types.
-  if (py::hasattr(m, "PiecewisePolynomial")) return;
-  // --- flatness -------------------------------------------------------------------------------
+/// Flat outputs, the flat state and the flatness map.
+void bind_flatness(py::module_& m) {
   py::class_<FlatOutput>(m, "FlatOutput", "Flat outputs (position..snap, yaw..yaw acceleration).")
       .def(py::init<>())
       .def(py::init([](const Vector3& p, const Vector3& v, const Vector3& a, const Vector3& j,
@@ -154,8 +186,10 @@ void bind_multicopter_poly(py::module_& m) {
       "Mellinger & Kumar's flatness map with the exact yaw rate; check .status (Singular).");
   m.def("simplified_yaw_rate", &simplified_yaw_rate, py::arg("output"), py::arg("vehicle"),
         "Mellinger & Kumar's approximate yaw rate psi_dot (z_W . z_B).");
+}
 
-  // --- piecewise polynomials and waypoint solves ------------------------------------------------
+/// Piecewise polynomials and waypoint solves.
+void bind_waypoint_solves(py::module_& m) {
   bind_pp<3>(m, "PiecewisePolynomial", "3-D piecewise polynomial in monomial form per segment.");
   bind_pp<1>(m, "PiecewisePolynomial1", "1-D piecewise polynomial (yaw).");
 
@@ -211,8 +245,10 @@ void bind_multicopter_poly(py::module_& m) {
       "Minimum-derivative trajectory through K x 3 waypoints (raises on bad input).");
   m.def("minimum_derivative_trajectory_1d", &minimum_derivative_trajectory_1d, py::arg("waypoints"),
         py::arg("durations"), py::arg("order") = 4);
+}
 
-  // --- time allocation ------------------------------------------------------------------------
+/// Time allocation (energy + rho * total time over the durations).
+void bind_time_allocation(py::module_& m) {
   m.def("time_from_tau", &time_from_tau, py::arg("tau"));
   m.def("tau_from_time", &tau_from_time, py::arg("T"));
   py::class_<TimeAllocationSettings>(m, "TimeAllocationSettings")
@@ -258,8 +294,10 @@ void bind_multicopter_poly(py::module_& m) {
       .def_property_readonly("durations", [](const TimeAllocator& a) { return a.durations(); })
       .def_property_readonly(
           "trajectory", [](const TimeAllocator& a) { return PiecewisePolynomial(a.trajectory()); });
+}
 
-  // --- flat trajectories, limits, scaling ------------------------------------------------------
+/// Flat trajectories, limit checks and time scaling.
+void bind_flat_trajectory(py::module_& m) {
   py::class_<LimitReport>(m, "LimitReport")
       .def_readonly("status", &LimitReport::status)
       .def_readonly("feasible", &LimitReport::feasible)
@@ -298,40 +336,7 @@ void bind_multicopter_poly(py::module_& m) {
       .def(
           "sample",
           [](const FlatTrajectory& tr, double rate, const Vehicle& v) {
-            const auto s = tr.sample(rate, v);
-            const Index n = s.time.size();
-            Matrix pos(n, 3), vel(n, 3), acc(n, 3), rates(n, 3), alpha(n, 3), torque(n, 3),
-                quat(n, 4);
-            Vector yaw(n), thrust(n);
-            std::vector<Status> status;
-            for (Index k = 0; k < n; ++k) {
-              const auto& o = s.outputs[static_cast<std::size_t>(k)];
-              const auto& st = s.states[static_cast<std::size_t>(k)];
-              pos.row(k) = o.position.transpose();
-              vel.row(k) = o.velocity.transpose();
-              acc.row(k) = o.acceleration.transpose();
-              yaw(k) = o.yaw;
-              thrust(k) = st.thrust;
-              rates.row(k) = st.body_rates.transpose();
-              alpha.row(k) = st.angular_acceleration.transpose();
-              torque.row(k) = st.torque.transpose();
-              quat.row(k) << st.quaternion.w(), st.quaternion.x(), st.quaternion.y(),
-                  st.quaternion.z();
-              status.push_back(st.status);
-            }
-            py::dict d;
-            d["time"] = s.time;
-            d["position"] = pos;
-            d["velocity"] = vel;
-            d["acceleration"] = acc;
-            d["yaw"] = yaw;
-            d["thrust"] = thrust;
-            d["body_rates"] = rates;
-            d["angular_acceleration"] = alpha;
-            d["torque"] = torque;
-            d["quaternion"] = quat;
-            d["status"] = status;
-            return d;
+            return sample_dict(tr, rate, v);
           },
           py::arg("rate_hz"), py::arg("vehicle"),
           "Dict of numpy arrays sampled at rate_hz (end included).");
@@ -352,8 +357,10 @@ void bind_multicopter_poly(py::module_& m) {
   m.def("scale_to_limits", &scale_to_limits, py::arg("trajectory"), py::arg("vehicle"),
         py::arg("settings") = TimeScalingSettings{},
         "Scales the FlatTrajectory in place (T -> kT) to the smallest feasible k.");
+}
 
-  // --- polynomial collision checks ---------------------------------------------------------------
+/// The certified polynomial collision checks.
+void bind_collision_checks(py::module_& m) {
   py::class_<CollisionCheckSettings>(m, "CollisionCheckSettings")
       .def(py::init<>())
       .def_readwrite("tolerance", &CollisionCheckSettings::tolerance)
@@ -386,6 +393,18 @@ void bind_multicopter_poly(py::module_& m) {
         py::arg("lower"), py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
   m.def("check_outside_box", static_cast<BoxCheck>(&check_outside_box), py::arg("trajectory"),
         py::arg("lower"), py::arg("upper"), py::arg("settings") = CollisionCheckSettings{});
+}
+
+}  // namespace
+
+void bind_multicopter_poly(py::module_& m) {
+  // Idempotent: bind_multicopter() calls this once; a second call must not re-register types.
+  if (py::hasattr(m, "PiecewisePolynomial")) return;
+  bind_flatness(m);
+  bind_waypoint_solves(m);
+  bind_time_allocation(m);
+  bind_flat_trajectory(m);
+  bind_collision_checks(m);
 }
 
 }  // namespace trackmpc::python

@@ -6,8 +6,12 @@
 
 namespace trackmpc::python {
 
-void bind_qp(py::module_& m) {
+namespace {
+
+/// QP_INF and the problem types: StageDims, OcpQp, DenseQp.
+void bind_qp_problems(py::module_& m) {
   using namespace trackmpc::qp;
+
   m.attr("QP_INF") = kInf;
 
   py::class_<StageDims>(m, "StageDims", "Sizes of one OcpQp stage.")
@@ -59,6 +63,11 @@ void bind_qp(py::module_& m) {
       .def_readwrite("z_lb", &DenseQp::z_lb)
       .def_readwrite("z_ub", &DenseQp::z_ub)
       .def("validate", &DenseQp::validate);
+}
+
+/// Solver settings, solve info and the solution types.
+void bind_qp_solutions(py::module_& m) {
+  using namespace trackmpc::qp;
 
   py::class_<QpSettings>(m, "QpSettings")
       .def(py::init<>())
@@ -97,6 +106,11 @@ void bind_qp(py::module_& m) {
       .def_readwrite("lam_x", &OcpQpSolution::lam_x)
       .def_readwrite("lam_u", &OcpQpSolution::lam_u)
       .def_readwrite("lam_g", &OcpQpSolution::lam_g);
+}
+
+/// Condensing and the dense active-set solver.
+void bind_qp_solvers(py::module_& m) {
+  using namespace trackmpc::qp;
 
   py::class_<Condenser>(m, "Condenser", "Condensing of an OcpQp into a DenseQp over the inputs.")
       .def(py::init<const OcpQp&>(), py::arg("ocp"))
@@ -137,6 +151,14 @@ void bind_qp(py::module_& m) {
       .def("set_warm_start", &DenseActiveSetSolver::set_warm_start, py::arg("guess"))
       .def("reset_warm_start", &DenseActiveSetSolver::reset_warm_start)
       .def_property_readonly("working_set_size", &DenseActiveSetSolver::working_set_size);
+}
+
+}  // namespace
+
+void bind_qp(py::module_& m) {
+  bind_qp_problems(m);
+  bind_qp_solutions(m);
+  bind_qp_solvers(m);
 }
 
 }  // namespace trackmpc::python

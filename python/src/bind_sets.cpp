@@ -6,7 +6,10 @@
 
 namespace trackmpc::python {
 
-void bind_sets(py::module_& m) {
+namespace {
+
+/// The LP solver: status, result, settings and solver.
+void bind_lp(py::module_& m) {
   using namespace trackmpc::sets;
 
   py::enum_<LpStatus>(m, "LpStatus", "Outcome of an LP (returned, never raised).")
@@ -63,6 +66,11 @@ void bind_sets(py::module_& m) {
       .def_property_readonly("num_variables", &LpSolver::num_variables)
       .def_property_readonly("num_inequalities", &LpSolver::num_inequalities)
       .def_property_readonly("num_equalities", &LpSolver::num_equalities);
+}
+
+/// ChebyshevBall (Polyhedron.chebyshev_center's result) and Polygon.
+void bind_polygon(py::module_& m) {
+  using namespace trackmpc::sets;
 
   py::class_<ChebyshevBall>(m, "ChebyshevBall")
       .def_readonly("center", &ChebyshevBall::center)
@@ -88,6 +96,11 @@ void bind_sets(py::module_& m) {
         return "Polygon(" + std::to_string(p.num_vertices()) + " vertices, area " +
                std::to_string(p.area()) + ")";
       });
+}
+
+/// Polyhedron (H-representation).
+void bind_polyhedron(py::module_& m) {
+  using namespace trackmpc::sets;
 
   py::class_<Polyhedron>(m, "Polyhedron", "{x : H x <= h, H_eq x = h_eq} (H-representation).")
       .def(py::init([](const Matrix& H, const Vector& h, const Matrix& H_eq, const Vector& h_eq) {
@@ -153,6 +166,11 @@ void bind_sets(py::module_& m) {
                ", inequalities=" + std::to_string(P.num_constraints()) +
                ", equalities=" + std::to_string(P.num_equalities()) + ")";
       });
+}
+
+/// Maximal invariant sets.
+void bind_invariant_sets(py::module_& m) {
+  using namespace trackmpc::sets;
 
   py::class_<InvariantSetResult>(m, "InvariantSetResult")
       .def_readonly("set", &InvariantSetResult::set)
@@ -172,6 +190,15 @@ void bind_sets(py::module_& m) {
         return is_invariant(A_cl, P, tol);
       },
       py::arg("A_cl"), py::arg("P"), py::arg("tol") = 1e-7);
+}
+
+}  // namespace
+
+void bind_sets(py::module_& m) {
+  bind_lp(m);
+  bind_polygon(m);
+  bind_polyhedron(m);
+  bind_invariant_sets(m);
 }
 
 }  // namespace trackmpc::python

@@ -19,12 +19,11 @@ namespace {
 Vector or_empty(const std::optional<Vector>& v) {
   return v ? *v : Vector();
 }
-}  // namespace
 
-void bind_sim(py::module_& m) {
+/// The simulated plants and their disturbance signals.
+void bind_plants(py::module_& m) {
   using namespace trackmpc::sim;
 
-  // ---- plants ----
   py::class_<DisturbanceSignal>(m, "DisturbanceSignal",
                                 "w(k) = 0 for k < start, value + slope (k - start) from start on.")
       .def(py::init([](Vector value, std::optional<Vector> slope, Index start) {
@@ -94,8 +93,12 @@ void bind_sim(py::module_& m) {
       .def("reset", &CstrPlant::reset, py::arg("x0"))
       .def("inlet_flow", &CstrPlant::inlet_flow, py::arg("k"))
       .def_property_readonly("sample_time", &CstrPlant::sample_time);
+}
 
-  // ---- the trace ----
+/// The Trace of a closed-loop run.
+void bind_trace(py::module_& m) {
+  using namespace trackmpc::sim;
+
   py::class_<Trace>(m, "Trace",
                     "Record of a closed-loop run: one row per sample (time t_k = k * sample_time).")
       .def_property_readonly("size", &Trace::size, "samples recorded")
@@ -157,8 +160,12 @@ void bind_sim(py::module_& m) {
            "Number of samples whose controller status is not a success.")
       .def("solve_time_median_us", &Trace::solve_time_median_us)
       .def("solve_time_max_us", &Trace::solve_time_max_us);
+}
 
-  // ---- the closed loop ----
+/// The closed loop and its settings.
+void bind_closed_loop(py::module_& m) {
+  using namespace trackmpc::sim;
+
   py::class_<ClosedLoopSettings>(m, "ClosedLoopSettings")
       .def(py::init([](Index steps, double sample_time, Index preview, std::optional<Vector> x_op,
                        std::optional<Vector> u_op, std::optional<Vector> y_op) {
@@ -208,6 +215,14 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("steps", &ClosedLoop::steps)
       .def_property_readonly("reference", &ClosedLoop::reference,
                              py::return_value_policy::reference_internal);
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  bind_plants(m);
+  bind_trace(m);
+  bind_closed_loop(m);
 }
 
 }  // namespace trackmpc::python
