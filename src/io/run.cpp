@@ -72,6 +72,8 @@ std::string file_key(const Scenario& s, Part part, const std::string& arg) {
       {"settings.horizon", "controller.N"},
       {"settings.Q", "controller.Q"},
       {"settings.R", "controller.R"},
+      {"Q", "controller.Q"},  // model::lqr, called for offset_cost.T_scale
+      {"R", "controller.R"},
       {"settings.K", "controller"},
       {"settings.P", "controller"},
       {"K", "controller"},
@@ -339,14 +341,18 @@ void write_run(const std::filesystem::path& dir, const Scenario& s, const RunRes
 }
 
 std::string compute_sets_json(const Scenario& s) {
+  // Valid scenarios whose sets this command cannot draw: set-up errors (exit code 4), at the key.
+  auto refuse = [&](const std::string& key, const std::string& what) {
+    const SourceLocation l = s.locate(key);
+    throw SetUpError(s.file, l.line, l.column, key, what);
+  };
   if (s.model.n() < 2) {
-    throw_at(s, "model",
-             "the sets are drawn in the (x1, x2) plane: expected nx >= 2, got " +
-                 std::to_string(s.model.n()));
+    refuse("model", "the sets are drawn in the (x1, x2) plane: expected nx >= 2, got " +
+                        std::to_string(s.model.n()));
   }
   if (s.controller_kind() == ControllerKind::Target) {
-    throw_at(s, "controller.kind",
-             "sets are computed for tracking_mpc and mpc_for_tracking, not target");
+    refuse("controller.kind",
+           "sets are computed for tracking_mpc and mpc_for_tracking, not target");
   }
   // The same set-up as run (every error located at its key); the sets are those of the
   // nominal controller (d̂ = 0).

@@ -131,6 +131,10 @@ TEST(Check, WeightsTheControllerRejects) {
   // The target's Q_s (the library's "settings.Q_s" of the target, not of the offset cost).
   expect_setup_error(replace(kBase, "  N: 3\n", "  N: 3\n  target: {Qs: 0}\n"), "0}",
                      "controller.target.Qs", "positive definite");
+  // With offset_cost.T_scale the LQR is solved to form T = T_scale·P: its "R" is controller.R too.
+  expect_setup_error(
+      replace(kBase, "  N: 3\n", "  N: 3\n  R: [1, -1]\n  offset_cost: {T_scale: 10}\n"), "[1, -1]",
+      "controller.R", "positive definite");
   // The offset cost's Q_s.
   expect_setup_error(
       replace(kBase, "  N: 3\n", "  N: 3\n  offset_cost: {kind: output_quadratic, Qs: -1}\n"), "-1",
@@ -200,4 +204,20 @@ TEST(Check, PolytopeRowsAreTheConstraints) {
       kBase, "  u: {min: -0.3, max: 0.3}\n",
       "  u: {min: -0.3, max: 0.3}\n  polytopes:\n    - {over: x, H: [[1, 1]], h: [.inf]}\n");
   expect_setup_error(text, "- {over", "constraints.polytopes", "finite");
+}
+
+TEST(Check, TargetLqrControllerThroughTheSameSetUp) {
+  const std::string text = replace(replace(kBase, "kind: mpc_for_tracking", "kind: target"),
+                                   "  N: 3\n", "  Q: 1\n  R: 1\n  target: {Qs: 100}\n");
+  const io::Scenario s = io::parse_scenario(text);
+  ASSERT_EQ(s.controller_kind(), io::ControllerKind::Target);
+  EXPECT_DOUBLE_EQ(std::get<mpc::TargetLqrSettings>(s.controller).target.Q_s(0, 0), 100.0);
+  const io::SetUp setup = io::set_up(s);
+  EXPECT_STREQ(setup.controller->name(), "target_lqr");
+  const io::RunResult r = io::run_scenario(s);
+  EXPECT_EQ(r.statistics.failed_steps, 0);
+  EXPECT_GT(r.trace.y(r.trace.size() - 1, 0), 1.0);  // on its way from 0 to r = 4.5
+  // An indefinite LQR weight is the controller's complaint, at controller.R.
+  expect_setup_error(replace(text, "  R: 1\n", "  R: [1, -1]\n"), "[1, -1]", "controller.R",
+                     "definite");
 }

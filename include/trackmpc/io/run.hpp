@@ -62,7 +62,7 @@ void write_run(const std::filesystem::path& dir, const Scenario& scenario, const
 /// kind "sets": for tracking_mpc the terminal sets X_f(r) and feasible sets X_N(r) for every
 /// sets.references / sets.horizons; for mpc_for_tracking also X_N^t, Proj_x Γ and Proj_x Z_s.
 /// Each set is {name, label, vertices (list of [x1, x2], counter-clockwise)}; "facts" lists
-/// memberships of x0. Sets up the scenario as check_scenario() does first; throws ParseError at
+/// memberships of x0. Sets up the scenario as check_scenario() does first; throws SetUpError at
 /// the key when nx < 2 or the controller is a target.
 std::string compute_sets_json(const Scenario& scenario);
 
