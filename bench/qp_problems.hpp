@@ -30,6 +30,7 @@ struct ClosedLoopProblem {
   qp::OcpQp ocp;                  // data of step 0; set_sample() changes x0 and the reference
   // Weights kept for the reference-dependent linear terms.
   Matrix Cy, T, Q, QN;
+  Vector ws;  // workspace of set_sample (T r), sized by the loader
 
   bool tracking() const { return formulation == "mpc_for_tracking_terminal_equality"; }
 
@@ -39,10 +40,13 @@ struct ClosedLoopProblem {
     const Vector& r = reference[static_cast<std::size_t>(step)];
     if (tracking()) {
       // |C xs − r|²_T = xsᵀCᵀTC xs − 2 rᵀTC xs + const; xs sits after u(0) in stage 0's input.
-      ocp.r[0].segment(m, n).noalias() = -2.0 * (Cy.transpose() * (T * r));
+      // Products into preallocated storage: a nested product would evaluate into a temporary.
+      if (ws.size() != T.rows()) ws.resize(T.rows());  // sized once (by the loader)
+      ws.noalias() = T * r;
+      ocp.r[0].segment(m, n).noalias() = -2.0 * Cy.transpose() * ws;
     } else {
-      for (Index k = 0; k < N; ++k) ocp.q[static_cast<std::size_t>(k)].noalias() = -2.0 * (Q * r);
-      ocp.q[static_cast<std::size_t>(N)].noalias() = -2.0 * (QN * r);
+      for (Index k = 0; k < N; ++k) ocp.q[static_cast<std::size_t>(k)].noalias() = -2.0 * Q * r;
+      ocp.q[static_cast<std::size_t>(N)].noalias() = -2.0 * QN * r;
     }
   }
   /// u*(0) from the stage-0 input of an OcpQp solution (the first m entries).

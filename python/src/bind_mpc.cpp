@@ -396,7 +396,7 @@ void bind_target_lqr(py::module_& m) {
            py::arg("model"), py::arg("constraints"), py::arg("settings") = TargetLqrSettings{},
            py::arg("disturbance") = DisturbanceModel{})
       .def_property_readonly("K", &TargetLqr::K)
-      .def_property_readonly("P", &TargetLqr::P, "the LQR cost (empty when K was given)")
+      .def_property_readonly("P", &TargetLqr::P, "the Riccati solution of the LQR for (Q, R)")
       .def_property_readonly(
           "settings", [](const TargetLqr& c) { return c.settings(); },
           "a copy of the settings used")

@@ -232,7 +232,7 @@ mpc::Reference to_reference(const ReferenceSpec& r) {
   throw InvalidArgument("reference.kind", "unknown kind");
 }
 
-// The scenario's plant: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D (u⁻ + d_u) + d_y + v, the
+// The scenario's plant: x⁺ = A x + B (u + d_u) + d_x + w, y = C x + D u⁻ + d_y + v, the
 // constant disturbances acting from the first sample at or after disturbance_start.
 std::unique_ptr<sim::LtiPlant> make_plant(const PlantSpec& p, double sample_time) {
   const model::LinearModel lm = to_model(p.model);
@@ -242,8 +242,9 @@ std::unique_ptr<sim::LtiPlant> make_plant(const PlantSpec& p, double sample_time
       static_cast<Index>(std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / sample_time));
   auto nonzero = [](const Vector& v) { return v.size() > 0 && !v.isZero(0.0); };
   if (nonzero(p.input_disturbance)) {
+    // y = C x + D u⁻ + d_y: the measurement sees the commanded input, not the disturbance.
     plant->add_disturbance(sim::DisturbanceSignal::step(p.input_disturbance, start), lm.B(),
-                           lm.D());
+                           Matrix::Zero(q, m));
   }
   if (nonzero(p.state_disturbance)) {
     plant->add_disturbance(sim::DisturbanceSignal::step(p.state_disturbance, start),
@@ -255,7 +256,6 @@ std::unique_ptr<sim::LtiPlant> make_plant(const PlantSpec& p, double sample_time
   }
   if (nonzero(p.measurement_noise)) plant->set_measurement_noise(p.measurement_noise, p.seed);
   if (nonzero(p.process_noise)) plant->set_process_noise(p.process_noise, p.seed + 1);
-  (void)m;
   return plant;
 }
 
@@ -294,9 +294,13 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   mpc::Reference reference;
   try {
     plant = make_plant(s.plant, s.model.sample_time);
-    reference = to_reference(s.reference);
   } catch (...) {
     rethrow_located(s, "plant");
+  }
+  try {
+    reference = to_reference(s.reference);
+  } catch (...) {
+    rethrow_located(s, "reference");
   }
   sim::ClosedLoopSettings cl;
   cl.steps = s.steps();

@@ -167,7 +167,7 @@ double rollout_stage_cost(const model::LinearModel& model, const qp::Condenser& 
     if (with_w) x_pred.col(k + 1) += w;
     e_tmp = xk - x_ref;
     u_tmp = uk - u_ref;
-    cost += e_tmp.dot(Q * e_tmp) + u_tmp.dot(R * u_tmp);
+    cost += quadratic(Q, e_tmp) + quadratic(R, u_tmp);
   }
   return cost;
 }

@@ -31,6 +31,14 @@ LiftedRows stage_rows(const model::LinearModel& model, const Constraints& z, Ind
 /// Throws unless M is a symmetric positive definite n x n matrix (argument `name`).
 void check_weight(const Matrix& M, Index n, const char* name, bool definite = true);
 
+/// vᵀ M v without a temporary (an Eigen `v.dot(M * v)` evaluates M v into a heap temporary).
+/// Real-time safe.
+inline double quadratic(const Matrix& M, const VectorCRef& v) noexcept {
+  double s = 0.0;
+  for (Index j = 0; j < v.size(); ++j) s += v(j) * M.col(j).dot(v);
+  return s;
+}
+
 /// Clamp u into [lo, hi] in place (real-time safe).
 void clamp(VectorRef u, const Vector& lo, const Vector& hi) noexcept;
 

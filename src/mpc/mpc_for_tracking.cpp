@@ -293,6 +293,7 @@ struct MpcForTracking::Impl {
     const Vector c = Z.center_point();
     result.x_s = c.head(n);
     result.u_s = c.tail(m);
+    result.y_s = model.C() * result.x_s + model.D() * result.u_s;
   }
 
   // Writes the per-sample data of the OcpQp for x0 = x, reference data `ref` (x_t or r) and
@@ -359,6 +360,8 @@ struct MpcForTracking::Impl {
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
     result.qp = qp::QpInfo{};
+    result.cost = 0.0;
+    result.offset_cost = 0.0;
     const bool x_valid = x.size() == n && x.allFinite();
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == nd && d.allFinite();
@@ -406,17 +409,17 @@ struct MpcForTracking::Impl {
                                              result.u_pred, e_tmp, u_tmp);
     if (settings.terminal == TerminalKind::InvariantSet) {
       e_tmp = result.x_pred.col(N) - result.x_s;
-      cost += e_tmp.dot(settings.P * e_tmp);
+      cost += detail::quadratic(settings.P, e_tmp);
     }
     double vo = 0.0;
     switch (settings.offset) {
       case OffsetCost::StateQuadratic:
         e_tmp = result.x_s - result.x_t;
-        vo = e_tmp.dot(settings.T * e_tmp);
+        vo = detail::quadratic(settings.T, e_tmp);
         break;
       case OffsetCost::OutputQuadratic:
         y_tmp = result.y_s - r;
-        vo = y_tmp.dot(settings.Q_s * y_tmp) + result.u_s.dot(settings.R_s * result.u_s);
+        vo = detail::quadratic(settings.Q_s, y_tmp) + detail::quadratic(settings.R_s, result.u_s);
         break;
       case OffsetCost::StateOneNorm:
       case OffsetCost::StateInfNorm: {
@@ -507,7 +510,7 @@ struct MpcForTracking::Impl {
   Vector pvec;
   MpcForTrackingResult result;
   detail::PlanMemory plan;
-  Vector ref_vec, zero_d, w, e_tmp, u_tmp, y_tmp, xt_shift, shift_l;
+  Vector ref_vec, zero_d, w, e_tmp, u_tmp, y_tmp, xt_shift, shift_l, empty;
   std::vector<Vector> lin_buf, base_r;
 };
 
@@ -533,14 +536,13 @@ MpcForTracking& MpcForTracking::operator=(MpcForTracking&&) noexcept = default;
 
 const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const MatrixCRef& r,
                                                     const VectorCRef& d_hat) noexcept {
-  if (r.cols() < 1 || r.rows() != impl_->model.p()) {
-    const Stopwatch watch;
-    return impl_->give_up(Status::InvalidInput, x, x.size() == impl_->model.n() && x.allFinite(),
-                          watch);
-  }
+  // A window of the wrong shape reaches Impl::control as an empty r (InvalidInput there).
+  if (r.cols() < 1 || r.rows() != impl_->model.p())
+    return impl_->control(x, impl_->empty, impl_->zero_d);
   if (d_hat.size() == 0) return impl_->control(x, r.col(0), impl_->zero_d);
   return impl_->control(x, r.col(0), d_hat);
 }
+
 const MpcForTrackingResult& MpcForTracking::result() const noexcept {
   return impl_->result;
 }

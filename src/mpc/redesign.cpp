@@ -49,7 +49,16 @@ std::size_t RedesignedTrackingMpc::select(const VectorCRef& r) const noexcept {
 
 const TrackingMpcResult& RedesignedTrackingMpc::control(const VectorCRef& x, const MatrixCRef& r,
                                                         const VectorCRef& d_hat) noexcept {
-  if (r.cols() >= 1) last_ = select(r.col(0));
+  // Only a valid r selects a controller: on bad input the active one reports it and applies its
+  // own fallback. A controller taking over starts without the plan it remembered from its
+  // previous turn (stale by now).
+  if (r.cols() >= 1 && r.rows() == ny() && r.col(0).allFinite()) {
+    const std::size_t next = select(r.col(0));
+    if (next != last_) {
+      controllers_[next].reset();
+      last_ = next;
+    }
+  }
   return controllers_[last_].control(x, r, d_hat);
 }
 

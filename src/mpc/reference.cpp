@@ -132,47 +132,56 @@ std::vector<Vector> Reference::distinct_values() const {
   return out;
 }
 
-void Reference::value(double t, VectorRef r) const noexcept {
-  if (r.size() != size_ || size_ == 0 || std::isnan(t)) return;
+Status Reference::value(double t, VectorRef r) const noexcept {
+  if (r.size() != size_ || size_ == 0 || !std::isfinite(t)) return Status::InvalidInput;
   switch (kind_) {
     case Kind::Constant:
-    case Kind::Piecewise: r = values_[segment(t)]; return;
-    case Kind::Ramp: r = a_ + b_ * std::max(0.0, t - t0_); return;
+    case Kind::Piecewise: r = values_[segment(t)]; break;
+    case Kind::Ramp: r = a_ + b_ * std::max(0.0, t - t0_); break;
     case Kind::Sine: {
       constexpr double kTwoPi = 6.283185307179586476925286766559;
       r = a_ + b_ * std::sin(kTwoPi * t / period_ + phase_);
-      return;
+      break;
     }
-    case Kind::Sampled: {
-      const Index K = samples_.cols();
-      double s = (t - t0_) / dt_;  // position in samples
-      if (periodic_) {
-        s = std::fmod(s, static_cast<double>(K));
-        if (s < 0) s += static_cast<double>(K);
-      }
-      if (!(s > 0.0)) {
-        r = samples_.col(0);
-        return;
-      }
-      const double fl = std::floor(s);
-      const auto j = static_cast<Index>(fl);
-      if (!periodic_ && j >= K - 1) {
-        r = samples_.col(K - 1);
-        return;
-      }
-      const double w = s - fl;
-      const Index j1 = (j + 1) % K;  // periodic: the last sample interpolates towards the first
-      r = (1.0 - w) * samples_.col(j) + w * samples_.col(j1);
-      return;
-    }
+    case Kind::Sampled: sampled_value(t, r); break;
   }
+  return Status::Ok;
 }
 
-void Reference::window(double t, double dt, MatrixRef window) const noexcept {
-  if (window.rows() != size_) return;
-  for (Index j = 0; j < window.cols(); ++j) {
-    value(t + static_cast<double>(j) * dt, window.col(j));
+void Reference::sampled_value(double t, VectorRef r) const noexcept {
+  const Index K = samples_.cols();
+  const auto Kd = static_cast<double>(K);
+  double s = (t - t0_) / dt_;  // position in samples
+  if (periodic_) {
+    s = std::fmod(s, Kd);
+    if (s < 0.0) s += Kd;
+    if (!(s < Kd)) s = 0.0;  // a tiny negative s rounds to K after the wrap
   }
+  if (!(s > 0.0)) {
+    r = samples_.col(0);
+    return;
+  }
+  const double fl = std::floor(s);
+  if (!periodic_ && fl >= Kd - 1.0) {  // compared as doubles: no overflow for a huge t
+    r = samples_.col(K - 1);
+    return;
+  }
+  const auto j = static_cast<Index>(fl);
+  const double w = s - fl;
+  const Index j1 = (j + 1) % K;  // periodic: the last sample interpolates towards the first
+  r = (1.0 - w) * samples_.col(j) + w * samples_.col(j1);
+}
+
+Status Reference::window(double t, double dt, MatrixRef window) const noexcept {
+  if (window.rows() != size_ || size_ == 0 || !std::isfinite(t) || !std::isfinite(dt)) {
+    return Status::InvalidInput;
+  }
+  for (Index j = 0; j < window.cols(); ++j) {
+    if (value(t + static_cast<double>(j) * dt, window.col(j)) != Status::Ok) {
+      return Status::InvalidInput;
+    }
+  }
+  return Status::Ok;
 }
 
 }  // namespace trackmpc::mpc

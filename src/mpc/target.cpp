@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 
+#include "mpc/common.hpp"
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
@@ -190,7 +191,8 @@ struct SteadyStateTarget::Impl {
       result.y_s.noalias() += param.N_d() * d;
       result.admissible = (result.y_s - r).cwiseAbs().maxCoeff() <= settings.tol_reached;
       rhs = result.y_s - r;
-      result.cost = rhs.dot(settings.Q_s * rhs) + result.u_s.dot(settings.R_s * result.u_s);
+      result.cost =
+          detail::quadratic(settings.Q_s, rhs) + detail::quadratic(settings.R_s, result.u_s);
     } else {
       result.admissible = false;
     }

@@ -16,7 +16,8 @@ struct TargetLqr::Impl {
     detail::check_horizon_lambda(1, settings.lambda);
     detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, P);
     const Index n = model.n(), m = model.m();
-    const Vector c = Z.center_point();
+    center = Z.center_point();
+    const Vector& c = center;
     result.u = Vector::Zero(m);
     result.x_s = c.head(n);
     result.u_s = c.tail(m);
@@ -73,7 +74,7 @@ struct TargetLqr::Impl {
   SteadyStateTarget target;
   Matrix P;
   TargetLqrResult result;
-  Vector zero_d, e, empty;
+  Vector zero_d, e, empty, center;
 };
 
 TargetLqr::TargetLqr(const model::LinearModel& model, const Constraints& constraints,
@@ -108,7 +109,15 @@ const TargetLqrResult& TargetLqr::control(const VectorCRef& x, const MatrixCRef&
 const TargetLqrResult& TargetLqr::result() const noexcept {
   return impl_->result;
 }
-void TargetLqr::reset() noexcept {}
+void TargetLqr::reset() noexcept {
+  // Forget the last target: until one is solved again, the fallback steers to the centre of Z.
+  const Index n = impl_->model.n();
+  const Vector& c = impl_->center;
+  impl_->result.x_s = c.head(n);
+  impl_->result.u_s = c.tail(impl_->model.m());
+  impl_->result.y_s.noalias() = impl_->model.C() * impl_->result.x_s;
+  impl_->result.y_s.noalias() += impl_->model.D() * impl_->result.u_s;
+}
 const Matrix& TargetLqr::K() const noexcept {
   return impl_->settings.K;
 }

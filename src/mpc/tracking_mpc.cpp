@@ -184,7 +184,7 @@ struct TrackingMpc::Impl {
                                              result.x_pred, result.u_pred, e_tmp, u_tmp);
     if (settings.terminal != TerminalKind::Equality) {
       e_tmp = result.x_pred.col(N) - result.x_s;
-      cost += e_tmp.dot(settings.P * e_tmp);
+      cost += detail::quadratic(settings.P, e_tmp);
     }
     result.cost = cost;
     plan.store(result);
@@ -243,7 +243,7 @@ struct TrackingMpc::Impl {
   Vector pvec;
   TrackingMpcResult result;
   detail::PlanMemory plan;
-  Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r, last_y_r;
+  Vector zero_d, w, u_tmp, e_tmp, last_x_r, last_u_r, last_y_r, empty;
 };
 
 TrackingMpc::TrackingMpc(const model::LinearModel& model, const Constraints& constraints,
@@ -268,17 +268,13 @@ TrackingMpc& TrackingMpc::operator=(TrackingMpc&&) noexcept = default;
 
 const TrackingMpcResult& TrackingMpc::control(const VectorCRef& x, const MatrixCRef& r,
                                               const VectorCRef& d_hat) noexcept {
-  if (r.cols() < 1 || r.rows() != impl_->model.p()) {
-    const Stopwatch watch;
-    impl_->result.x_s = impl_->last_x_r;
-    impl_->result.u_s = impl_->last_u_r;
-    impl_->result.y_s = impl_->last_y_r;
-    return impl_->give_up(Status::InvalidInput, x, x.size() == impl_->model.n() && x.allFinite(),
-                          watch);
-  }
+  // A window of the wrong shape reaches Impl::control as an empty r (InvalidInput there).
+  if (r.cols() < 1 || r.rows() != impl_->model.p())
+    return impl_->control(x, impl_->empty, impl_->zero_d);
   if (d_hat.size() == 0) return impl_->control(x, r.col(0), impl_->zero_d);
   return impl_->control(x, r.col(0), d_hat);
 }
+
 const TrackingMpcResult& TrackingMpc::result() const noexcept {
   return impl_->result;
 }

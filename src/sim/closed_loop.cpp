@@ -1,6 +1,7 @@
 #include "trackmpc/sim/closed_loop.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
@@ -50,16 +51,21 @@ ClosedLoop::ClosedLoop(Plant& plant, mpc::Controller& controller, mpc::Reference
                   "the reference size vs the controller's outputs ny");
   Index nx_hat = 0, nd = 0;
   if (estimator_ != nullptr) {
+    check_dimension(estimator_->m(), nu, "estimator",
+                    "the estimator's input size vs the plant's nu");
     nx_hat = estimator_->x_hat().size();
     nd = estimator_->d_hat().size();
     check_dimension(nx_hat, controller.nx(), "estimator",
                     "the estimator's state size vs the controller's nx");
-    check_dimension(estimator_->innovation().size(), ny, "estimator",
-                    "the estimator's outputs vs the plant's ny");
-    if (controller.nd() != 0) {
-      check_dimension(nd, controller.nd(), "estimator",
-                      "the estimator's disturbance size vs the controller's nd");
+    check_dimension(estimator_->p(), ny, "estimator", "the estimator's outputs vs the plant's ny");
+    if (controller.nd() == 0 && nd > 0) {
+      throw InvalidArgument("controller",
+                            "the estimator estimates a disturbance (n_d = " + std::to_string(nd) +
+                                ") but the controller has no disturbance model (nd() = 0): "
+                                "give the controller the estimator's DisturbanceModel");
     }
+    check_dimension(nd, controller.nd(), "estimator",
+                    "the estimator's disturbance size vs the controller's nd");
   } else {
     check_dimension(controller.nx(), nx, "controller",
                     "without an estimator the controller gets the plant state: its nx vs the "
@@ -68,6 +74,12 @@ ClosedLoop::ClosedLoop(Plant& plant, mpc::Controller& controller, mpc::Reference
   settings_.x_op = operating_point(settings_.x_op, nx, "settings.x_op");
   settings_.u_op = operating_point(settings_.u_op, nu, "settings.u_op");
   settings_.y_op = operating_point(settings_.y_op, ny, "settings.y_op");
+  if (settings_.preview >= 0 && settings_.preview < controller.preview()) {
+    throw InvalidArgument("settings.preview", "expected at least the controller's preview (" +
+                                                  std::to_string(controller.preview()) +
+                                                  " samples), got " +
+                                                  std::to_string(settings_.preview));
+  }
   const Index preview = settings_.preview >= 0 ? settings_.preview : controller.preview();
   window_ = Matrix::Zero(controller.ny(), preview + 1);
   trace_ = Trace(settings_.steps, nx, nu, ny, nx_hat, nd, controller.nx(), controller.ny());
@@ -77,7 +89,8 @@ ClosedLoop::ClosedLoop(Plant& plant, mpc::Controller& controller, mpc::Reference
   u_prev_ = Vector::Zero(nu);
   u_apply_ = Vector::Zero(nu);
   x_hat_ = Vector::Zero(nx_hat);
-  d_hat_ = Vector::Zero(controller.nd() != 0 ? nd : 0);
+  d_hat_ = Vector::Zero(nd);
+  controller.reset();  // a loop starts without a remembered plan or warm start
 }
 
 Status ClosedLoop::step() {
@@ -112,7 +125,7 @@ Status ClosedLoop::step() {
   }
   tr.status[k] = is_success(est) ? res.status : est;
   tr.fallback[k] = res.fallback;
-  tr.cost(k_) = res.cost;
+  tr.cost(k_) = is_success(res.status) ? res.cost : std::numeric_limits<double>::quiet_NaN();
   tr.iterations[k] = res.qp.iterations;
   tr.solve_time_us(k_) = res.solve_time_us;
   tr.rows = k_ + 1;
@@ -135,7 +148,9 @@ const Trace& ClosedLoop::run(const ProgressFn& progress) {
 
 Trace ClosedLoop::take_trace() {
   k_ = settings_.steps;
-  return std::move(trace_);
+  Trace out = std::move(trace_);
+  trace_ = Trace();  // a valid empty trace, not a moved-from one
+  return out;
 }
 
 }  // namespace trackmpc::sim

@@ -60,3 +60,18 @@ TEST(Core, AllocationCounterCounts) {
   EXPECT_EQ(c2.count(), 0u);
   g_escaped_vector = nullptr;
 }
+
+// Eigen allocates through malloc (Eigen::internal::aligned_malloc), not operator new: the
+// counter must see it, or every zero-allocation test of a real-time path would be vacuous.
+Eigen::VectorXd* g_escaped_eigen = nullptr;
+TEST(Core, AllocationCounterCountsEigenMalloc) {
+  test::AllocationCounter c;
+  Eigen::VectorXd v(1000);
+  g_escaped_eigen = &v;
+  v.setZero();
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under AddressSanitizer only operator new is counted";
+#endif
+  EXPECT_GE(c.count(), 1u);
+  g_escaped_eigen = nullptr;
+}

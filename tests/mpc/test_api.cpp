@@ -122,10 +122,11 @@ TEST(RealTime, ZeroAllocationsOver1000Calls) {
   {
     SteadyStateTarget target(di(), Z());
     const Vector bad = Vector::Zero(3);
+    const Vector seven = v1(7.0);
     test::AllocationCounter counter;
     for (int k = 0; k < 1000; ++k) {
       target.solve(ref(k));
-      target.solve(v1(7.0));
+      target.solve(seven);
       target.solve(bad);
     }
     EXPECT_EQ(counter.count(), 0u);

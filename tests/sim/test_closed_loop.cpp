@@ -1,6 +1,8 @@
 // The closed loop: a plant, an optional estimator and any mpc::Controller with a Reference.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "support/alloc_counter.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/estimation/offset_free_estimator.hpp"
@@ -239,4 +241,73 @@ TEST(Reference, KindsAndPreview) {
   test::AllocationCounter counter;
   for (int k = 0; k < 100; ++k) periodic.window(0.01 * k, 0.1, win);
   EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(ClosedLoop, TakeTraceLeavesAValidEmptyTraceAndChecksPreviewAndEstimator) {
+  sim::LtiPlant plant(scalar_model(), v1(1.0));
+  Deadbeat ctl(0.9, 0.5);
+  sim::ClosedLoopSettings s;
+  s.steps = 5;
+  sim::ClosedLoop loop(plant, ctl, mpc::Reference::constant(v1(0.5)), s);
+  loop.run();
+  const sim::Trace t = loop.take_trace();
+  EXPECT_EQ(t.size(), 5);
+  EXPECT_EQ(loop.trace().size(), 0);
+  EXPECT_EQ(loop.trace().failed_steps(), 0);
+  EXPECT_EQ(loop.step(), Status::Ok);
+  // The controller reads one sample of preview: a shorter window is a set-up error.
+  s.preview = 0;
+  EXPECT_THROW(sim::ClosedLoop(plant, ctl, mpc::Reference::constant(v1(0.5)), s), InvalidArgument);
+  s.preview = -1;
+  // An estimator of a disturbance the controller cannot use is an error, not silently dropped.
+  estimation::DisturbanceModel dm;
+  dm.Bd = Matrix::Zero(1, 1);
+  dm.Dd = Matrix::Identity(1, 1);
+  estimation::OffsetFreeEstimator est(scalar_model(), dm, estimation::KalmanSettings{});
+  EXPECT_THROW(sim::ClosedLoop(plant, ctl, mpc::Reference::constant(v1(0.5)), s, &est),
+               InvalidArgument);
+}
+
+TEST(Reference, NonFiniteTimesAndPeriodicWrapStayInBounds) {
+  Matrix samples(1, 3);
+  samples << 1, 2, 3;
+  const mpc::Reference periodic = mpc::Reference::sampled(samples, 0.5, 0.0, true);
+  const mpc::Reference held = mpc::Reference::sampled(samples, 0.5);
+  Vector r = v1(-7.0);
+  // t just below t0: fmod + K rounds to K; the value must be a sample, not past the buffer.
+  EXPECT_EQ(periodic.value(-1e-17, r), Status::Ok);
+  EXPECT_GE(r(0), 1.0);
+  EXPECT_LE(r(0), 3.0);
+  EXPECT_EQ(held.value(1e300, r), Status::Ok);
+  EXPECT_EQ(r(0), 3.0);
+  r(0) = -7.0;
+  EXPECT_EQ(held.value(std::numeric_limits<double>::infinity(), r), Status::InvalidInput);
+  EXPECT_EQ(held.value(std::numeric_limits<double>::quiet_NaN(), r), Status::InvalidInput);
+  EXPECT_EQ(r(0), -7.0);
+  Matrix w(2, 3);
+  EXPECT_EQ(held.window(0.0, 0.1, w), Status::InvalidInput);  // wrong row count
+  EXPECT_EQ(mpc::Reference().value(0.0, r), Status::InvalidInput);
+}
+
+// The redesign bank switches controllers with the reference; bad input does not switch.
+TEST(Redesign, SwitchesWithTheReferenceAndNotOnBadInput) {
+  Matrix A(2, 2), B(2, 2), C(1, 2);
+  A << 1, 1, 0, 1;
+  B << 0, 0.5, 1, 0.5;
+  C << 1, 0;
+  const model::LinearModel di(A, B, C);
+  const mpc::Constraints Z = mpc::Constraints::symmetric_box(2, 5.0, 2, 0.3);
+  mpc::RedesignedTrackingMpc bank(di, Z, {v1(-2.0), v1(4.5)}, {3, 10});
+  sim::LtiPlant plant(di, Vector::Zero(2));
+  sim::ClosedLoopSettings s;
+  s.steps = 80;
+  sim::ClosedLoop loop(plant, bank, mpc::Reference::piecewise({0.0, 40.0}, {v1(-2.0), v1(4.5)}), s);
+  loop.run();
+  EXPECT_EQ(loop.trace().failed_steps(), 0);
+  EXPECT_NEAR(loop.trace().x(39, 0), -2.0, 1e-4);
+  EXPECT_NEAR(loop.trace().x_end(0), 4.5, 1e-4);
+  EXPECT_EQ(bank.select(v1(4.0)), 1u);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(bank.control(Vector::Zero(2), v1(nan)).status, Status::InvalidInput);
+  EXPECT_EQ(&bank.result(), &bank.controller(1).result());  // still the active one
 }

@@ -1,6 +1,8 @@
 #pragma once
 // Counts heap allocations made by the current thread while a counter is alive. The global
-// operator new/delete are replaced in alloc_counter.cpp (linked into every test binary).
+// operator new/delete and the C allocation functions (malloc, calloc, realloc, aligned_alloc,
+// posix_memalign: Eigen allocates through these) are replaced in alloc_counter.cpp (linked into
+// every test binary; under AddressSanitizer only operator new is counted).
 #include <cstddef>
 
 namespace trackmpc::test {
@@ -12,7 +14,7 @@ class AllocationCounter {
   ~AllocationCounter();
   AllocationCounter(const AllocationCounter&) = delete;
   AllocationCounter& operator=(const AllocationCounter&) = delete;
-  /// Allocations (operator new, new[], malloc via new) since construction on this thread.
+  /// Heap allocations (operator new/new[], malloc and friends) since construction on this thread.
   std::size_t count() const noexcept;
 
  private:

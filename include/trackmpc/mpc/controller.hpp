@@ -57,11 +57,6 @@ struct ControlResult {
 class Controller {
  public:
   virtual ~Controller() = default;
-  Controller() = default;
-  Controller(const Controller&) = delete;
-  Controller& operator=(const Controller&) = delete;
-  Controller(Controller&&) noexcept = default;
-  Controller& operator=(Controller&&) noexcept = default;
 
   /// A short name ("tracking_mpc", "mpc_for_tracking", "target_lqr", ...).
   virtual const char* name() const noexcept = 0;
@@ -87,6 +82,13 @@ class Controller {
   virtual void reset() noexcept = 0;
 
  protected:
+  // Copies are not meaningful for solver state; moves go through the derived classes only
+  // (no slicing through a base reference).
+  Controller() = default;
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+  Controller(Controller&&) noexcept = default;
+  Controller& operator=(Controller&&) noexcept = default;
   /// An empty vector (d̂ omitted).
   static const Vector& no_disturbance() noexcept;
 };

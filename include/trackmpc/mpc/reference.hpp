@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "trackmpc/core/status.hpp"
 #include "trackmpc/core/types.hpp"
 
 namespace trackmpc::mpc {
@@ -39,10 +40,12 @@ class Reference {
   Kind kind() const noexcept { return kind_; }
   Index size() const noexcept { return size_; }  ///< p, the number of outputs
 
-  /// r(t) into r (size p). Real-time safe. A wrong-sized r or a NaN t leaves r unchanged.
-  void value(double t, VectorRef r) const noexcept;
-  /// Columns r(t + j·dt), j = 0..window.cols()−1, into `window` (p rows). Real-time safe.
-  void window(double t, double dt, MatrixRef window) const noexcept;
+  /// r(t) into r (size p). Real-time safe. Ok, or InvalidInput (r unchanged) for a wrong-sized
+  /// r, an empty reference or a non-finite t.
+  Status value(double t, VectorRef r) const noexcept;
+  /// Columns r(t + j·dt), j = 0..window.cols()−1, into `window` (p rows). Real-time safe. Ok,
+  /// or InvalidInput for a wrong row count, an empty reference or a non-finite t or dt.
+  Status window(double t, double dt, MatrixRef window) const noexcept;
 
   /// Piecewise only: the index of the segment that holds at t (0 for the other kinds).
   std::size_t segment(double t) const noexcept;
@@ -65,6 +68,8 @@ class Reference {
   bool periodic() const noexcept { return periodic_; }
 
  private:
+  void sampled_value(double t, VectorRef r) const noexcept;
+
   Kind kind_ = Kind::Constant;
   Index size_ = 0;
   std::vector<double> times_;

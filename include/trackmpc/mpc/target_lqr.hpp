@@ -52,7 +52,7 @@ class TargetLqr final : public Controller {
   void reset() noexcept override;
 
   const Matrix& K() const noexcept;
-  const Matrix& P() const noexcept;  ///< the LQR cost (empty when K was given)
+  const Matrix& P() const noexcept;  ///< the Riccati solution of the LQR for (Q, R)
   const TargetLqrSettings& settings() const noexcept;
   SteadyStateTarget& target() noexcept;
 
