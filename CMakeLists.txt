@@ -58,19 +58,57 @@ if(TRACKMPC_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-# The library: every .cpp under src/ (one folder per layer, see docs/architecture.md).
-file(GLOB_RECURSE TRACKMPC_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(trackmpc SHARED ${TRACKMPC_SOURCES})
+# The library: one shared library per layer (docs/architecture.md), trackmpc_<layer> with the
+# alias trackmpc::<layer>, built from every .cpp under src/<layer>/ and linking the layers that
+# cmake/layers.cmake lets it use (the same table the `layering` test checks the includes
+# against) and only the external packages its own sources use.
+include(cmake/layers.cmake)
+file(GLOB TRACKMPC_SOURCE_FOLDERS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/*
+     ${PROJECT_SOURCE_DIR}/include/trackmpc/*)
+foreach(dir IN LISTS TRACKMPC_SOURCE_FOLDERS)
+  get_filename_component(name ${dir} NAME)
+  if(IS_DIRECTORY ${dir} AND NOT name IN_LIST TRACKMPC_LAYERS)
+    message(FATAL_ERROR "${dir} is not a layer: add '${name}' to cmake/layers.cmake")
+  endif()
+endforeach()
+set(TRACKMPC_LAYER_PACKAGES_sets PkgConfig::CLP)  # the LP solver (src/sets/lp_solver.cpp)
+set(TRACKMPC_LAYER_PACKAGES_io yaml-cpp nlohmann_json::nlohmann_json)
+set(TRACKMPC_LAYER_TARGETS)
+foreach(layer IN LISTS TRACKMPC_LAYERS)
+  set(target trackmpc_${layer})
+  file(GLOB_RECURSE layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${layer}/*.cpp)
+  add_library(${target} SHARED ${layer_sources})
+  add_library(trackmpc::${layer} ALIAS ${target})
+  list(TRANSFORM TRACKMPC_LAYER_USES_${layer} PREPEND trackmpc_ OUTPUT_VARIABLE layer_deps)
+  target_link_libraries(${target} PUBLIC ${layer_deps}
+    PRIVATE ${TRACKMPC_LAYER_PACKAGES_${layer}} trackmpc_warnings)
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${PROJECT_SOURCE_DIR}/src)  # private headers of a layer: "mpc/common.hpp"
+  # Every symbol a layer needs must come from the layers it links: a missing entry in the
+  # table fails here, at link time, not in some executable far away. (The sanitizer runtimes
+  # are only linked into executables, so not with TRACKMPC_SANITIZE.)
+  if(NOT TRACKMPC_SANITIZE)
+    target_link_options(${target} PRIVATE LINKER:--no-undefined)
+  endif()
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${layer}
+    VERSION ${PROJECT_VERSION} SOVERSION 0 INSTALL_RPATH "$ORIGIN")
+  list(APPEND TRACKMPC_LAYER_TARGETS ${target})
+endforeach()
+target_link_libraries(trackmpc_core PUBLIC Eigen3::Eigen)
+target_compile_features(trackmpc_core PUBLIC cxx_std_17)
+
+# trackmpc::control: every layer but io, i.e. without the YAML parser and the JSON writer.
+add_library(trackmpc_control INTERFACE)
+add_library(trackmpc::control ALIAS trackmpc_control)
+list(TRANSFORM TRACKMPC_CONTROL_LAYERS PREPEND trackmpc_ OUTPUT_VARIABLE control_targets)
+target_link_libraries(trackmpc_control INTERFACE ${control_targets})
+set_target_properties(trackmpc_control PROPERTIES EXPORT_NAME control)
+# trackmpc::trackmpc: everything (the umbrella trackmpc/trackmpc.hpp needs every layer).
+add_library(trackmpc INTERFACE)
 add_library(trackmpc::trackmpc ALIAS trackmpc)
-target_include_directories(trackmpc PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(trackmpc PUBLIC Eigen3::Eigen
-  PRIVATE PkgConfig::CLP yaml-cpp nlohmann_json::nlohmann_json trackmpc_warnings)
-target_compile_features(trackmpc PUBLIC cxx_std_17)
-set_target_properties(trackmpc PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0
-  INSTALL_RPATH "$ORIGIN")
+target_link_libraries(trackmpc INTERFACE ${TRACKMPC_LAYER_TARGETS})
 
 if(TRACKMPC_BUILD_APPS)
   add_subdirectory(apps/trackmpc)
@@ -94,9 +132,10 @@ if(TRACKMPC_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Install and export: find_package(trackmpc CONFIG) provides trackmpc::trackmpc.
+# Install and export: find_package(trackmpc CONFIG) provides trackmpc::trackmpc,
+# trackmpc::control and trackmpc::<layer>.
 include(CMakePackageConfigHelpers)
-install(TARGETS trackmpc EXPORT trackmpcTargets
+install(TARGETS trackmpc trackmpc_control ${TRACKMPC_LAYER_TARGETS} EXPORT trackmpcTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,17 +4,20 @@ include(GoogleTest)
 # Test helpers shared by every layer: heap-allocation counter, random problems, paths.
 add_library(trackmpc_test_support STATIC support/alloc_counter.cpp)
 target_include_directories(trackmpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(trackmpc_test_support PUBLIC trackmpc::trackmpc GTest::gtest GTest::gtest_main)
+target_link_libraries(trackmpc_test_support PUBLIC trackmpc::core GTest::gtest GTest::gtest_main)
 target_compile_definitions(trackmpc_test_support PUBLIC
   TRACKMPC_SHARED_DIR="${TRACKMPC_SHARED_DIR}"
   TRACKMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# One executable per layer: tests/<layer>/*.cpp -> test_<layer>.
+# One executable per layer: tests/<layer>/*.cpp -> test_<layer>, linking only trackmpc::<layer>
+# (and the layers below it), so each layer's tests show what it needs. Tests that exercise a
+# layer together with higher ones say so here; a folder that is not a layer links everything.
+set(TRACKMPC_TEST_ALSO_estimation mpc sim)  # offset-free MPC of the CSTR, closed loop
 file(GLOB TRACKMPC_TEST_LAYERS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${TRACKMPC_TEST_LAYERS})
   get_filename_component(layer ${dir} NAME)
   if(NOT IS_DIRECTORY ${dir} OR layer STREQUAL "support" OR layer STREQUAL "consumer"
-     OR layer STREQUAL "python")
+     OR layer STREQUAL "python" OR layer STREQUAL "layering")
     continue()
   endif()
   file(GLOB layer_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
@@ -22,7 +25,14 @@ foreach(dir ${TRACKMPC_TEST_LAYERS})
     continue()
   endif()
   add_executable(test_${layer} ${layer_sources})
-  target_link_libraries(test_${layer} PRIVATE trackmpc_test_support trackmpc_warnings)
+  if(layer IN_LIST TRACKMPC_LAYERS)
+    set(test_layers ${layer} ${TRACKMPC_TEST_ALSO_${layer}})
+    list(TRANSFORM test_layers PREPEND trackmpc:: OUTPUT_VARIABLE test_libraries)
+  else()
+    set(test_libraries trackmpc::trackmpc)
+  endif()
+  target_link_libraries(test_${layer} PRIVATE ${test_libraries} trackmpc_test_support
+    trackmpc_warnings)
   target_include_directories(test_${layer} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
 endforeach()
@@ -46,3 +56,14 @@ add_test(NAME consumer_install
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_install PROPERTIES LABELS install)
+
+# The layering test: no file of a layer includes a layer that cmake/layers.cmake does not let
+# it use; and, to show it can fail, the same checker on a fixture tree with planted upward
+# includes must report each of them (file:line) and exit non-zero.
+add_test(NAME layering
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
+add_test(NAME layering_catches_upward_include
+  COMMAND ${CMAKE_COMMAND} -DCHECKER=${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake
+    -DFIXTURE=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/expect_violations.cmake)
+set_tests_properties(layering layering_catches_upward_include PROPERTIES LABELS layering)
