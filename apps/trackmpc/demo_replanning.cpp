@@ -46,10 +46,14 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
   const double dt = 0.01;  // 100 Hz replanning
   const double t_stop = 9.0, t_end = 12.0;
   const int substeps = 5;  // profile samples per control period
-  Vector3 p(-1.0, 1.0, 1.2), v = Vector3::Zero(), a = Vector3::Zero();
-  MotionPrimitive active;
-  double active_start = 0.0;  // time at which `active` started
-  ReplannerResult result;
+  ReplanningLoopSettings loop_settings;
+  loop_settings.period = dt;
+  loop_settings.duration = t_end;
+  loop_settings.sample_time = dt / substeps;
+  // The library's loop: plan every dt, fly the result (a fresh plan or the replanner's own
+  // fallback: the last feasible primitive, then an emergency stop) for one period.
+  ReplanningLoop loop(planner, Vector3(-1.0, 1.0, 1.2), Vector3::Zero(), Vector3::Zero(),
+                      loop_settings);
 
   std::ostringstream traj, calls;  // written atomically with the summary
   traj << std::setprecision(9)
@@ -57,68 +61,44 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
   calls << std::setprecision(9)
         << "t,status,generated,tested,feasible,rejected_thrust,rejected_rates,"
            "rejected_indeterminable,rejected_velocity,rejected_position,duration,solve_us\n";
-  int n_calls = 0, n_ok = 0, n_fallback = 0;
   std::vector<double> solve_us;
   double max_thrust = 0, min_thrust = 1e9, max_rate = 0, max_v = 0, min_floor = 1e9;
-  for (int step = 0; step * dt < t_end - 1e-12; ++step) {
-    const double t = step * dt;
-    const bool stopping = t >= t_stop;
+  const auto goal_at = [&](double t) {
     Vector3 gp, gv;
     goal_state(t, gp, gv);
-    Goal goal;
-    if (stopping) {
-      goal = Goal::stop();
-    } else {
-      goal = Goal::moving_point(gp, gv);
-    }
-    planner.plan(p, v, a, goal, result);
-    if (result.status != Status::Ok && !active.valid()) {
-      planner.plan(p, v, a, Goal::stop(), result);  // nothing to fall back on: stop
-    }
-    ++n_calls;
+    return t >= t_stop ? Goal::stop() : Goal::moving_point(gp, gv);
+  };
+  for (double t = 0.0; loop.step(goal_at(t)) == Status::Working; t = loop.time()) {
+    const ReplannerResult& result = loop.result();
     solve_us.push_back(result.solve_time_us);
     const bool ok = result.status == Status::Ok;
-    if (ok) {
-      ++n_ok;
-      active = result.primitive;
-      active_start = t;
-    } else {
-      ++n_fallback;  // keep flying the last feasible primitive (feasible over its whole T)
-    }
     calls << t << "," << to_string(result.status) << "," << result.candidates_generated << ","
           << result.candidates_tested << "," << result.candidates_feasible << ","
           << result.rejected_thrust_high + result.rejected_thrust_low << ","
           << result.rejected_rates << "," << result.rejected_indeterminable << ","
           << result.rejected_velocity << "," << result.rejected_position << ","
           << (ok ? result.primitive.duration() : 0.0) << "," << result.solve_time_us << "\n";
-    if (!active.valid()) {
-      out << "  replanning: no feasible primitive at the start\n";
-      return 1;
-    }
-    // Execute the active primitive for one period (hold its end state after T).
-    for (int s = 0; s < substeps; ++s) {
-      const double tau = std::min(t - active_start + dt * s / substeps, active.duration());
-      double f = 0, w = 0;
-      thrust_and_rate(active, vehicle.gravity, tau, f, w);
-      const Vector3 x = active.position(tau), xv = active.velocity(tau),
-                    xa = active.acceleration(tau);
+    // The period just flown: its rows of the loop's samples.
+    const Matrix& S = loop.samples();
+    const Index row0 = (loop.steps_done() - 1) * loop.samples_per_period();
+    for (Index k = row0; k < row0 + loop.samples_per_period(); ++k) {
+      const double ts = S(k, 0), f = S(k, 13), w = S(k, 14);
+      const Vector3 xv = S.block<1, 3>(k, 4).transpose();
       Vector3 gps, gvs;
-      goal_state(t + dt * s / substeps, gps, gvs);
-      traj << t + dt * s / substeps << "," << x[0] << "," << x[1] << "," << x[2] << "," << xv[0]
-           << "," << xv[1] << "," << xv[2] << "," << xa[0] << "," << xa[1] << "," << xa[2] << ","
-           << f << "," << w << "," << xv.norm() << "," << gps[0] << "," << gps[1] << "," << gps[2]
-           << "," << (stopping ? 1 : 0) << "\n";
+      goal_state(ts, gps, gvs);
+      traj << ts;
+      for (Index c = 1; c < 10; ++c) traj << "," << S(k, c);
+      traj << "," << f << "," << w << "," << xv.norm() << "," << gps[0] << "," << gps[1] << ","
+           << gps[2] << "," << (t >= t_stop ? 1 : 0) << "\n";
       max_thrust = std::max(max_thrust, f);
       min_thrust = std::min(min_thrust, f);
       max_rate = std::max(max_rate, w);
       max_v = std::max(max_v, xv.norm());
-      min_floor = std::min(min_floor, x[2]);
+      min_floor = std::min(min_floor, S(k, 3));
     }
-    const double tau = std::min(t + dt - active_start, active.duration());
-    p = active.position(tau);
-    v = active.velocity(tau);
-    a = active.acceleration(tau);
   }
+  const Index n_calls = loop.calls(), n_ok = loop.fresh_plans(), n_fallback = n_calls - n_ok;
+  const Vector3 v = loop.velocity();
   std::sort(solve_us.begin(), solve_us.end());
   const double median_us = solve_us[solve_us.size() / 2], worst_us = solve_us.back();
   nlohmann::json summary = {
@@ -136,6 +116,9 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
       {"replans", n_calls},
       {"replans_ok", n_ok},
       {"fallbacks", n_fallback},
+      {"fallback_last_feasible", loop.kept_last_feasible()},
+      {"fallback_emergency_stop", loop.emergency_stops()},
+      {"not_flyable", loop.not_flyable()},
       {"candidates_per_call", settings.num_durations},
       {"solve_us_median", median_us},
       {"solve_us_worst", worst_us},
@@ -151,15 +134,16 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
   io::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
   out << "  " << n_calls << " replans at 100 Hz (" << settings.num_durations
       << " candidate durations each), " << n_ok << " found a feasible primitive, " << n_fallback
-      << " kept the previous one\n"
+      << " fell back (" << loop.kept_last_feasible() << " kept the last feasible primitive, "
+      << loop.emergency_stops() << " stopped)\n"
       << "  plan(): median " << median_us << " us, worst " << worst_us << " us\n"
       << "  thrust in [" << min_thrust << ", " << max_thrust << "] of [" << vehicle.f_min << ", "
       << vehicle.f_max << "] m/s^2, max body rate " << max_rate << " of " << vehicle.omega_max
       << " rad/s, max speed " << max_v << " of " << vehicle.v_max << " m/s\n"
       << "  emergency stop at t = " << t_stop << " s: final speed " << v.norm() << " m/s\n";
-  const bool limits_ok = max_thrust <= vehicle.f_max * (1 + 1e-9) &&
-                         min_thrust >= vehicle.f_min * (1 - 1e-9) &&
-                         max_rate <= vehicle.omega_max * (1 + 1e-6) && min_floor > 0.0;
+  const bool limits_ok =
+      max_thrust <= vehicle.f_max * (1 + 1e-9) && min_thrust >= vehicle.f_min * (1 - 1e-9) &&
+      max_rate <= vehicle.omega_max * (1 + 1e-6) && min_floor > 0.0 && loop.not_flyable() == 0;
   return limits_ok ? 0 : 1;
 }
 

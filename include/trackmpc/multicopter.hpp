@@ -9,6 +9,7 @@
 #include "trackmpc/multicopter/piecewise_polynomial.hpp"
 #include "trackmpc/multicopter/polynomial_collision.hpp"
 #include "trackmpc/multicopter/replanner.hpp"
+#include "trackmpc/multicopter/replanning_loop.hpp"
 #include "trackmpc/multicopter/time_allocation.hpp"
 #include "trackmpc/multicopter/vehicle.hpp"
 #include "trackmpc/multicopter/waypoints.hpp"

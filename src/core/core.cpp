@@ -23,6 +23,7 @@ const char* to_string(Status status) noexcept {
     case Status::InvalidInput: return "invalid input";
     case Status::NotSetUp: return "not set up";
     case Status::Singular: return "singular";
+    case Status::Working: return "working";
   }
   return "unknown";
 }

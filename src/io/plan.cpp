@@ -14,6 +14,7 @@
 #include "trackmpc/io/write.hpp"
 #include "trackmpc/multicopter/feasibility.hpp"
 #include "trackmpc/multicopter/motion_primitive.hpp"
+#include "trackmpc/multicopter/replanning_loop.hpp"
 #include "trackmpc/multicopter/waypoints.hpp"
 
 namespace trackmpc::io {
@@ -157,6 +158,51 @@ void parse_goal(const YamlReader& in, const YAML::Node& node, const std::string&
   }
 }
 
+// The `replanning` section: start, goal, loop timing and the replanner's settings.
+void parse_replanning(const YamlReader& in, const YAML::Node& body, PlanSpec& s) {
+  const std::string kind = "replanning";
+  s.kind = PlanSpec::Kind::Replanning;
+  in.expect_map(body, kind,
+                {"start", "goal", "period", "duration", "min_duration", "max_duration",
+                 "num_durations", "duration_weight", "region_samples", "fallback"});
+  s.start = parse_state(in, body["start"], "replanning.start", false);
+  parse_goal(in, in.required(body, kind, "goal"), "replanning.goal", s.goal);
+  if (body["period"].IsDefined()) s.period = positive(in, body["period"], "replanning.period");
+  s.duration = positive(in, in.required(body, kind, "duration"), "replanning.duration");
+  mc::ReplannerSettings& r = s.replanner;
+  if (body["min_duration"].IsDefined()) {
+    r.min_duration = positive(in, body["min_duration"], "replanning.min_duration");
+  }
+  if (body["max_duration"].IsDefined()) {
+    r.max_duration = positive(in, body["max_duration"], "replanning.max_duration");
+  }
+  if (r.max_duration < r.min_duration) {
+    in.fail(body, kind, "expected min_duration <= max_duration");
+  }
+  if (body["num_durations"].IsDefined()) {
+    r.num_durations = in.integer(body["num_durations"], "replanning.num_durations");
+    if (r.num_durations < 1)
+      in.fail(body["num_durations"], "replanning.num_durations", "expected >= 1");
+  }
+  if (body["duration_weight"].IsDefined()) {
+    r.duration_weight = in.number(body["duration_weight"], "replanning.duration_weight");
+    if (r.duration_weight < 0)
+      in.fail(body["duration_weight"], "replanning.duration_weight", "expected >= 0");
+  }
+  if (body["region_samples"].IsDefined()) {
+    r.region_samples = in.integer(body["region_samples"], "replanning.region_samples");
+    if (r.region_samples < 1)
+      in.fail(body["region_samples"], "replanning.region_samples", "expected >= 1");
+  }
+  if (body["fallback"].IsDefined()) {
+    const std::string f = in.choice(body["fallback"], "replanning.fallback",
+                                    {"keep_last_feasible", "emergency_stop"});
+    r.fallback = f == "emergency_stop" ? mc::ReplanFallback::EmergencyStop
+                                       : mc::ReplanFallback::KeepLastFeasible;
+  }
+  r.min_section = s.min_section;
+}
+
 }  // namespace
 
 const char* to_string(PlanSpec::Kind kind) noexcept {
@@ -220,40 +266,7 @@ PlanSpec parse_plan(const std::string& text, const std::string& file) {
       }
     }
   } else {
-    s.kind = PlanSpec::Kind::Replanning;
-    in.expect_map(body, kind,
-                  {"start", "goal", "period", "duration", "min_duration", "max_duration",
-                   "num_durations", "duration_weight", "region_samples"});
-    s.start = parse_state(in, body["start"], "replanning.start", false);
-    parse_goal(in, in.required(body, kind, "goal"), "replanning.goal", s.goal);
-    if (body["period"].IsDefined()) s.period = positive(in, body["period"], "replanning.period");
-    s.duration = positive(in, in.required(body, kind, "duration"), "replanning.duration");
-    mc::ReplannerSettings& r = s.replanner;
-    if (body["min_duration"].IsDefined()) {
-      r.min_duration = positive(in, body["min_duration"], "replanning.min_duration");
-    }
-    if (body["max_duration"].IsDefined()) {
-      r.max_duration = positive(in, body["max_duration"], "replanning.max_duration");
-    }
-    if (r.max_duration < r.min_duration) {
-      in.fail(body, kind, "expected min_duration <= max_duration");
-    }
-    if (body["num_durations"].IsDefined()) {
-      r.num_durations = in.integer(body["num_durations"], "replanning.num_durations");
-      if (r.num_durations < 1)
-        in.fail(body["num_durations"], "replanning.num_durations", "expected >= 1");
-    }
-    if (body["duration_weight"].IsDefined()) {
-      r.duration_weight = in.number(body["duration_weight"], "replanning.duration_weight");
-      if (r.duration_weight < 0)
-        in.fail(body["duration_weight"], "replanning.duration_weight", "expected >= 0");
-    }
-    if (body["region_samples"].IsDefined()) {
-      r.region_samples = in.integer(body["region_samples"], "replanning.region_samples");
-      if (r.region_samples < 1)
-        in.fail(body["region_samples"], "replanning.region_samples", "expected >= 1");
-    }
-    r.min_section = s.min_section;
+    parse_replanning(in, body, s);
   }
   return s;
 }
@@ -304,7 +317,8 @@ std::string describe(const PlanSpec& p) {
     case PlanSpec::Kind::Replanning:
       os << "replanning   every " << p.period << " s for " << p.duration << " s, candidates "
          << p.replanner.num_durations << " durations in [" << p.replanner.min_duration << ", "
-         << p.replanner.max_duration << "] s\n";
+         << p.replanner.max_duration << "] s, fallback " << mc::to_string(p.replanner.fallback)
+         << "\n";
       break;
   }
   os << "output       sampled every " << p.sample_time << " s\n";
@@ -368,6 +382,149 @@ Index sample_count(double T, double dt) {
 
 }  // namespace
 
+namespace {
+
+// One primitive, tested by the conservative input test, the speed limit and the environment.
+void run_primitive(const PlanSpec& p, PlanResult& out, json& s, std::ostream& line) {
+  mc::EndState end;
+  end.position = p.end.position;
+  end.velocity = p.end.velocity;
+  end.acceleration = p.end.acceleration;
+  const std::uint8_t mask = (p.end.has_position ? mc::fix::position : 0) |
+                            (p.end.has_velocity ? mc::fix::velocity : 0) |
+                            (p.end.has_acceleration ? mc::fix::acceleration : 0);
+  end.fixed = {mask, mask, mask};
+  mc::MotionPrimitive prim;
+  Stopwatch watch;
+  const Status st =
+      prim.generate(p.start.position, p.start.velocity, p.start.acceleration, end, p.duration);
+  const double us = watch.elapsed_us();
+  if (!is_success(st))
+    throw InvalidArgument("primitive", std::string("generation failed: ") + to_string(st));
+  const mc::FeasibilityChecker checker(p.vehicle, p.min_section);
+  const mc::InputFeasibility input = checker.check_input(prim);
+  const bool speed_ok = checker.check_velocity(prim);
+  const mc::CollisionVerdict col = mc::check_collision(prim, p.environment);
+  const Vector3 g = p.vehicle.gravity;
+  const Index n = sample_count(p.duration, p.sample_time);
+  out.samples.resize(n, 15);
+  for (Index k = 0; k < n; ++k) {
+    const double t = std::min(p.duration, static_cast<double>(k) * p.sample_time);
+    sample_row(out.samples, k, t, prim.position(t), prim.velocity(t), prim.acceleration(t),
+               prim.jerk(t), g);
+  }
+  bool sampled_ok = false;
+  s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
+  out.feasible =
+      input == mc::InputFeasibility::Feasible && speed_ok && col == mc::CollisionVerdict::Free;
+  s["cost"] = prim.cost();
+  s["duration"] = p.duration;
+  s["generation_time_us"] = us;
+  s["input_feasibility"] = mc::to_string(input);
+  s["speed_ok"] = speed_ok;
+  s["collision"] = mc::to_string(col);
+  s["alpha"] = detail::vec_json(prim.alpha());
+  s["beta"] = detail::vec_json(prim.beta());
+  s["gamma"] = detail::vec_json(prim.gamma());
+  line << "primitive: J = " << prim.cost() << " m^2/s^6, input test: " << mc::to_string(input)
+       << ", speed " << (speed_ok ? "ok" : "too high") << ", collision: " << mc::to_string(col);
+}
+
+// A minimum-jerk/snap trajectory through waypoints, thrust and rates checked on the samples.
+void run_waypoints(const PlanSpec& p, PlanResult& out, json& s, std::ostream& line) {
+  Stopwatch watch;
+  const mc::PiecewisePolynomial traj =
+      mc::minimum_derivative_trajectory(p.points, p.durations, p.order);
+  const double us = watch.elapsed_us();
+  const double T = traj.total_duration();
+  const Vector3 g = p.vehicle.gravity;
+  const Index n = sample_count(T, p.sample_time);
+  out.samples.resize(n, 15);
+  for (Index k = 0; k < n; ++k) {
+    const double t = std::min(T, static_cast<double>(k) * p.sample_time);
+    sample_row(out.samples, k, t, traj.evaluate(t, 0), traj.evaluate(t, 1), traj.evaluate(t, 2),
+               traj.evaluate(t, 3), g);
+  }
+  s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, out.feasible);
+  s["order"] = p.order;
+  s["energy"] = traj.energy(p.order);
+  s["duration"] = T;
+  s["generation_time_us"] = us;
+  s["points"] = detail::mat_json(p.points);
+  s["durations"] = detail::vec_json(p.durations);
+  line << "waypoints: " << p.points.rows() << " points, order " << p.order << ", T = " << T
+       << " s, limits on samples: " << (out.feasible ? "held" : "VIOLATED");
+}
+
+// A replanning run through the library's one loop (multicopter::ReplanningLoop): a primitive
+// replanned every period from the state reached and flown for one period, the replanner's own
+// fallback when no candidate is feasible.
+void run_replanning(const PlanSpec& p, PlanResult& out, json& s, std::ostream& line) {
+  mc::Replanner planner(p.vehicle, p.environment, p.replanner);
+  mc::ReplanningLoopSettings ls;
+  ls.period = p.period;
+  ls.duration = p.duration;
+  ls.sample_time = p.sample_time;
+  mc::ReplanningLoop loop(planner, p.start.position, p.start.velocity, p.start.acceleration, ls);
+  std::vector<double> times;
+  times.reserve(static_cast<std::size_t>(loop.calls()));
+  Index failed = 0;
+  long generated = 0, tested = 0;
+  json call_log = json::array();
+  mc::Goal goal = p.goal;
+  const auto goal_at = [&](double t) -> const mc::Goal& {
+    if (goal.kind == mc::Goal::Kind::Point && goal.moving) {
+      goal.position = p.goal.position + goal.velocity * t;
+    }
+    return goal;
+  };
+  for (double t0 = 0.0; loop.step(goal_at(t0)) == Status::Working; t0 = loop.time()) {
+    const mc::ReplannerResult& res = loop.result();
+    times.push_back(res.solve_time_us);
+    generated += res.candidates_generated;
+    tested += res.candidates_tested;
+    if (res.status != Status::Ok) ++failed;
+    call_log.push_back({{"t", t0},
+                        {"status", to_string(res.status)},
+                        {"fallback", mc::to_string(res.fallback)},
+                        {"cost", res.cost},
+                        {"feasible", res.candidates_feasible},
+                        {"tested", res.candidates_tested}});
+  }
+  out.samples = loop.samples();
+  bool sampled_ok = false;
+  s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
+  std::sort(times.begin(), times.end());
+  const Index calls = loop.calls();
+  const Vector3& pos = loop.position();
+  const double speed = loop.velocity().norm();
+  s["calls"] = calls;
+  s["failed_calls"] = failed;
+  s["fallback"] = mc::to_string(p.replanner.fallback);
+  s["fallback_last_feasible"] = loop.kept_last_feasible();
+  s["fallback_emergency_stop"] = loop.emergency_stops();
+  s["not_flyable_calls"] = loop.not_flyable();
+  s["candidates_generated_mean"] = static_cast<double>(generated) / static_cast<double>(calls);
+  s["candidates_tested_mean"] = static_cast<double>(tested) / static_cast<double>(calls);
+  s["solve_time_median_us"] = times[times.size() / 2];
+  s["solve_time_max_us"] = times.back();
+  s["final_position"] = detail::vec_json(pos);
+  s["final_speed"] = speed;
+  if (goal.kind != mc::Goal::Kind::Stop) {
+    // Against the goal of the last call, as before the loop moved into the library.
+    const double t_last = static_cast<double>(calls - 1) * p.period;
+    s["final_goal_distance"] = (pos - goal_at(t_last).position).norm();
+  }
+  s["call_log"] = call_log;
+  out.feasible = failed == 0;
+  line << "replanning: " << calls << " calls, " << failed << " without a feasible candidate ("
+       << loop.kept_last_feasible() << " kept the last feasible primitive, "
+       << loop.emergency_stops() << " stopped), median " << times[times.size() / 2]
+       << " us, final speed " << speed << " m/s";
+}
+
+}  // namespace
+
 PlanResult run_plan(const PlanSpec& p) {
   p.vehicle.validate();
   p.environment.validate();
@@ -380,140 +537,11 @@ PlanResult run_plan(const PlanSpec& p) {
   s["trajectory"] = "trajectory.csv";
   s["columns"] = {"t",  "px", "py", "pz", "vx", "vy",     "vz",  "ax",
                   "ay", "az", "jx", "jy", "jz", "thrust", "rate"};
-  const Vector3 g = p.vehicle.gravity;
   std::ostringstream line;
   switch (p.kind) {
-    case PlanSpec::Kind::Primitive: {
-      mc::EndState end;
-      end.position = p.end.position;
-      end.velocity = p.end.velocity;
-      end.acceleration = p.end.acceleration;
-      const std::uint8_t mask = (p.end.has_position ? mc::fix::position : 0) |
-                                (p.end.has_velocity ? mc::fix::velocity : 0) |
-                                (p.end.has_acceleration ? mc::fix::acceleration : 0);
-      end.fixed = {mask, mask, mask};
-      mc::MotionPrimitive prim;
-      Stopwatch watch;
-      const Status st =
-          prim.generate(p.start.position, p.start.velocity, p.start.acceleration, end, p.duration);
-      const double us = watch.elapsed_us();
-      if (!is_success(st))
-        throw InvalidArgument("primitive", std::string("generation failed: ") + to_string(st));
-      const mc::FeasibilityChecker checker(p.vehicle, p.min_section);
-      const mc::InputFeasibility input = checker.check_input(prim);
-      const bool speed_ok = checker.check_velocity(prim);
-      const mc::CollisionVerdict col = mc::check_collision(prim, p.environment);
-      const Index n = sample_count(p.duration, p.sample_time);
-      out.samples.resize(n, 15);
-      for (Index k = 0; k < n; ++k) {
-        const double t = std::min(p.duration, static_cast<double>(k) * p.sample_time);
-        sample_row(out.samples, k, t, prim.position(t), prim.velocity(t), prim.acceleration(t),
-                   prim.jerk(t), g);
-      }
-      bool sampled_ok = false;
-      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
-      out.feasible =
-          input == mc::InputFeasibility::Feasible && speed_ok && col == mc::CollisionVerdict::Free;
-      s["cost"] = prim.cost();
-      s["duration"] = p.duration;
-      s["generation_time_us"] = us;
-      s["input_feasibility"] = mc::to_string(input);
-      s["speed_ok"] = speed_ok;
-      s["collision"] = mc::to_string(col);
-      s["alpha"] = detail::vec_json(prim.alpha());
-      s["beta"] = detail::vec_json(prim.beta());
-      s["gamma"] = detail::vec_json(prim.gamma());
-      line << "primitive: J = " << prim.cost() << " m^2/s^6, input test: " << mc::to_string(input)
-           << ", speed " << (speed_ok ? "ok" : "too high") << ", collision: " << mc::to_string(col);
-      break;
-    }
-    case PlanSpec::Kind::Waypoints: {
-      Stopwatch watch;
-      const mc::PiecewisePolynomial traj =
-          mc::minimum_derivative_trajectory(p.points, p.durations, p.order);
-      const double us = watch.elapsed_us();
-      const double T = traj.total_duration();
-      const Index n = sample_count(T, p.sample_time);
-      out.samples.resize(n, 15);
-      for (Index k = 0; k < n; ++k) {
-        const double t = std::min(T, static_cast<double>(k) * p.sample_time);
-        sample_row(out.samples, k, t, traj.evaluate(t, 0), traj.evaluate(t, 1), traj.evaluate(t, 2),
-                   traj.evaluate(t, 3), g);
-      }
-      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, out.feasible);
-      s["order"] = p.order;
-      s["energy"] = traj.energy(p.order);
-      s["duration"] = T;
-      s["generation_time_us"] = us;
-      s["points"] = detail::mat_json(p.points);
-      s["durations"] = detail::vec_json(p.durations);
-      line << "waypoints: " << p.points.rows() << " points, order " << p.order << ", T = " << T
-           << " s, limits on samples: " << (out.feasible ? "held" : "VIOLATED");
-      break;
-    }
-    case PlanSpec::Kind::Replanning: {
-      mc::Replanner planner(p.vehicle, p.environment, p.replanner);
-      mc::ReplannerResult res;
-      Vector3 pos = p.start.position, vel = p.start.velocity, acc = p.start.acceleration;
-      mc::Goal goal = p.goal;
-      const Vector3 goal0 = goal.position;
-      const Index calls = static_cast<Index>(std::ceil(p.duration / p.period - 1e-9));
-      const Index per_call =
-          std::max<Index>(1, static_cast<Index>(std::llround(p.period / p.sample_time)));
-      out.samples.resize(calls * per_call + 1, 15);
-      std::vector<double> times;
-      Index failed = 0, k = 0;
-      long generated = 0, tested = 0;
-      json call_log = json::array();
-      for (Index c = 0; c < calls; ++c) {
-        const double t0 = static_cast<double>(c) * p.period;
-        if (goal.kind == mc::Goal::Kind::Point && goal.moving)
-          goal.position = goal0 + goal.velocity * t0;
-        planner.plan(pos, vel, acc, goal, res);
-        times.push_back(res.solve_time_us);
-        generated += res.candidates_generated;
-        tested += res.candidates_tested;
-        if (res.status != Status::Ok) ++failed;
-        call_log.push_back({{"t", t0},
-                            {"status", to_string(res.status)},
-                            {"cost", res.cost},
-                            {"feasible", res.candidates_feasible},
-                            {"tested", res.candidates_tested}});
-        const mc::MotionPrimitive& prim = res.primitive;
-        // Execute the plan for one period (holding its end state if it is shorter).
-        for (Index i = 0; i < per_call; ++i) {
-          const double tau = std::min(prim.duration(), static_cast<double>(i) * p.sample_time);
-          sample_row(out.samples, k++, t0 + static_cast<double>(i) * p.sample_time,
-                     prim.position(tau), prim.velocity(tau), prim.acceleration(tau), prim.jerk(tau),
-                     g);
-        }
-        const double tau = std::min(prim.duration(), p.period);
-        pos = prim.position(tau);
-        vel = prim.velocity(tau);
-        acc = prim.acceleration(tau);
-      }
-      sample_row(out.samples, k++, static_cast<double>(calls) * p.period, pos, vel, acc,
-                 Vector3::Zero(), g);
-      bool sampled_ok = false;
-      s["sampled"] = sampled_limits(out.samples, p.vehicle, p.environment, sampled_ok);
-      std::sort(times.begin(), times.end());
-      s["calls"] = calls;
-      s["failed_calls"] = failed;
-      s["candidates_generated_mean"] = static_cast<double>(generated) / static_cast<double>(calls);
-      s["candidates_tested_mean"] = static_cast<double>(tested) / static_cast<double>(calls);
-      s["solve_time_median_us"] = times[times.size() / 2];
-      s["solve_time_max_us"] = times.back();
-      s["final_position"] = detail::vec_json(pos);
-      s["final_speed"] = vel.norm();
-      if (goal.kind != mc::Goal::Kind::Stop) {
-        s["final_goal_distance"] = (pos - goal.position).norm();
-      }
-      s["call_log"] = call_log;
-      out.feasible = failed == 0;
-      line << "replanning: " << calls << " calls, " << failed << " without a feasible candidate, "
-           << "median " << times[times.size() / 2] << " us, final speed " << vel.norm() << " m/s";
-      break;
-    }
+    case PlanSpec::Kind::Primitive: run_primitive(p, out, s, line); break;
+    case PlanSpec::Kind::Waypoints: run_waypoints(p, out, s, line); break;
+    case PlanSpec::Kind::Replanning: run_replanning(p, out, s, line); break;
   }
   s["feasible"] = out.feasible;
   out.summary_json = s.dump(2);

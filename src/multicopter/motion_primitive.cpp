@@ -92,6 +92,14 @@ inline void solve_axes(const double* dp, const double* dv, const double* da, con
   for (int k = 0; k < 3; ++k) solve_axis(M, dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
 }
 
+// (1/T)∫₀ᵀ (αt²/2 + βt + γ)² dt = γ² + βγT + (β² + αγ)T²/3 + αβT³/4 + α²T⁴/20 (theory F.1),
+// in Horner form with the divisions turned into products.
+inline double axis_cost_of(double a, double b, double c, double T) noexcept {
+  constexpr double kThird = 1.0 / 3.0;
+  return c * c +
+         T * (b * c + T * ((b * b + a * c) * kThird + T * (0.25 * a * b + 0.05 * T * a * a)));
+}
+
 }  // namespace
 
 Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vector3& a0,
@@ -148,20 +156,34 @@ Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vec
       solve_axis(end.fixed[k], dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
     }
   }
-  // (1/T)∫₀ᵀ (αt²/2 + βt + γ)² dt = γ² + βγT + (β² + αγ)T²/3 + αβT³/4 + α²T⁴/20 (theory
-  // F.1), in Horner form with the divisions turned into products.
-  constexpr double kThird = 1.0 / 3.0;
   for (int k = 0; k < 3; ++k) {
     alpha_[k] = a[k];
     beta_[k] = b[k];
     gamma_[k] = c[k];
-    cost_[k] =
-        c[k] * c[k] + T * (b[k] * c[k] + T * ((b[k] * b[k] + a[k] * c[k]) * kThird +
-                                              T * (0.25 * a[k] * b[k] + 0.05 * T * a[k] * a[k])));
+    cost_[k] = axis_cost_of(a[k], b[k], c[k], T);
   }
   // A finite input can still overflow (T tiny): report rather than hand out Inf.
   if (!std::isfinite(cost_[0] + cost_[1] + cost_[2])) return Status::InvalidInput;
   valid_ = true;
+  return Status::Ok;
+}
+
+Status MotionPrimitive::tail(double t0, MotionPrimitive& out) const noexcept {
+  out.valid_ = false;
+  if (!valid_ || !(t0 >= 0.0) || !(t0 < T_)) return Status::InvalidInput;
+  const Vector3 p = position(t0), v = velocity(t0), a = acceleration(t0);
+  out.p0_ = p;
+  out.v0_ = v;
+  out.a0_ = a;
+  out.T_ = T_ - t0;
+  // Taylor expansion of the quadratic jerk about t0.
+  for (int k = 0; k < 3; ++k) {
+    out.alpha_[k] = alpha_[k];
+    out.beta_[k] = beta_[k] + alpha_[k] * t0;
+    out.gamma_[k] = gamma_[k] + beta_[k] * t0 + 0.5 * alpha_[k] * t0 * t0;
+    out.cost_[k] = axis_cost_of(out.alpha_[k], out.beta_[k], out.gamma_[k], out.T_);
+  }
+  out.valid_ = true;
   return Status::Ok;
 }
 

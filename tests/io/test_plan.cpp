@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io.hpp"
@@ -114,4 +116,81 @@ TEST(Plan, Errors) {
       2, 10, "f_min");
   expect_error("kind: replanning\nreplanning:\n  goal: {kind: point}\n  duration: 1\n", 3, 9,
                "missing key 'position'");
+}
+
+namespace {
+
+std::string replanning_example_with(const std::string& from, const std::string& to) {
+  std::ifstream f(fs::path(TRACKMPC_SOURCE_DIR) / "examples" / "plan_replanning.yaml");
+  std::ostringstream os;
+  os << f.rdbuf();
+  std::string text = os.str();
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+}  // namespace
+
+// duration: 1.0e-12 gave zero calls and a read of an empty vector (SIGSEGV); a duration
+// shorter than a period now flies one period.
+TEST(Plan, ReplanningTinyDurationFliesOnePeriod) {
+  const io::PlanSpec p =
+      io::parse_plan(replanning_example_with("duration: 4\n", "duration: 1.0e-12\n"), "p.yaml");
+  ASSERT_EQ(p.duration, 1.0e-12);
+  const io::PlanResult r = io::run_plan(p);
+  const nlohmann::json j = nlohmann::json::parse(r.summary_json);
+  EXPECT_EQ(j["calls"], 1);
+  EXPECT_EQ(j["call_log"].size(), 1u);
+  EXPECT_EQ(r.samples.rows(), 6);  // period 0.1 s / sample_time 0.02 s, and the final state
+  EXPECT_NEAR(r.samples(5, 0), 0.1, 1e-15);
+  EXPECT_TRUE(r.samples.allFinite());
+  EXPECT_TRUE(r.feasible);
+}
+
+// A goal inside an obstacle: no candidate is ever feasible. The run flies the replanner's
+// emergency stop (from 1 m/s, to rest), never the cheapest candidate into the obstacle.
+TEST(Plan, ReplanningFliesTheFallbackNotAnInfeasibleCandidate) {
+  for (const char* policy : {"keep_last_feasible", "emergency_stop"}) {
+    SCOPED_TRACE(policy);
+    const std::string text = R"(kind: replanning
+vehicle: {f_min: 5, f_max: 30, omega_max: 10, v_max: 5}
+environment:
+  floor: 0
+  obstacles: [{lower: [1, -0.5, 0], upper: [2, 0.5, 2]}]
+sample_time: 0.02
+replanning:
+  start: {position: [-1, 0, 1], velocity: [1, 0, 0], acceleration: [0, 0, 0]}
+  goal: {kind: point, position: [1.5, 0, 1]}
+  period: 0.1
+  duration: 5
+  fallback: )" + std::string(policy) +
+                             "\n";
+    const io::PlanSpec p = io::parse_plan(text, "p.yaml");
+    const io::PlanResult r = io::run_plan(p);
+    const nlohmann::json j = nlohmann::json::parse(r.summary_json);
+    EXPECT_FALSE(r.feasible);
+    EXPECT_EQ(j["failed_calls"], 50);
+    EXPECT_EQ(j["fallback_emergency_stop"], 50);
+    EXPECT_EQ(j["fallback_last_feasible"], 0);
+    EXPECT_EQ(j["not_flyable_calls"], 0);
+    EXPECT_EQ(j["call_log"][0]["fallback"], "emergency stop");
+    EXPECT_TRUE(j["sampled"]["environment_ok"].get<bool>());
+    EXPECT_LE(j["sampled"]["thrust_max"].get<double>(), 30.0);
+    EXPECT_GE(j["sampled"]["thrust_min"].get<double>(), 5.0);
+    EXPECT_LE(j["sampled"]["rate_max"].get<double>(), 10.0);
+    EXPECT_LT(j["final_speed"].get<double>(), 1e-9);
+    EXPECT_LT(j["final_position"][0].get<double>(), 1.0);  // stopped short of the obstacle
+  }
+  expect_error(
+      "kind: replanning\nreplanning:\n  goal: {kind: stop}\n  duration: 1\n  fallback: hover\n", 5,
+      13, "expected one of keep_last_feasible, emergency_stop");
+  const io::PlanSpec p = io::parse_plan(
+      "kind: replanning\nreplanning:\n  goal: {kind: stop}\n  duration: 1\n  fallback: "
+      "emergency_stop\n");
+  EXPECT_EQ(p.replanner.fallback, multicopter::ReplanFallback::EmergencyStop);
+  EXPECT_EQ(io::parse_plan("kind: replanning\nreplanning:\n  goal: {kind: stop}\n  duration: 1\n")
+                .replanner.fallback,
+            multicopter::ReplanFallback::KeepLastFeasible);
 }

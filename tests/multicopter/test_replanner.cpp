@@ -70,8 +70,8 @@ TEST(Replanner, CheapestFeasibleAndAgreesWithBruteForce) {
                           ? Goal::stop()
                           : Goal::region_at_rest(Box{Vector3(2, -1, 0.5), Vector3(3, 1, 1.5)});
     ReplannerResult r1, r2;
-    const Status st = early.plan(p0, v0, a0, goal, r1);
-    ASSERT_EQ(all.plan(p0, v0, a0, goal, r2), st);
+    const Status st = early.plan(p0, v0, a0, goal, 0.0, r1);
+    ASSERT_EQ(all.plan(p0, v0, a0, goal, 0.0, r2), st);
     EXPECT_EQ(r1.candidates_generated, r2.candidates_generated);
     EXPECT_EQ(r2.candidates_tested, r2.candidates_generated);
     EXPECT_LE(r1.candidates_tested, r1.candidates_generated);
@@ -147,19 +147,23 @@ TEST(Replanner, SpeedLimitAndInfeasibleGoal) {
   ReplannerResult r;
   // Rest to rest over d in T peaks at 1.875 d/T: 1.5 m in 3 s is allowed, 10 m is not.
   ASSERT_EQ(planner.plan(Vector3(0, 0, 1), Vector3::Zero(), Vector3::Zero(),
-                         Goal::point(Vector3(1.5, 0, 1)), r),
+                         Goal::point(Vector3(1.5, 0, 1)), 0.0, r),
             Status::Ok);
   EXPECT_LE(max_speed(r.primitive), 1.0);
   EXPECT_EQ(planner.plan(Vector3(0, 0, 1), Vector3::Zero(), Vector3::Zero(),
-                         Goal::point(Vector3(10, 0, 1)), r),
+                         Goal::point(Vector3(10, 0, 1)), 0.0, r),
             Status::PrimalInfeasible);
   EXPECT_EQ(r.candidates_feasible, 0);
   EXPECT_GT(r.rejected_velocity, 0);
   EXPECT_EQ(r.candidates_tested, r.candidates_generated);
-  EXPECT_TRUE(r.primitive.valid());  // the cheapest candidate, for a fallback
+  // The replanner's fallback: the plan of the previous call (same t_now), continued from 0 s.
+  EXPECT_EQ(r.fallback, ReplanFallbackUsed::LastFeasible);
+  EXPECT_TRUE(r.flyable);
+  EXPECT_EQ(r.plan_age, 0.0);
+  EXPECT_LT((r.primitive.position(r.primitive.duration()) - Vector3(1.5, 0, 1)).norm(), 1e-9);
   // A goal below the floor.
   EXPECT_EQ(planner.plan(Vector3(0, 0, 1), Vector3::Zero(), Vector3::Zero(),
-                         Goal::point(Vector3(0, 0, -0.2)), r),
+                         Goal::point(Vector3(0, 0, -0.2)), 0.0, r),
             Status::PrimalInfeasible);
   EXPECT_GT(r.rejected_position, 0);
 }
@@ -203,19 +207,21 @@ TEST(Replanner, BadInput) {
   Replanner planner(v, env, s);
   ReplannerResult r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(planner.plan(Vector3(nan, 0, 0), Vector3::Zero(), Vector3::Zero(), Goal::stop(), r),
-            Status::InvalidInput);
+  EXPECT_EQ(
+      planner.plan(Vector3(nan, 0, 0), Vector3::Zero(), Vector3::Zero(), Goal::stop(), 0.0, r),
+      Status::InvalidInput);
   EXPECT_EQ(r.status, Status::InvalidInput);
   EXPECT_EQ(planner.plan(Vector3::Zero(), Vector3::Zero(), Vector3::Zero(),
-                         Goal::point(Vector3(nan, 0, 1)), r),
+                         Goal::point(Vector3(nan, 0, 1)), 0.0, r),
             Status::InvalidInput);
   EXPECT_EQ(planner.plan(Vector3::Zero(), Vector3::Zero(), Vector3::Zero(),
-                         Goal::region_at_rest(Box{Vector3::Ones(), Vector3::Zero()}), r),
+                         Goal::region_at_rest(Box{Vector3::Ones(), Vector3::Zero()}), 0.0, r),
             Status::InvalidInput);
   // A NaN in a free component of the goal is ignored.
   Goal g = Goal::point_only(Vector3(1, 0, 1));
   g.velocity[0] = nan;
-  EXPECT_EQ(planner.plan(Vector3(0, 0, 1), Vector3::Zero(), Vector3::Zero(), g, r), Status::Ok);
+  EXPECT_EQ(planner.plan(Vector3(0, 0, 1), Vector3::Zero(), Vector3::Zero(), g, 0.0, r),
+            Status::Ok);
 }
 
 TEST(Replanner, PlanAllocatesNothing) {
@@ -231,10 +237,11 @@ TEST(Replanner, PlanAllocatesNothing) {
   test::AllocationCounter counter;
   for (const auto& p0 : starts) {
     ok += planner.plan(p0, Vector3(1, 0, 0), Vector3::Zero(), Goal::point(Vector3(-1.5, 1.5, 1.5)),
-                       r) == Status::Ok;
-    ok += planner.plan(p0, Vector3(1, 0, 0), Vector3::Zero(), Goal::stop(false), r) == Status::Ok;
+                       0.0, r) == Status::Ok;
+    ok += planner.plan(p0, Vector3(1, 0, 0), Vector3::Zero(), Goal::stop(false), 0.0, r) ==
+          Status::Ok;
     ok += planner.plan(p0, Vector3(1, 0, 0), Vector3::Zero(),
-                       Goal::region_at_rest(Box{Vector3(-2, 1, 0.5), Vector3(-1, 2, 1.5)}),
+                       Goal::region_at_rest(Box{Vector3(-2, 1, 0.5), Vector3(-1, 2, 1.5)}), 0.0,
                        r) == Status::Ok;
   }
   EXPECT_EQ(counter.count(), 0u);

@@ -15,6 +15,7 @@ enum class Status : std::uint8_t {
   InvalidInput,      ///< NaN/Inf or wrong-sized data passed to a real-time function
   NotSetUp,          ///< called before the object was set up
   Singular,          ///< a singular configuration (e.g. zero thrust in differential flatness)
+  Working,  ///< a multi-step run has more steps to do
 };
 
 /// A short, stable, human-readable name ("optimal", "primal infeasible", ...).

@@ -58,6 +58,13 @@ class MotionPrimitive {
   Status generate(const Vector3& p0, const Vector3& v0, const Vector3& a0, const EndState& end,
                   double T) noexcept;
 
+  /// The rest of this primitive from time t0 on, re-timed to start at 0: out(t) = this(t0 + t)
+  /// for t in [0, T − t0]. The jerk stays quadratic (α' = α, β' = β + αt0, γ' = γ + βt0 +
+  /// αt0²/2), so the tail is again a primitive; being a sub-interval, it passes every test the
+  /// whole one passed. Returns InvalidInput (out invalid) unless valid() and 0 <= t0 < T.
+  /// Real-time safe.
+  Status tail(double t0, MotionPrimitive& out) const noexcept;
+
   bool valid() const noexcept { return valid_; }
   double duration() const noexcept { return T_; }  ///< T, s
   const Vector3& initial_position() const noexcept { return p0_; }
