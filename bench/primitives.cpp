@@ -217,7 +217,8 @@ void bench_replanner(int reps) {
       const Vector3 v0 = 2 * Vector3(u(rng), u(rng), u(rng));
       const double c0 = thread_cpu_ns();
       const auto t0 = Clock::now();
-      planner.plan(p0, v0, Vector3::Zero(), c.goal, r);
+      // t advances one 50 ms period a call: an infeasible call continues the kept plan.
+      planner.plan(p0, v0, Vector3::Zero(), c.goal, 0.05 * i, r);
       us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
       cpu_us.push_back(1e-3 * (thread_cpu_ns() - c0));
       tested += r.candidates_tested;

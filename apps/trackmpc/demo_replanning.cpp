@@ -26,6 +26,43 @@ void goal_state(double t, Vector3& p, Vector3& v) {
   v = Vector3(2.5 * w * std::cos(w * t), 3.0 * w * std::cos(2 * w * t), 0.4 * w * std::cos(w * t));
 }
 
+// Extremes of the flown samples.
+struct Extremes {
+  double max_thrust = 0, min_thrust = 1e9, max_rate = 0, max_v = 0, min_floor = 1e9;
+};
+
+// One row of replans.csv.
+void log_call(std::ostream& calls, double t, const ReplannerResult& result) {
+  const bool ok = result.status == Status::Ok;
+  calls << t << "," << to_string(result.status) << "," << result.candidates_generated << ","
+        << result.candidates_tested << "," << result.candidates_feasible << ","
+        << result.rejected_thrust_high + result.rejected_thrust_low << "," << result.rejected_rates
+        << "," << result.rejected_indeterminable << "," << result.rejected_velocity << ","
+        << result.rejected_position << "," << (ok ? result.primitive.duration() : 0.0) << ","
+        << result.solve_time_us << "\n";
+}
+
+// The rows of trajectory.csv for the period the loop just flew.
+void log_period(std::ostream& traj, const ReplanningLoop& loop, bool stopping, Extremes& e) {
+  const Matrix& S = loop.samples();
+  const Index row0 = (loop.steps_done() - 1) * loop.samples_per_period();
+  for (Index k = row0; k < row0 + loop.samples_per_period(); ++k) {
+    const double ts = S(k, 0), f = S(k, 13), w = S(k, 14);
+    const double speed = S.block<1, 3>(k, 4).norm();
+    Vector3 gps, gvs;
+    goal_state(ts, gps, gvs);
+    traj << ts;
+    for (Index c = 1; c < 10; ++c) traj << "," << S(k, c);
+    traj << "," << f << "," << w << "," << speed << "," << gps[0] << "," << gps[1] << "," << gps[2]
+         << "," << (stopping ? 1 : 0) << "\n";
+    e.max_thrust = std::max(e.max_thrust, f);
+    e.min_thrust = std::min(e.min_thrust, f);
+    e.max_rate = std::max(e.max_rate, w);
+    e.max_v = std::max(e.max_v, speed);
+    e.min_floor = std::min(e.min_floor, S(k, 3));
+  }
+}
+
 int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
   Vehicle vehicle;  // f in [5, 30] m/s², |ω_xy| <= 20 rad/s
   vehicle.omega_max = 10.0;
@@ -62,40 +99,16 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
         << "t,status,generated,tested,feasible,rejected_thrust,rejected_rates,"
            "rejected_indeterminable,rejected_velocity,rejected_position,duration,solve_us\n";
   std::vector<double> solve_us;
-  double max_thrust = 0, min_thrust = 1e9, max_rate = 0, max_v = 0, min_floor = 1e9;
+  Extremes e;
   const auto goal_at = [&](double t) {
     Vector3 gp, gv;
     goal_state(t, gp, gv);
     return t >= t_stop ? Goal::stop() : Goal::moving_point(gp, gv);
   };
   for (double t = 0.0; loop.step(goal_at(t)) == Status::Working; t = loop.time()) {
-    const ReplannerResult& result = loop.result();
-    solve_us.push_back(result.solve_time_us);
-    const bool ok = result.status == Status::Ok;
-    calls << t << "," << to_string(result.status) << "," << result.candidates_generated << ","
-          << result.candidates_tested << "," << result.candidates_feasible << ","
-          << result.rejected_thrust_high + result.rejected_thrust_low << ","
-          << result.rejected_rates << "," << result.rejected_indeterminable << ","
-          << result.rejected_velocity << "," << result.rejected_position << ","
-          << (ok ? result.primitive.duration() : 0.0) << "," << result.solve_time_us << "\n";
-    // The period just flown: its rows of the loop's samples.
-    const Matrix& S = loop.samples();
-    const Index row0 = (loop.steps_done() - 1) * loop.samples_per_period();
-    for (Index k = row0; k < row0 + loop.samples_per_period(); ++k) {
-      const double ts = S(k, 0), f = S(k, 13), w = S(k, 14);
-      const Vector3 xv = S.block<1, 3>(k, 4).transpose();
-      Vector3 gps, gvs;
-      goal_state(ts, gps, gvs);
-      traj << ts;
-      for (Index c = 1; c < 10; ++c) traj << "," << S(k, c);
-      traj << "," << f << "," << w << "," << xv.norm() << "," << gps[0] << "," << gps[1] << ","
-           << gps[2] << "," << (t >= t_stop ? 1 : 0) << "\n";
-      max_thrust = std::max(max_thrust, f);
-      min_thrust = std::min(min_thrust, f);
-      max_rate = std::max(max_rate, w);
-      max_v = std::max(max_v, xv.norm());
-      min_floor = std::min(min_floor, S(k, 3));
-    }
+    solve_us.push_back(loop.result().solve_time_us);
+    log_call(calls, t, loop.result());
+    log_period(traj, loop, t >= t_stop, e);
   }
   const Index n_calls = loop.calls(), n_ok = loop.fresh_plans(), n_fallback = n_calls - n_ok;
   const Vector3 v = loop.velocity();
@@ -122,11 +135,11 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
       {"candidates_per_call", settings.num_durations},
       {"solve_us_median", median_us},
       {"solve_us_worst", worst_us},
-      {"max_thrust", max_thrust},
-      {"min_thrust", min_thrust},
-      {"max_rate", max_rate},
-      {"max_speed", max_v},
-      {"min_height", min_floor},
+      {"max_thrust", e.max_thrust},
+      {"min_thrust", e.min_thrust},
+      {"max_rate", e.max_rate},
+      {"max_speed", e.max_v},
+      {"min_height", e.min_floor},
       {"final_speed", v.norm()},
       {"files", {"trajectory.csv", "replans.csv"}}};
   io::write_text_atomic(dir / "trajectory.csv", traj.str());
@@ -137,13 +150,13 @@ int run_replanning(const std::filesystem::path& dir, std::ostream& out) {
       << " fell back (" << loop.kept_last_feasible() << " kept the last feasible primitive, "
       << loop.emergency_stops() << " stopped)\n"
       << "  plan(): median " << median_us << " us, worst " << worst_us << " us\n"
-      << "  thrust in [" << min_thrust << ", " << max_thrust << "] of [" << vehicle.f_min << ", "
-      << vehicle.f_max << "] m/s^2, max body rate " << max_rate << " of " << vehicle.omega_max
-      << " rad/s, max speed " << max_v << " of " << vehicle.v_max << " m/s\n"
+      << "  thrust in [" << e.min_thrust << ", " << e.max_thrust << "] of [" << vehicle.f_min
+      << ", " << vehicle.f_max << "] m/s^2, max body rate " << e.max_rate << " of "
+      << vehicle.omega_max << " rad/s, max speed " << e.max_v << " of " << vehicle.v_max << " m/s\n"
       << "  emergency stop at t = " << t_stop << " s: final speed " << v.norm() << " m/s\n";
   const bool limits_ok =
-      max_thrust <= vehicle.f_max * (1 + 1e-9) && min_thrust >= vehicle.f_min * (1 - 1e-9) &&
-      max_rate <= vehicle.omega_max * (1 + 1e-6) && min_floor > 0.0 && loop.not_flyable() == 0;
+      e.max_thrust <= vehicle.f_max * (1 + 1e-9) && e.min_thrust >= vehicle.f_min * (1 - 1e-9) &&
+      e.max_rate <= vehicle.omega_max * (1 + 1e-6) && e.min_floor > 0.0 && loop.not_flyable() == 0;
   return limits_ok ? 0 : 1;
 }
 

@@ -17,6 +17,7 @@ void bind_core(py::module_& m) {
       .value("InvalidInput", Status::InvalidInput)
       .value("NotSetUp", Status::NotSetUp)
       .value("Singular", Status::Singular)
+      .value("Working", Status::Working)
       .def_property_readonly("text", [](Status s) { return std::string(to_string(s)); });
   m.def(
       "to_string", [](Status s) { return std::string(to_string(s)); },

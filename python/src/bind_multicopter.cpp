@@ -53,6 +53,15 @@ void bind_primitives(py::module_& m) {
       .def("generate", &MotionPrimitive::generate, py::arg("p0"), py::arg("v0"), py::arg("a0"),
            py::arg("end"), py::arg("T"),
            "Computes the primitive; returns Status.Ok or Status.InvalidInput.")
+      .def(
+          "tail",
+          [](const MotionPrimitive& p, double t0) {
+            MotionPrimitive out;
+            p.tail(t0, out);
+            return out;
+          },
+          py::arg("t0"),
+          "The rest from t0 on, re-timed to start at 0 (invalid unless 0 <= t0 < T).")
       .def_property_readonly("valid", &MotionPrimitive::valid)
       .def_property_readonly("duration", &MotionPrimitive::duration)
       .def_property_readonly("alpha", &MotionPrimitive::alpha)
@@ -174,8 +183,22 @@ void bind_replanner(py::module_& m) {
       .def_static("region_at_rest", &Goal::region_at_rest, py::arg("box"))
       .def_static("stop", &Goal::stop, py::arg("zero_acceleration") = true);
 
+  py::enum_<ReplanFallback>(m, "ReplanFallback",
+                            "What Replanner.plan flies when no candidate is feasible.")
+      .value("KeepLastFeasible", ReplanFallback::KeepLastFeasible)
+      .value("EmergencyStop", ReplanFallback::EmergencyStop)
+      .def_property_readonly("text", [](ReplanFallback f) { return std::string(to_string(f)); });
+  py::enum_<ReplanFallbackUsed>(m, "ReplanFallbackUsed",
+                                "What ReplannerResult.primitive is (NoFallback: a fresh plan).")
+      .value("NoFallback", ReplanFallbackUsed::None)
+      .value("LastFeasible", ReplanFallbackUsed::LastFeasible)
+      .value("EmergencyStop", ReplanFallbackUsed::EmergencyStop)
+      .def_property_readonly("text",
+                             [](ReplanFallbackUsed f) { return std::string(to_string(f)); });
+
   py::class_<ReplannerSettings>(m, "ReplannerSettings")
       .def(py::init<>())
+      .def_readwrite("fallback", &ReplannerSettings::fallback)
       .def_readwrite("min_duration", &ReplannerSettings::min_duration)
       .def_readwrite("max_duration", &ReplannerSettings::max_duration)
       .def_readwrite("num_durations", &ReplannerSettings::num_durations)
@@ -187,6 +210,9 @@ void bind_replanner(py::module_& m) {
   py::class_<ReplannerResult>(m, "ReplannerResult")
       .def(py::init<>())
       .def_readonly("status", &ReplannerResult::status)
+      .def_readonly("fallback", &ReplannerResult::fallback)
+      .def_readonly("flyable", &ReplannerResult::flyable)
+      .def_readonly("plan_age", &ReplannerResult::plan_age, "s since primitive was planned")
       .def_readonly("primitive", &ReplannerResult::primitive)
       .def_readonly("cost", &ReplannerResult::cost)
       .def_readonly("candidates_generated", &ReplannerResult::candidates_generated)
@@ -207,15 +233,54 @@ void bind_replanner(py::module_& m) {
            py::arg("settings") = ReplannerSettings{})
       .def(
           "plan",
-          [](Replanner& r, const Vector3& p0, const Vector3& v0, const Vector3& a0, const Goal& g) {
+          [](Replanner& r, const Vector3& p0, const Vector3& v0, const Vector3& a0, const Goal& g,
+             double t) {
             ReplannerResult out;
-            r.plan(p0, v0, a0, g, out);
+            r.plan(p0, v0, a0, g, t, out);
             return out;
           },
-          py::arg("p0"), py::arg("v0"), py::arg("a0"), py::arg("goal"))
+          py::arg("p0"), py::arg("v0"), py::arg("a0"), py::arg("goal"), py::arg("t") = 0.0,
+          "Plans at time t (s; the fallback continues the last feasible primitive from t minus "
+          "the time it was planned at).")
+      .def("reset", &Replanner::reset, "Forget the remembered primitive.")
+      .def_property_readonly("has_kept", &Replanner::has_kept)
+      .def_property_readonly("kept", &Replanner::kept)
+      .def_property_readonly("kept_since", &Replanner::kept_since)
       .def_property_readonly("max_candidates", &Replanner::max_candidates)
       .def_property_readonly("durations", &Replanner::durations)
       .def("set_environment", &Replanner::set_environment, py::arg("environment"));
+
+  py::class_<ReplanningLoopSettings>(m, "ReplanningLoopSettings")
+      .def(py::init<>())
+      .def_readwrite("period", &ReplanningLoopSettings::period, "s between plan() calls")
+      .def_readwrite("duration", &ReplanningLoopSettings::duration, "s, whole periods")
+      .def_readwrite("sample_time", &ReplanningLoopSettings::sample_time,
+                     "s between samples (0: one a period)");
+  py::class_<ReplanningLoop>(m, "ReplanningLoop",
+                             "Plan every period, fly the result for one period, record samples.")
+      .def(py::init<Replanner&, const Vector3&, const Vector3&, const Vector3&,
+                    const ReplanningLoopSettings&>(),
+           py::arg("planner"), py::arg("p0"), py::arg("v0"), py::arg("a0"),
+           py::arg("settings") = ReplanningLoopSettings{}, py::keep_alive<1, 2>())
+      .def("step", &ReplanningLoop::step, py::arg("goal"),
+           "Status.Working after flying a period, Status.Ok once the run is over.")
+      .def_property_readonly("time", &ReplanningLoop::time)
+      .def_property_readonly("position", &ReplanningLoop::position)
+      .def_property_readonly("velocity", &ReplanningLoop::velocity)
+      .def_property_readonly("acceleration", &ReplanningLoop::acceleration)
+      .def_property_readonly(
+          "result", [](const ReplanningLoop& l) { return ReplannerResult(l.result()); },
+          "the planner's result of the last step (a copy)")
+      .def_property_readonly("calls", &ReplanningLoop::calls)
+      .def_property_readonly("steps_done", &ReplanningLoop::steps_done)
+      .def_property_readonly("samples_per_period", &ReplanningLoop::samples_per_period)
+      .def_property_readonly(
+          "samples", [](const ReplanningLoop& l) { return Matrix(l.samples()); },
+          "rows t, p, v, a, j, thrust, rate (a copy)")
+      .def_property_readonly("fresh_plans", &ReplanningLoop::fresh_plans)
+      .def_property_readonly("kept_last_feasible", &ReplanningLoop::kept_last_feasible)
+      .def_property_readonly("emergency_stops", &ReplanningLoop::emergency_stops)
+      .def_property_readonly("not_flyable", &ReplanningLoop::not_flyable);
 }
 
 }  // namespace

@@ -68,6 +68,18 @@ def test_run_plan_from_python(tmp_path):
     assert (tmp_path / "plan" / "trajectory.csv").exists()
 
 
+def test_run_plan_tiny_replanning_duration(tmp_path):
+    """duration: 1.0e-12 crashed run_plan (zero calls); a run is now at least one period."""
+    text = (SOURCE / "examples" / "plan_replanning.yaml").read_text()
+    assert "  duration: 4\n" in text
+    path = tmp_path / "tiny.yaml"
+    path.write_text(text.replace("  duration: 4\n", "  duration: 1.0e-12\n"))
+    r = trackmpc.run_plan(trackmpc.load_plan(str(path)), "")
+    assert r.samples.shape == (6, 15) and np.all(np.isfinite(r.samples))
+    summary = json.loads(r.summary_json)
+    assert summary["calls"] == 1 and summary["fallback"] == "keep last feasible"
+
+
 def test_run_scenario_from_python(tmp_path):
     s = trackmpc.load_scenario(str(SOURCE / "examples" / "fig2_mpc_for_tracking.yaml"))
     r = trackmpc.run_scenario(s, str(tmp_path / "fig2"))

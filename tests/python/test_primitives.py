@@ -143,3 +143,76 @@ def test_replanning_demo_and_figure(tmp_path):
 
     written = primitives.KINDS["replanning"](str(out), summary)
     assert all(os.path.getsize(p) > 1000 for p in written)
+
+
+def blocked_replanner(fallback=None):
+    """A floor and an obstacle around B = (5, 0, 1): every candidate towards B is infeasible."""
+    v = tm.Vehicle()
+    v.omega_max = 10.0
+    v.v_max = 4.0
+    env = tm.Environment()
+    env.half_spaces = [tm.floor_plane(0.0)]
+    env.obstacles = [tm.Box([4.5, -0.5, 0], [5.5, 0.5, 2])]
+    s = tm.ReplannerSettings()
+    assert s.fallback == tm.ReplanFallback.KeepLastFeasible  # the documented default
+    s.duration_weight = 5.0
+    if fallback is not None:
+        s.fallback = fallback
+    return v, env, tm.Replanner(v, env, s)
+
+
+def test_replanner_fallback():
+    v, env, planner = blocked_replanner()
+    a, b = [2, 0, 1], [5, 0, 1]
+    r = planner.plan([0, 0, 1], [0, 0, 0], [0, 0, 0], tm.Goal.point(a, [0, 1, 0]), t=1.0)
+    assert r.status == tm.Status.Ok and r.fallback == tm.ReplanFallbackUsed.NoFallback
+    assert r.flyable and r.plan_age == 0.0 and planner.has_kept
+    fresh = r.primitive
+    # B is blocked: the last feasible primitive is continued from 0.25 s into it.
+    r = planner.plan([9, 9, 9], [0, 0, 0], [0, 0, 0], tm.Goal.point(b), t=1.25)
+    assert r.status == tm.Status.PrimalInfeasible
+    assert r.fallback == tm.ReplanFallbackUsed.LastFeasible and r.fallback.text == "last feasible"
+    assert r.flyable and r.plan_age == pytest.approx(0.25) and r.candidates_feasible == 0
+    np.testing.assert_allclose(r.primitive.position(0.0), fresh.position(0.25), atol=1e-12)
+    assert r.primitive.duration == pytest.approx(fresh.duration - 0.25)
+    np.testing.assert_allclose(fresh.tail(0.25).position(0.1), fresh.position(0.35), atol=1e-12)
+    assert not fresh.tail(fresh.duration).valid
+    # After it ends: an emergency stop from the state given, to rest.
+    r = planner.plan([2, 0, 1], [0, 1, 0], [0, 0, 0], tm.Goal.point(b), t=1.0 + fresh.duration)
+    assert r.fallback == tm.ReplanFallbackUsed.EmergencyStop and r.flyable
+    T = r.primitive.duration
+    assert np.linalg.norm(r.primitive.velocity(T)) < 1e-9
+    checker = tm.FeasibilityChecker(v)
+    assert checker.check_input(r.primitive) == tm.InputFeasibility.Feasible
+    planner.reset()
+    assert not planner.has_kept
+    # The EmergencyStop policy does not continue a fresh plan.
+    _, _, stopper = blocked_replanner(tm.ReplanFallback.EmergencyStop)
+    stopper.plan([0, 0, 1], [0, 0, 0], [0, 0, 0], tm.Goal.point(a), t=0.0)
+    r = stopper.plan([0, 0, 1], [1, 0, 0], [0, 0, 0], tm.Goal.point(b), t=0.1)
+    assert r.fallback == tm.ReplanFallbackUsed.EmergencyStop and r.plan_age == 0.0
+
+
+def test_replanning_loop():
+    v, env, planner = blocked_replanner()
+    s = tm.ReplanningLoopSettings()
+    s.period, s.duration, s.sample_time = 0.05, 8.0, 0.01
+    loop = tm.ReplanningLoop(planner, [0, 0, 1], [0, 0, 0], [0, 0, 0], s)
+    assert loop.calls == 160 and loop.samples_per_period == 5
+    a, b = tm.Goal.point([2, 0, 1], [0, 1, 0]), tm.Goal.point([5, 0, 1])
+    fallbacks = []
+    while loop.step(a if loop.time < 0.5 - 1e-12 else b) == tm.Status.Working:
+        fallbacks.append(loop.result.fallback)
+    assert len(fallbacks) == 160
+    assert fallbacks[:10] == [tm.ReplanFallbackUsed.NoFallback] * 10
+    assert tm.ReplanFallbackUsed.LastFeasible in fallbacks
+    assert fallbacks[-1] == tm.ReplanFallbackUsed.EmergencyStop
+    assert loop.fresh_plans == 10 and loop.not_flyable == 0
+    assert loop.kept_last_feasible + loop.emergency_stops == 150
+    S = loop.samples
+    assert S.shape == (160 * 5 + 1, 15)
+    assert np.all(S[:, 13] <= v.f_max + 1e-9) and np.all(S[:, 13] >= v.f_min - 1e-9)
+    assert np.all(S[:, 14] <= v.omega_max * (1 + 1e-6)) and np.all(S[:, 3] > 0)
+    assert not np.any((S[:, 1] >= 4.5) & (S[:, 1] <= 5.5) & (np.abs(S[:, 2]) <= 0.5))
+    assert np.linalg.norm(loop.velocity) < 1e-9
+    assert tm.Status.Working.text == "working"
