@@ -237,7 +237,7 @@ std::unique_ptr<estimation::OffsetFreeEstimator> make_estimator(const Scenario& 
 }
 
 // The scenario's plant as a sim::LtiPlant: x⁺ = A x + B (u + d_u) + d_x + w,
-// y = C x + D (u⁻ + d_u) + d_y + v, the constant disturbances acting from the first sample at
+// y = C x + D u⁻ + d_y + v, the constant disturbances acting from the first sample at
 // or after disturbance_start, w and v seeded Gaussian noise.
 std::unique_ptr<sim::LtiPlant> make_plant(const Scenario& s) {
   const PlantSpec& p = s.plant;
@@ -249,8 +249,9 @@ std::unique_ptr<sim::LtiPlant> make_plant(const Scenario& s) {
         std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / lm.sample_time()));
     auto nonzero = [](const Vector& v) { return v.size() > 0 && !v.isZero(0.0); };
     if (nonzero(p.input_disturbance)) {
+      // y = C x + D u⁻ + d_y: the measurement sees the commanded input, not the disturbance.
       plant->add_disturbance(sim::DisturbanceSignal::step(p.input_disturbance, start), lm.B(),
-                             lm.D());
+                             Matrix::Zero(q, lm.m()));
     }
     if (nonzero(p.state_disturbance)) {
       plant->add_disturbance(sim::DisturbanceSignal::step(p.state_disturbance, start),
