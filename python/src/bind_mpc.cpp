@@ -135,7 +135,9 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("P", &TrackingMpcSettings::P)
       .def_readwrite("terminal", &TrackingMpcSettings::terminal)
       .def_readwrite("lam", &TrackingMpcSettings::lambda)
-      .def_readwrite("target", &TrackingMpcSettings::target);
+      .def_readwrite("target", &TrackingMpcSettings::target)
+      .def_readwrite("qp", &TrackingMpcSettings::qp)
+      .def_readwrite("backend", &TrackingMpcSettings::backend);
 
   py::class_<TrackingMpcResult>(m, "TrackingMpcResult")
       .def_readonly("status", &TrackingMpcResult::status)
@@ -204,7 +206,9 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("Q_s", &MpcForTrackingSettings::Q_s)
       .def_readwrite("R_s", &MpcForTrackingSettings::R_s)
       .def_readwrite("alpha", &MpcForTrackingSettings::alpha)
-      .def_readwrite("target", &MpcForTrackingSettings::target);
+      .def_readwrite("target", &MpcForTrackingSettings::target)
+      .def_readwrite("qp", &MpcForTrackingSettings::qp)
+      .def_readwrite("backend", &MpcForTrackingSettings::backend);
 
   py::class_<MpcForTrackingResult>(m, "MpcForTrackingResult")
       .def_readonly("status", &MpcForTrackingResult::status)

@@ -1,7 +1,10 @@
 // Python bindings of the qp layer: problem types, condensing and the dense active-set solver.
 // Matrices and vectors of DenseQp and the solutions are exposed as numpy views of the C++
 // storage (writes go through); the stage lists of OcpQp are lists of arrays (assign whole lists).
+#include <string>
+
 #include "bindings.hpp"
+#include "trackmpc/core/error.hpp"
 #include "trackmpc/qp.hpp"
 
 namespace trackmpc::python {
@@ -59,6 +62,27 @@ void bind_qp(py::module_& m) {
       .def_readwrite("z_lb", &DenseQp::z_lb)
       .def_readwrite("z_ub", &DenseQp::z_ub)
       .def("validate", &DenseQp::validate);
+
+  py::enum_<Backend>(m, "QpBackend",
+                     "QP solver behind a controller (TrackingMpcSettings/MpcForTrackingSettings "
+                     ".backend); str names: dense_active_set, riccati_ipm, ocp_solver.")
+      .value("DenseActiveSet", Backend::DenseActiveSet)
+      .value("RiccatiIpm", Backend::RiccatiIpm)
+      .value("OcpSolver", Backend::OcpSolver)
+      .def_property_readonly("key", [](Backend b) { return std::string(to_string(b)); })
+      .def_static(
+          "from_key",
+          [](const std::string& name) {
+            Backend b = Backend::DenseActiveSet;
+            if (!from_string(name, b)) {
+              throw InvalidArgument("name",
+                                    "expected dense_active_set, riccati_ipm or "
+                                    "ocp_solver, got '" +
+                                        name + "'");
+            }
+            return b;
+          },
+          py::arg("name"));
 
   py::class_<QpSettings>(m, "QpSettings")
       .def(py::init<>())

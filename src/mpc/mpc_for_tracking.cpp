@@ -57,12 +57,25 @@ struct MpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const MpcForTrackingSettings& s,
        const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
+    resolve_settings();
+    build_layout();
+    allocate_ocp();
+    for (Index k = 0; k <= settings.horizon; ++k) {
+      stage_cost(k);
+      stage_constraints(k);
+    }
+    terminal_constraint();
+    condense();
+    setup_solver();
+    allocate_workspaces();
+  }
+
+  // Defaults and checks of the settings, Γ for the invariant-set terminal, epigraph sizes.
+  void resolve_settings() {
     const Index n = model.n(), m = model.m(), p = model.p();
-    const Index N = settings.horizon;
     const SteadyStateParametrisation& par = target.parametrisation();
-    const Index nt = par.n_theta(), nd = par.n_d();
-    detail::check_horizon_lambda(N, settings.lambda);
-    if (nt == 0) {
+    detail::check_horizon_lambda(settings.horizon, settings.lambda);
+    if (par.n_theta() == 0) {
       throw InvalidArgument("model",
                             "the system has no steady state other than (0, 0) "
                             "(ker[A−I, B] = {0}): nothing to track");
@@ -87,9 +100,13 @@ struct MpcForTracking::Impl {
     ne = settings.offset == OffsetCost::StateOneNorm   ? n
          : settings.offset == OffsetCost::StateInfNorm ? 1
                                                        : 0;
-    ke = N - 1;
+    ke = settings.horizon - 1;
+  }
 
-    // Layouts.
+  // Variable layout of each stage: state [x; θ (k >= 1)], input [u; θ (k = 0); t (k = N−1)].
+  void build_layout() {
+    const Index n = model.n(), m = model.m(), N = settings.horizon;
+    const Index nt = target.parametrisation().n_theta();
     layout.resize(static_cast<std::size_t>(N + 1));
     for (Index k = 0; k <= N; ++k) {
       StageLayout& L = layout[static_cast<std::size_t>(k)];
@@ -110,8 +127,12 @@ struct MpcForTracking::Impl {
         L.nu += ne;
       }
     }
+  }
 
-    // Rows of λZ on the steady state (terminal equality) and of Z.
+  // The OcpQp's dimensions: rows of Z at stages k < N, epigraph rows at k = N−1, the terminal
+  // rows (Γ, or the steady-state equations and λZ on θ) at k = N.
+  void allocate_ocp() {
+    const Index n = model.n(), m = model.m(), N = settings.horizon;
     Zl = Z.scaled(settings.lambda);
     const Index q = Z.n_general();
     std::vector<qp::StageDims> dims(static_cast<std::size_t>(N + 1));
@@ -124,177 +145,205 @@ struct MpcForTracking::Impl {
     n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size() : n + (n + m) + q;
     dims.back().ng += n_term;
     ocp = qp::OcpQp(dims);
+    lin_d.resize(static_cast<std::size_t>(N + 1));
+  }
 
+  // Stage k's Hessian [Q Sᵀ; S R] and the d-map of its linear term (lin_d), at k = N with the
+  // terminal cost and V_O on θ (lin_ref: the reference map of V_O's linear term).
+  void stage_cost(Index k) {
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon;
+    const Index nt = par.n_theta(), nd = par.n_d();
+    const auto sk = static_cast<std::size_t>(k);
+    const StageLayout& L = layout[sk];
+    const Index ns = L.nx + L.nu;
     const Matrix& Mx = par.M_x();
     const Matrix& Mu = par.M_u();
-    Matrix W = Matrix::Zero(n + m, n + m);
-    W.topLeftCorner(n, n) = settings.Q;
-    W.bottomRightCorner(m, m) = settings.R;
-    Matrix Gxu(n + m, nd);
-    Gxu << par.G_x(), par.G_u();
-    lin_d.resize(static_cast<std::size_t>(N + 1));
-    for (Index k = 0; k <= N; ++k) {
-      const auto sk = static_cast<std::size_t>(k);
-      const StageLayout& L = layout[sk];
-      const Index ns = L.nx + L.nu;
-      Matrix Hs = Matrix::Zero(ns, ns);
-      Matrix Ld = Matrix::Zero(ns, nd);
-      if (k < N) {
-        // e = [x − M_xθ; u − M_uθ] − [G_x; G_u] d  (stage cost of (8), theory.md A.3)
-        Matrix E = Matrix::Zero(n + m, ns);
-        E.block(0, L.x, n, n).setIdentity();
-        E.block(0, L.theta, n, nt) = -Mx;
-        E.block(n, L.u, m, m).setIdentity();
-        E.block(n, L.theta, m, nt) = -Mu;
-        Hs = 2.0 * E.transpose() * W * E;
-        Ld = -2.0 * E.transpose() * W * Gxu;
-        ocp.A[sk] = Matrix::Zero(layout[sk + 1].nx, L.nx);
-        ocp.A[sk].block(0, 0, n, n) = model.A();
-        if (k >= 1) ocp.A[sk].block(n, n, nt, nt).setIdentity();
-        ocp.B[sk] = Matrix::Zero(layout[sk + 1].nx, L.nu);
-        ocp.B[sk].block(0, 0, n, m) = model.B();
-        if (k == 0) ocp.B[sk].block(n, m, nt, nt).setIdentity();
-        ocp.u_lb[sk].head(m) = Z.u_min;
-        ocp.u_ub[sk].head(m) = Z.u_max;
-        if (L.t >= 0) {
-          const Index ti = L.t - L.nx;
-          Hs.block(L.t, L.t, ne, ne) =
-              2.0 * settings.epigraph_regularisation * settings.alpha * Matrix::Identity(ne, ne);
-          ocp.r[sk].segment(ti, ne).setConstant(settings.alpha);
-        }
-      } else {
-        // Terminal cost ‖x − x_s‖²_P (invariant set only) and V_O on θ.
-        Matrix E = Matrix::Zero(n, ns);
-        E.block(0, L.x, n, n).setIdentity();
-        E.block(0, L.theta, n, nt) = -Mx;
-        if (settings.terminal == TrackingTerminal::InvariantSet) {
-          Hs = 2.0 * E.transpose() * settings.P * E;
-          Ld = -2.0 * E.transpose() * settings.P * par.G_x();
-        }
-        auto Ht = Hs.block(L.theta, L.theta, nt, nt);
-        auto Ldt = Ld.middleRows(L.theta, nt);
-        if (settings.offset == OffsetCost::StateQuadratic) {
-          Ht += 2.0 * Mx.transpose() * settings.T * Mx;
-          Ldt += 2.0 * Mx.transpose() * settings.T * par.G_x();
-          lin_ref = -2.0 * Mx.transpose() * settings.T;  // times x_t
-        } else if (settings.offset == OffsetCost::OutputQuadratic) {
-          const Matrix& Nt = par.N_theta();
-          Ht += 2.0 * (Nt.transpose() * settings.Q_s * Nt + Mu.transpose() * settings.R_s * Mu);
-          Ldt += 2.0 * (Nt.transpose() * settings.Q_s * par.N_d() +
-                        Mu.transpose() * settings.R_s * par.G_u());
-          lin_ref = -2.0 * Nt.transpose() * settings.Q_s;  // times r
-        } else {
-          lin_ref = Matrix::Zero(nt, n);
-        }
-      }
-      // Split [state; input] into Q, S, R and the d-maps of q, r.
-      ocp.Q[sk] = Hs.topLeftCorner(L.nx, L.nx);
-      ocp.S[sk] = Hs.bottomLeftCorner(L.nu, L.nx);
-      ocp.R[sk] = Hs.bottomRightCorner(L.nu, L.nu);
-      lin_d[sk] = Ld;
-      if (k >= 1) {
-        ocp.x_lb[sk].head(n) = Z.x_min;
-        ocp.x_ub[sk].head(n) = Z.x_max;
-      }
-      // General rows of Z on (x, u), stage k < N.
-      Index row = 0;
-      if (k < N && q > 0) {
-        ocp.D[sk].block(0, 0, q, n) = Z.H_x;
-        ocp.E[sk].block(0, L.u - L.nx, q, m) = Z.H_u;
-        ocp.g_ub[sk].head(q) = Z.h;
-        row = q;
-      }
+    Matrix Hs = Matrix::Zero(ns, ns);
+    Matrix Ld = Matrix::Zero(ns, nd);
+    if (k < N) {
+      // e = [x − M_xθ; u − M_uθ] − [G_x; G_u] d  (stage cost of (8), theory.md A.3)
+      Matrix W = Matrix::Zero(n + m, n + m);
+      W.topLeftCorner(n, n) = settings.Q;
+      W.bottomRightCorner(m, m) = settings.R;
+      Matrix Gxu(n + m, nd);
+      Gxu << par.G_x(), par.G_u();
+      Matrix E = Matrix::Zero(n + m, ns);
+      E.block(0, L.x, n, n).setIdentity();
+      E.block(0, L.theta, n, nt) = -Mx;
+      E.block(n, L.u, m, m).setIdentity();
+      E.block(n, L.theta, m, nt) = -Mu;
+      Hs = 2.0 * E.transpose() * W * E;
+      Ld = -2.0 * E.transpose() * W * Gxu;
       if (L.t >= 0) {
-        // Epigraph rows: M_xθ − t <= x_t − G_x d,  M_xθ + t >= x_t − G_x d.
-        epi_row = row;
-        Matrix Tm = ne == n ? Matrix(Matrix::Identity(n, n)) : Matrix(Matrix::Ones(n, 1));
-        for (int side = 0; side < 2; ++side) {
-          const Index r0 = row + side * n;
-          if (L.theta < L.nx) {
-            ocp.D[sk].block(r0, L.theta, n, nt) = Mx;
-          } else {
-            ocp.E[sk].block(r0, L.theta - L.nx, n, nt) = Mx;
-          }
-          ocp.E[sk].block(r0, L.t - L.nx, n, ne) = side == 0 ? Matrix(-Tm) : Tm;
-        }
+        Hs.block(L.t, L.t, ne, ne) =
+            2.0 * settings.epigraph_regularisation * settings.alpha * Matrix::Identity(ne, ne);
+        ocp.r[sk].segment(L.t - L.nx, ne).setConstant(settings.alpha);
       }
-    }
-    // Terminal constraint (8e) at stage N.
-    {
-      const auto sN = static_cast<std::size_t>(N);
-      const Index r0 = ocp.dims[sN].ng - n_term;
-      term_row = r0;
+    } else {
+      // Terminal cost ‖x − x_s‖²_P (invariant set only) and V_O on θ.
+      Matrix E = Matrix::Zero(n, ns);
+      E.block(0, L.x, n, n).setIdentity();
+      E.block(0, L.theta, n, nt) = -Mx;
       if (settings.terminal == TrackingTerminal::InvariantSet) {
-        ocp.D[sN].block(r0, 0, n_term, n) = inv->F_x;
-        ocp.D[sN].block(r0, n, n_term, nt) = inv->F_theta;
-        ocp.g_ub[sN].segment(r0, n_term) = inv->g;
+        Hs = 2.0 * E.transpose() * settings.P * E;
+        Ld = -2.0 * E.transpose() * settings.P * par.G_x();
+      }
+      auto Ht = Hs.block(L.theta, L.theta, nt, nt);
+      auto Ldt = Ld.middleRows(L.theta, nt);
+      if (settings.offset == OffsetCost::StateQuadratic) {
+        Ht += 2.0 * Mx.transpose() * settings.T * Mx;
+        Ldt += 2.0 * Mx.transpose() * settings.T * par.G_x();
+        lin_ref = -2.0 * Mx.transpose() * settings.T;  // times x_t
+      } else if (settings.offset == OffsetCost::OutputQuadratic) {
+        const Matrix& Nt = par.N_theta();
+        Ht += 2.0 * (Nt.transpose() * settings.Q_s * Nt + Mu.transpose() * settings.R_s * Mu);
+        Ldt += 2.0 * (Nt.transpose() * settings.Q_s * par.N_d() +
+                      Mu.transpose() * settings.R_s * par.G_u());
+        lin_ref = -2.0 * Nt.transpose() * settings.Q_s;  // times r
       } else {
-        // x(N) − M_xθ = G_x d̂ ; M_θθ + G_d d̂ ∈ λZ.
-        ocp.D[sN].block(r0, 0, n, n).setIdentity();
-        ocp.D[sN].block(r0, n, n, nt) = -Mx;
-        ocp.g_lb[sN].segment(r0, n).setZero();
-        ocp.g_ub[sN].segment(r0, n).setZero();
-        ocp.D[sN].block(r0 + n, n, n + m, nt) = par.M_theta();
-        lam_lb.resize(n + m);
-        lam_ub.resize(n + m);
-        lam_lb << Zl.x_min, Zl.u_min;
-        lam_ub << Zl.x_max, Zl.u_max;
-        ocp.g_lb[sN].segment(r0 + n, n + m) = lam_lb;
-        ocp.g_ub[sN].segment(r0 + n, n + m) = lam_ub;
-        if (q > 0) {
-          ocp.D[sN].block(r0 + 2 * n + m, n, q, nt) = Zl.H_x * Mx + Zl.H_u * Mu;
-          ocp.g_ub[sN].segment(r0 + 2 * n + m, q) = Zl.h;
-        }
-        Gd_rows = Matrix(n + m + q, nd);
-        Gd_rows.topRows(n + m) = par.G_d();
-        if (q > 0) Gd_rows.bottomRows(q) = Zl.H_x * par.G_x() + Zl.H_u * par.G_u();
+        lin_ref = Matrix::Zero(nt, n);
       }
     }
+    // Split [state; input] into Q, S, R and the d-maps of q, r.
+    ocp.Q[sk] = Hs.topLeftCorner(L.nx, L.nx);
+    ocp.S[sk] = Hs.bottomLeftCorner(L.nu, L.nx);
+    ocp.R[sk] = Hs.bottomRightCorner(L.nu, L.nu);
+    lin_d[sk] = Ld;
+  }
+
+  // Stage k's dynamics (θ carried as a constant state), the boxes of Z and its general rows,
+  // and at k = N−1 the epigraph rows of the norm offset costs.
+  void stage_constraints(Index k) {
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nt = par.n_theta();
+    const Index q = Z.n_general();
+    const auto sk = static_cast<std::size_t>(k);
+    const StageLayout& L = layout[sk];
+    if (k < N) {
+      ocp.A[sk] = Matrix::Zero(layout[sk + 1].nx, L.nx);
+      ocp.A[sk].block(0, 0, n, n) = model.A();
+      if (k >= 1) ocp.A[sk].block(n, n, nt, nt).setIdentity();
+      ocp.B[sk] = Matrix::Zero(layout[sk + 1].nx, L.nu);
+      ocp.B[sk].block(0, 0, n, m) = model.B();
+      if (k == 0) ocp.B[sk].block(n, m, nt, nt).setIdentity();
+      ocp.u_lb[sk].head(m) = Z.u_min;
+      ocp.u_ub[sk].head(m) = Z.u_max;
+    }
+    if (k >= 1) {
+      ocp.x_lb[sk].head(n) = Z.x_min;
+      ocp.x_ub[sk].head(n) = Z.x_max;
+    }
+    // General rows of Z on (x, u), stage k < N.
+    Index row = 0;
+    if (k < N && q > 0) {
+      ocp.D[sk].block(0, 0, q, n) = Z.H_x;
+      ocp.E[sk].block(0, L.u - L.nx, q, m) = Z.H_u;
+      ocp.g_ub[sk].head(q) = Z.h;
+      row = q;
+    }
+    if (L.t >= 0) {
+      // Epigraph rows: M_xθ − t <= x_t − G_x d,  M_xθ + t >= x_t − G_x d.
+      epi_row = row;
+      const Matrix& Mx = par.M_x();
+      Matrix Tm = ne == n ? Matrix(Matrix::Identity(n, n)) : Matrix(Matrix::Ones(n, 1));
+      for (int side = 0; side < 2; ++side) {
+        const Index r0 = row + side * n;
+        if (L.theta < L.nx) {
+          ocp.D[sk].block(r0, L.theta, n, nt) = Mx;
+        } else {
+          ocp.E[sk].block(r0, L.theta - L.nx, n, nt) = Mx;
+        }
+        ocp.E[sk].block(r0, L.t - L.nx, n, ne) = side == 0 ? Matrix(-Tm) : Tm;
+      }
+    }
+  }
+
+  // Terminal constraint (8e) at stage N: (x(N), θ) ∈ Γ, or x(N) = M_xθ and M_θθ ∈ λZ.
+  void terminal_constraint() {
+    const SteadyStateParametrisation& par = target.parametrisation();
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nt = par.n_theta();
+    const Index q = Z.n_general();
+    const auto sN = static_cast<std::size_t>(N);
+    const Index r0 = ocp.dims[sN].ng - n_term;
+    term_row = r0;
+    if (settings.terminal == TrackingTerminal::InvariantSet) {
+      ocp.D[sN].block(r0, 0, n_term, n) = inv->F_x;
+      ocp.D[sN].block(r0, n, n_term, nt) = inv->F_theta;
+      ocp.g_ub[sN].segment(r0, n_term) = inv->g;
+      return;
+    }
+    // x(N) − M_xθ = G_x d̂ ; M_θθ + G_d d̂ ∈ λZ.
+    const Matrix& Mx = par.M_x();
+    ocp.D[sN].block(r0, 0, n, n).setIdentity();
+    ocp.D[sN].block(r0, n, n, nt) = -Mx;
+    ocp.g_lb[sN].segment(r0, n).setZero();
+    ocp.g_ub[sN].segment(r0, n).setZero();
+    ocp.D[sN].block(r0 + n, n, n + m, nt) = par.M_theta();
+    lam_lb.resize(n + m);
+    lam_ub.resize(n + m);
+    lam_lb << Zl.x_min, Zl.u_min;
+    lam_ub << Zl.x_max, Zl.u_max;
+    ocp.g_lb[sN].segment(r0 + n, n + m) = lam_lb;
+    ocp.g_ub[sN].segment(r0 + n, n + m) = lam_ub;
+    if (q > 0) {
+      ocp.D[sN].block(r0 + 2 * n + m, n, q, nt) = Zl.H_x * Mx + Zl.H_u * par.M_u();
+      ocp.g_ub[sN].segment(r0 + 2 * n + m, q) = Zl.h;
+    }
+    Gd_rows = Matrix(n + m + q, par.n_d());
+    Gd_rows.topRows(n + m) = par.G_d();
+    if (q > 0) Gd_rows.bottomRows(q) = Zl.H_x * par.G_x() + Zl.H_u * par.G_u();
+  }
+
+  // Validates and condenses the OcpQp; θ enters only through the stage and offset costs, so if
+  // they leave the condensed Hessian singular (e.g. inputs with B v = 0) θ is regularised
+  // (documented in the settings) — in the OcpQp, so that every backend solves the same QP.
+  void condense() {
+    const Index n = model.n(), N = settings.horizon, nt = target.parametrisation().n_theta();
     ocp.x0 = Vector::Zero(n);
     ocp.validate();
     condenser = qp::Condenser(ocp, dense);
-    {
-      // θ enters only through the stage and offset costs; if they leave the condensed Hessian
-      // singular (e.g. inputs with B v = 0), regularise θ (documented in the settings).
-      Eigen::SelfAdjointEigenSolver<Matrix> es(dense.H);
-      const double lmax = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
-      if (es.eigenvalues().minCoeff() <= 1e-11 * lmax) {
-        const double reg = std::max(settings.theta_regularisation, 1e-9 * lmax);
-        const auto sN = static_cast<std::size_t>(N);
-        ocp.Q[sN].block(n, n, nt, nt) += 2.0 * reg * Matrix::Identity(nt, nt);
-        theta_reg = reg;
-        condenser = qp::Condenser(ocp, dense);
-      }
+    Eigen::SelfAdjointEigenSolver<Matrix> es(dense.H);
+    const double lmax = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+    if (es.eigenvalues().minCoeff() <= 1e-11 * lmax) {
+      const double reg = std::max(settings.theta_regularisation, 1e-9 * lmax);
+      const auto sN = static_cast<std::size_t>(N);
+      ocp.Q[sN].block(n, n, nt, nt) += 2.0 * reg * Matrix::Identity(nt, nt);
+      theta_reg = reg;
+      condenser = qp::Condenser(ocp, dense);
     }
+  }
+
+  // The per-sample data p = (x, x_t or r, d̂) → the QP's data (parametric.hpp), and the solver
+  // of settings.backend (qp_backend.hpp).
+  void setup_solver() {
+    const Index n = model.n(), N = settings.horizon, nd = target.parametrisation().n_d();
     ref_vec = Vector::Zero(lin_ref.cols());
     lin_buf.resize(static_cast<std::size_t>(N + 1));
+    base_r.resize(static_cast<std::size_t>(N + 1));
     for (Index k = 0; k <= N; ++k) {
       const auto sk = static_cast<std::size_t>(k);
       lin_buf[sk] = Vector::Zero(layout[sk].nx + layout[sk].nu);
+      base_r[sk] = ocp.r[sk];
     }
-    base_r.resize(static_cast<std::size_t>(N + 1));
-    for (Index k = 0; k <= N; ++k)
-      base_r[static_cast<std::size_t>(k)] = ocp.r[static_cast<std::size_t>(k)];
     xt_shift = Vector::Zero(n);
     if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
-    {
-      const Index nr = ref_vec.size();
-      pvec = Vector::Zero(n + nr + nd);
-      param.build(ocp, condenser, dense, pvec.size(),
-                  [&](const Vector& p) { fill_ocp(p.head(n), p.segment(n, nr), p.tail(nd)); });
-    }
-    solver.setup(dense, settings.qp);
+    const Index nr = ref_vec.size();
+    pvec = Vector::Zero(n + nr + nd);
+    solver.setup(settings.backend, ocp, condenser, dense, settings.qp, pvec.size(),
+                 [&](const Vector& p) { fill_ocp(p.head(n), p.segment(n, nr), p.tail(nd)); });
+  }
 
-    zero_d = Vector::Zero(nd);
+  void allocate_workspaces() {
+    const Index n = model.n(), m = model.m(), p = model.p();
+    zero_d = Vector::Zero(target.parametrisation().n_d());
     w = Vector::Zero(n);
     e_tmp = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
     y_tmp = Vector::Zero(p);
-    plan.allocate(result, n, m, N);
+    plan.allocate(result, n, m, settings.horizon);
     result.r_a = Vector::Zero(p);
-    result.x_s = Vector::Zero(n);
-    result.u_s = Vector::Zero(m);
-    result.theta = Vector::Zero(nt);
+    result.theta = Vector::Zero(target.parametrisation().n_theta());
     result.x_t = Vector::Zero(n);
     const Vector c = Z.center_point();
     result.x_s = c.head(n);
@@ -302,7 +351,7 @@ struct MpcForTracking::Impl {
   }
 
   // Writes the per-sample data of the OcpQp for x0 = x, reference data `ref` (x_t or r) and
-  // d̂ (used at set-up to read off the parametric update).
+  // d̂ (set-up only: the backend reads its parametric update off this function).
   void fill_ocp(const VectorCRef& x, const VectorCRef& ref, const VectorCRef& d) {
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
@@ -390,8 +439,7 @@ struct MpcForTracking::Impl {
     pvec.head(n) = x;
     pvec.segment(n, ref_vec.size()) = ref_vec;
     pvec.tail(nd) = d;
-    param.apply(pvec, dense);
-    const Status st = solver.solve(dense);
+    const Status st = solver.solve(pvec, ocp, dense);
     result.qp_iterations += solver.iterations();
     if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
@@ -506,8 +554,7 @@ struct MpcForTracking::Impl {
   qp::OcpQp ocp;
   qp::Condenser condenser;
   qp::DenseQp dense;
-  detail::DenseBackend solver;
-  detail::ParametricUpdate param;
+  detail::QpBackend solver;
   Vector pvec;
   MpcForTrackingResult result;
   detail::PlanMemory plan;

@@ -9,6 +9,7 @@
 // matrix-vector product, which replaces the stage-wise OcpQp refill and Condenser::update()
 // (the tests check both agree to rounding).
 #include <functional>
+#include <vector>
 
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/qp/condensing.hpp"
@@ -35,6 +36,30 @@ class ParametricUpdate {
  private:
   Vector g0_, lb0_, ub0_;
   Matrix Gg_, Gl_, Gu_;
+};
+
+/// The same affine map for the OcpQp's own per-sample data (x0, b, q, r and every bound), for the
+/// backends that solve the OcpQp rather than its condensed form (qp::RiccatiIpm, qp::OcpSolver).
+/// Only the entries that depend on p are stored (a handful per stage: x0, the linear costs, the
+/// reference-dependent terminal rows); the others keep the values fill(0) gave them.
+class OcpParametricUpdate {
+ public:
+  /// `fill(p)` as for ParametricUpdate::build (set-up only; allocates). Leaves the data of p = 0.
+  void build(qp::OcpQp& ocp, Index n_p, const std::function<void(const Vector&)>& fill);
+  /// Real-time safe: writes the p-dependent entries of `ocp` (the OcpQp given to build()).
+  void apply(const VectorCRef& p, qp::OcpQp& ocp) noexcept;
+  Index n_entries() const noexcept { return base_.size(); }
+
+ private:
+  using Field = std::vector<Vector> qp::OcpQp::*;
+  struct Entry {
+    Field field = nullptr;  // nullptr: x0
+    std::size_t stage = 0;
+    Index i = 0;
+  };
+  std::vector<Entry> entries_;
+  Vector base_, values_;
+  Matrix map_;
 };
 
 }  // namespace trackmpc::mpc::detail

@@ -46,17 +46,26 @@ struct TrackingMpc::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const TrackingMpcSettings& s,
        const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
-    const Index n = model.n(), m = model.m();
-    const Index N = settings.horizon;
-    detail::check_horizon_lambda(N, settings.lambda);
+    detail::check_horizon_lambda(settings.horizon, settings.lambda);
     detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, settings.P);
-    const Index nd = dist.nd();
     if (settings.terminal == TerminalKind::InvariantSet) {
       inv = invariant_set_for_tracking(model, target.parametrisation(), Z, settings.K,
                                        settings.lambda, dist, settings.max_set_iterations);
     }
+    build_ocp();
+    condenser = qp::Condenser(ocp, dense);
+    // The per-sample data as a function of p = (x0, x_r, u_r, θ_r, d̂), read off fill_ocp() by
+    // the backend's parametric update at set-up (see parametric.hpp).
+    const Index n = model.n(), m = model.m(), nt = target.parametrisation().n_theta();
+    pvec = Vector::Zero(2 * n + m + nt + dist.nd());
+    solver.setup(settings.backend, ocp, condenser, dense, settings.qp, pvec.size(),
+                 [&](const Vector& p) { fill_ocp(p); });
+    allocate_workspaces();
+  }
 
-    // The OcpQp of (6) (costs without ½, hence the factors 2).
+  // The OcpQp of (6) (costs without ½, hence the factors 2): matrices and constant bounds.
+  void build_ocp() {
+    const Index n = model.n(), m = model.m(), N = settings.horizon;
     std::vector<qp::StageDims> dims(static_cast<std::size_t>(N + 1));
     const Index q = Z.n_general();
     for (Index k = 0; k <= N; ++k) {
@@ -102,39 +111,40 @@ struct TrackingMpc::Impl {
     }
     ocp.x0 = Vector::Zero(n);
     ocp.validate();
-    condenser = qp::Condenser(ocp, dense);
-    solver.setup(dense, settings.qp);
+  }
 
-    // The per-sample data as a function of p = (x0, x_r, u_r, θ_r, d̂), read by the parametric
-    // update at set-up (see parametric.hpp).
+  // The per-sample data of the OcpQp for p = (x0, x_r, u_r, θ_r, d̂) (set-up only: allocates).
+  void fill_ocp(const Vector& p) {
+    const Index n = model.n(), m = model.m(), N = settings.horizon, nd = dist.nd();
     const Index nt = target.parametrisation().n_theta();
-    pvec = Vector::Zero(2 * n + m + nt + nd);
-    param.build(ocp, condenser, dense, pvec.size(), [&](const Vector& p) {
-      const Vector x_r = p.segment(n, n), u_r = p.segment(2 * n, m);
-      const Vector theta = p.segment(2 * n + m, nt), d = p.tail(nd);
-      ocp.x0 = p.head(n);
-      for (Index k = 0; k < N; ++k) {
-        const auto sk = static_cast<std::size_t>(k);
-        ocp.q[sk] = -2.0 * settings.Q * x_r;
-        ocp.r[sk] = -2.0 * settings.R * u_r;
-        if (nd > 0) ocp.b[sk] = dist.Bd * d;
-      }
-      const auto sN = static_cast<std::size_t>(N);
-      if (settings.terminal != TerminalKind::Equality) ocp.q[sN] = -2.0 * settings.P * x_r;
-      if (settings.terminal == TerminalKind::InvariantSet) {
-        // X_f(r): F_x x <= g − F_θ θ_r − F_d d̂ (the slice of Γ at the setpoint).
-        ocp.g_ub[sN] = inv->g - inv->F_theta * theta;
-        if (nd > 0) ocp.g_ub[sN] -= inv->F_d * d;
-      } else if (settings.terminal == TerminalKind::Equality) {
-        ocp.g_lb[sN] = x_r;
-        ocp.g_ub[sN] = x_r;
-      }
-    });
-    zero_d = Vector::Zero(nd);
+    const Vector x_r = p.segment(n, n), u_r = p.segment(2 * n, m);
+    const Vector theta = p.segment(2 * n + m, nt), d = p.tail(nd);
+    ocp.x0 = p.head(n);
+    for (Index k = 0; k < N; ++k) {
+      const auto sk = static_cast<std::size_t>(k);
+      ocp.q[sk] = -2.0 * settings.Q * x_r;
+      ocp.r[sk] = -2.0 * settings.R * u_r;
+      if (nd > 0) ocp.b[sk] = dist.Bd * d;
+    }
+    const auto sN = static_cast<std::size_t>(N);
+    if (settings.terminal != TerminalKind::Equality) ocp.q[sN] = -2.0 * settings.P * x_r;
+    if (settings.terminal == TerminalKind::InvariantSet) {
+      // X_f(r): F_x x <= g − F_θ θ_r − F_d d̂ (the slice of Γ at the setpoint).
+      ocp.g_ub[sN] = inv->g - inv->F_theta * theta;
+      if (nd > 0) ocp.g_ub[sN] -= inv->F_d * d;
+    } else if (settings.terminal == TerminalKind::Equality) {
+      ocp.g_lb[sN] = x_r;
+      ocp.g_ub[sN] = x_r;
+    }
+  }
+
+  void allocate_workspaces() {
+    const Index n = model.n(), m = model.m();
+    zero_d = Vector::Zero(dist.nd());
     w = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
     e_tmp = Vector::Zero(n);
-    plan.allocate(result, n, m, N);
+    plan.allocate(result, n, m, settings.horizon);
     result.x_r = Vector::Zero(n);
     result.u_r = Vector::Zero(m);
     // Until a target is solved, the "steady input" fallback uses the centre of Z.
@@ -187,8 +197,7 @@ struct TrackingMpc::Impl {
     pvec.segment(2 * n + m, tr.theta.size()) = tr.theta;
     pvec.tail(dist.nd()) = d;
     if (dist.nd() > 0) w.noalias() = dist.Bd * d;
-    param.apply(pvec, dense);
-    const Status st = solver.solve(dense);
+    const Status st = solver.solve(pvec, ocp, dense);
     result.qp_iterations += solver.iterations();
     if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
@@ -248,8 +257,7 @@ struct TrackingMpc::Impl {
   qp::OcpQp ocp;
   qp::Condenser condenser;
   qp::DenseQp dense;
-  detail::DenseBackend solver;
-  detail::ParametricUpdate param;
+  detail::QpBackend solver;
   Vector pvec;
   TrackingMpcResult result;
   detail::PlanMemory plan;

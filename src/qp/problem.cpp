@@ -12,6 +12,25 @@ std::string item(const char* name, std::size_t k) {
 }
 }  // namespace
 
+const char* to_string(Backend backend) noexcept {
+  switch (backend) {
+    case Backend::DenseActiveSet: return "dense_active_set";
+    case Backend::RiccatiIpm: return "riccati_ipm";
+    case Backend::OcpSolver: return "ocp_solver";
+  }
+  return "unknown";
+}
+
+bool from_string(std::string_view name, Backend& out) noexcept {
+  for (Backend b : {Backend::DenseActiveSet, Backend::RiccatiIpm, Backend::OcpSolver}) {
+    if (name == to_string(b)) {
+      out = b;
+      return true;
+    }
+  }
+  return false;
+}
+
 OcpQp::OcpQp(const std::vector<StageDims>& d) : dims(d) {
   if (dims.size() < 2) {
     throw InvalidArgument(

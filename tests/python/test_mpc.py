@@ -105,3 +105,31 @@ def test_bad_inputs_raise():
     res = mft.control(np.array([np.nan, 0.0]), np.array([1.0]))
     assert res.status == t.Status.InvalidInput
     assert np.all(np.isfinite(res.u))
+
+
+def test_qp_backends_agree():
+    """Each QP backend through both controllers: the seed's loops give the dense inputs (1e-6)."""
+    assert t.TrackingMpcSettings().backend == t.QpBackend.DenseActiveSet
+    assert t.MpcForTrackingSettings().backend == t.QpBackend.DenseActiveSet
+    assert [b.key for b in (t.QpBackend.DenseActiveSet, t.QpBackend.RiccatiIpm,
+                            t.QpBackend.OcpSolver)] == ["dense_active_set", "riccati_ipm",
+                                                        "ocp_solver"]
+    assert t.QpBackend.from_key("riccati_ipm") == t.QpBackend.RiccatiIpm
+    with pytest.raises(t.InvalidArgument):
+        t.QpBackend.from_key("ipm")
+    ref = t.ReferenceSchedule([0, 31], [np.array([4.5]), np.array([-2.0])])
+    traces = {}
+    for b in (t.QpBackend.DenseActiveSet, t.QpBackend.RiccatiIpm, t.QpBackend.OcpSolver):
+        s = t.MpcForTrackingSettings()
+        s.backend = b
+        traces[b] = t.simulate(t.MpcForTracking(di(), Z(), s), di(), X0, ref, 60)
+        assert traces[b].failures == 0
+        ts = t.TrackingMpcSettings()
+        ts.backend = b
+        mpc = t.TrackingMpc(di(), Z(), ts)
+        assert mpc.control(X0, np.array([-2.0])).status == t.Status.Optimal
+        assert mpc.control(X0, np.array([4.5])).status == t.Status.PrimalInfeasible
+    dense = traces[t.QpBackend.DenseActiveSet]
+    for b in (t.QpBackend.RiccatiIpm, t.QpBackend.OcpSolver):
+        np.testing.assert_allclose(traces[b].u, dense.u, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(traces[b].cost, dense.cost, rtol=1e-6, atol=1e-6)

@@ -67,6 +67,7 @@ struct MpcForTrackingSettings {
   double theta_regularisation = 1e-10;
   TargetSettings target;  ///< the calculator that provides x_t (its lambda is overridden)
   qp::QpSettings qp;
+  qp::Backend backend = qp::Backend::DenseActiveSet;  ///< QP solver (set-up), docs/qp.md
   int max_set_iterations = 200;
   double tol_state = 1e-9;
 };

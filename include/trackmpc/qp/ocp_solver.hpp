@@ -56,6 +56,11 @@ class OcpSolver {
   /// True if the condensed active-set solver is available for this problem.
   bool active_set_enabled() const noexcept { return use_active_set_; }
   QpSettings& settings() noexcept { return settings_; }
+  /// Real-time safe: the next solve starts cold (empty working set, IPM cold start).
+  void reset_warm_start() noexcept {
+    ipm_.reset_warm_start();
+    if (use_active_set_) active_set_.reset_warm_start();
+  }
 
  private:
   QpSettings settings_;

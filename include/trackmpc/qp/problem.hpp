@@ -6,7 +6,9 @@
 // the matrices, give it to a solver's constructor/setup (allocates), then per sample change
 // only data (x0, linear terms, bounds) in place and call solve() (never allocates, never
 // throws, returns a Status).
+#include <cstdint>
 #include <limits>
+#include <string_view>
 #include <vector>
 
 #include "trackmpc/core/status.hpp"
@@ -90,6 +92,18 @@ struct QpSettings {
   double tol_complementarity = 1e-9;  ///< complementarity tolerance (interior point)
   bool warm_start = true;             ///< start from the previous solution (shifted for OCPs)
 };
+
+/// The QP solver behind a controller (the MPC settings' `backend`, set-up only), as ProxSuite's
+/// backend choice or acados' `qp_solver` option. docs/qp.md "Backends" says which to choose.
+enum class Backend : std::uint8_t {
+  DenseActiveSet,  ///< condensed QP, hot-started dual active set (DenseActiveSetSolver); default
+  RiccatiIpm,      ///< the OcpQp itself, Riccati interior point (RiccatiIpm)
+  OcpSolver,       ///< OcpSolver: condensed active set, the IPM within the call when it fails
+};
+/// "dense_active_set", "riccati_ipm", "ocp_solver" (the names of scenario files and Python).
+const char* to_string(Backend backend) noexcept;
+/// The inverse of to_string(Backend); false (and `out` unchanged) for any other name.
+bool from_string(std::string_view name, Backend& out) noexcept;
 
 /// Outcome of one solve. Solutions are sized at set-up; solve() writes into them.
 struct QpInfo {
