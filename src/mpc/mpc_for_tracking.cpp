@@ -25,24 +25,9 @@ const char* to_string(OffsetCost kind) noexcept {
   return "unknown";
 }
 
-const char* to_string(TrackingTerminal kind) noexcept {
-  switch (kind) {
-    case TrackingTerminal::InvariantSet: return "invariant set";
-    case TrackingTerminal::Equality: return "equality";
-  }
-  return "unknown";
-}
-
 namespace {
 bool uses_state_target(OffsetCost k) {
   return k != OffsetCost::OutputQuadratic;
-}
-
-TargetSettings target_settings_for(const MpcForTrackingSettings& s) {
-  TargetSettings t = s.target;
-  t.lambda = s.lambda;
-  t.use_custom_set = false;
-  return t;
 }
 
 // Variable layout of one stage of the OcpQp: state = [x; θ (k >= 1)], input = [u; θ (k = 0);
@@ -56,7 +41,11 @@ struct StageLayout {
 struct MpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const MpcForTrackingSettings& s,
        const estimation::DisturbanceModel& d)
-      : model(mdl), Z(z), settings(s), dist(d), target(mdl, z, target_settings_for(s), d) {
+      : model(mdl),
+        Z(z),
+        settings(s),
+        dist(d),
+        target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d) {
     resolve_settings();
     build_layout();
     allocate_ocp();
@@ -75,6 +64,11 @@ struct MpcForTracking::Impl {
     const Index n = model.n(), m = model.m(), p = model.p();
     const SteadyStateParametrisation& par = target.parametrisation();
     detail::check_horizon_lambda(settings.horizon, settings.lambda);
+    if (settings.terminal == TerminalKind::None) {
+      throw InvalidArgument("settings.terminal",
+                            "the MPC for tracking needs a terminal constraint (8e): expected "
+                            "invariant set or equality, got none");
+    }
     if (par.n_theta() == 0) {
       throw InvalidArgument("model",
                             "the system has no steady state other than (0, 0) "
@@ -93,7 +87,7 @@ struct MpcForTracking::Impl {
     if (!(settings.epigraph_regularisation > 0.0)) {
       throw InvalidArgument("settings.epigraph_regularisation", "expected a value > 0");
     }
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       inv = invariant_set_for_tracking(model, par, Z, settings.K, settings.lambda, dist,
                                        settings.max_set_iterations);
     }
@@ -142,7 +136,7 @@ struct MpcForTracking::Impl {
       dims[sk].nu = layout[sk].nu;
       dims[sk].ng = (k < N ? q : 0) + (ne > 0 && k == ke ? 2 * n : 0);
     }
-    n_term = settings.terminal == TrackingTerminal::InvariantSet ? inv->g.size() : n + (n + m) + q;
+    n_term = settings.terminal == TerminalKind::InvariantSet ? inv->g.size() : n + (n + m) + q;
     dims.back().ng += n_term;
     ocp = qp::OcpQp(dims);
     lin_d.resize(static_cast<std::size_t>(N + 1));
@@ -185,7 +179,7 @@ struct MpcForTracking::Impl {
       Matrix E = Matrix::Zero(n, ns);
       E.block(0, L.x, n, n).setIdentity();
       E.block(0, L.theta, n, nt) = -Mx;
-      if (settings.terminal == TrackingTerminal::InvariantSet) {
+      if (settings.terminal == TerminalKind::InvariantSet) {
         Hs = 2.0 * E.transpose() * settings.P * E;
         Ld = -2.0 * E.transpose() * settings.P * par.G_x();
       }
@@ -267,7 +261,7 @@ struct MpcForTracking::Impl {
     const auto sN = static_cast<std::size_t>(N);
     const Index r0 = ocp.dims[sN].ng - n_term;
     term_row = r0;
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       ocp.D[sN].block(r0, 0, n_term, n) = inv->F_x;
       ocp.D[sN].block(r0, n, n_term, nt) = inv->F_theta;
       ocp.g_ub[sN].segment(r0, n_term) = inv->g;
@@ -327,7 +321,7 @@ struct MpcForTracking::Impl {
       base_r[sk] = ocp.r[sk];
     }
     xt_shift = Vector::Zero(n);
-    if (settings.terminal == TrackingTerminal::Equality) shift_l = Vector::Zero(Gd_rows.rows());
+    if (settings.terminal == TerminalKind::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     const Index nr = ref_vec.size();
     pvec = Vector::Zero(n + nr + nd);
     solver.setup(settings.backend, ocp, condenser, dense, settings.qp, pvec.size(),
@@ -342,7 +336,7 @@ struct MpcForTracking::Impl {
     u_tmp = Vector::Zero(m);
     y_tmp = Vector::Zero(p);
     plan.allocate(result, n, m, settings.horizon);
-    result.r_a = Vector::Zero(p);
+    result.y_s = Vector::Zero(p);
     result.theta = Vector::Zero(target.parametrisation().n_theta());
     result.x_t = Vector::Zero(n);
     const Vector c = Z.center_point();
@@ -386,7 +380,7 @@ struct MpcForTracking::Impl {
     }
     if (nd > 0) {
       const auto sN = static_cast<std::size_t>(N);
-      if (settings.terminal == TrackingTerminal::InvariantSet) {
+      if (settings.terminal == TerminalKind::InvariantSet) {
         ocp.g_ub[sN].segment(term_row, n_term) = inv->g;
         ocp.g_ub[sN].segment(term_row, n_term).noalias() -= inv->F_d * d;
       } else {
@@ -413,7 +407,7 @@ struct MpcForTracking::Impl {
     Stopwatch watch;
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), m = model.m(), N = settings.horizon, nd = par.n_d();
-    result.qp_iterations = 0;
+    result.qp = qp::QpInfo{};
     const bool x_valid = x.size() == n && x.allFinite();
     const bool data_valid =
         r.size() == model.p() && r.allFinite() && d.size() == nd && d.allFinite();
@@ -422,7 +416,7 @@ struct MpcForTracking::Impl {
     }
     if (uses_state_target(settings.offset)) {
       const TargetResult& tr = target.solve(r, d);
-      result.qp_iterations += tr.iterations;
+      result.qp.iterations += tr.iterations;
       if (tr.status != Status::Optimal) {
         return give_up(tr.status, x, true, watch);
       }
@@ -440,23 +434,25 @@ struct MpcForTracking::Impl {
     pvec.segment(n, ref_vec.size()) = ref_vec;
     pvec.tail(nd) = d;
     const Status st = solver.solve(pvec, ocp, dense);
-    result.qp_iterations += solver.iterations();
+    const int target_iterations = result.qp.iterations;
+    result.qp = solver.info();
+    result.qp.iterations += target_iterations;
     if (st != Status::Optimal) return give_up(st, x, true, watch);
     result.status = st;
     const Vector& z = solver.z();
     result.theta = z.segment(condenser.input_offset(0) + m, par.n_theta());
     result.x_s.noalias() = par.M_x() * result.theta;
     result.u_s.noalias() = par.M_u() * result.theta;
-    result.r_a.noalias() = par.N_theta() * result.theta;
+    result.y_s.noalias() = par.N_theta() * result.theta;
     if (nd > 0) {
       result.x_s.noalias() += par.G_x() * d;
       result.u_s.noalias() += par.G_u() * d;
-      result.r_a.noalias() += par.N_d() * d;
+      result.y_s.noalias() += par.N_d() * d;
     }
     double cost = detail::rollout_stage_cost(model, condenser, z, x, nd > 0, w, result.x_s,
                                              result.u_s, settings.Q, settings.R, result.x_pred,
                                              result.u_pred, e_tmp, u_tmp);
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       e_tmp = result.x_pred.col(N) - result.x_s;
       cost += e_tmp.dot(settings.P * e_tmp);
     }
@@ -467,7 +463,7 @@ struct MpcForTracking::Impl {
         vo = e_tmp.dot(settings.T * e_tmp);
         break;
       case OffsetCost::OutputQuadratic:
-        y_tmp = result.r_a - r;
+        y_tmp = result.y_s - r;
         vo = y_tmp.dot(settings.Q_s * y_tmp) + result.u_s.dot(settings.R_s * result.u_s);
         break;
       case OffsetCost::StateOneNorm:
@@ -498,7 +494,7 @@ struct MpcForTracking::Impl {
   sets::Polyhedron terminal_region(const Vector& d) const {
     const SteadyStateParametrisation& par = target.parametrisation();
     const Index n = model.n(), nt = par.n_theta(), nd = par.n_d();
-    if (settings.terminal == TrackingTerminal::InvariantSet) {
+    if (settings.terminal == TerminalKind::InvariantSet) {
       Matrix F(inv->g.size(), n + nt);
       F << inv->F_x, inv->F_theta;
       Vector g = inv->g;
@@ -567,16 +563,30 @@ MpcForTracking::MpcForTracking(const model::LinearModel& model, const Constraint
                                const estimation::DisturbanceModel& disturbance)
     : impl_(std::make_unique<Impl>(model, constraints, settings, disturbance)) {}
 MpcForTracking::~MpcForTracking() = default;
+Index MpcForTracking::nx() const noexcept {
+  return impl_->model.n();
+}
+Index MpcForTracking::nu() const noexcept {
+  return impl_->model.m();
+}
+Index MpcForTracking::ny() const noexcept {
+  return impl_->model.p();
+}
+Index MpcForTracking::nd() const noexcept {
+  return impl_->dist.nd();
+}
 MpcForTracking::MpcForTracking(MpcForTracking&&) noexcept = default;
 MpcForTracking& MpcForTracking::operator=(MpcForTracking&&) noexcept = default;
 
-const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x,
-                                                    const VectorCRef& r) noexcept {
-  return impl_->control(x, r, impl_->zero_d);
-}
-const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const VectorCRef& r,
+const MpcForTrackingResult& MpcForTracking::control(const VectorCRef& x, const MatrixCRef& r,
                                                     const VectorCRef& d_hat) noexcept {
-  return impl_->control(x, r, d_hat);
+  if (r.cols() < 1 || r.rows() != impl_->model.p()) {
+    const Stopwatch watch;
+    return impl_->give_up(Status::InvalidInput, x, x.size() == impl_->model.n() && x.allFinite(),
+                          watch);
+  }
+  if (d_hat.size() == 0) return impl_->control(x, r.col(0), impl_->zero_d);
+  return impl_->control(x, r.col(0), d_hat);
 }
 const MpcForTrackingResult& MpcForTracking::result() const noexcept {
   return impl_->result;
@@ -650,7 +660,7 @@ SteadyStateTarget& MpcForTracking::target() noexcept {
 }
 const InvariantSetForTracking& MpcForTracking::invariant_set() const {
   if (!impl_->inv) {
-    throw InvalidArgument("invariant_set", "only TrackingTerminal::InvariantSet computes Γ");
+    throw InvalidArgument("invariant_set", "only TerminalKind::InvariantSet computes Γ");
   }
   return *impl_->inv;
 }

@@ -15,6 +15,8 @@
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/model/structure.hpp"
 #include "trackmpc/mpc.hpp"
+#include "trackmpc/sim/closed_loop.hpp"
+#include "trackmpc/sim/plant.hpp"
 
 using namespace trackmpc;
 using namespace trackmpc::mpc;
@@ -60,13 +62,51 @@ TrackingMpc tracking(qp::Backend b, Index N = 3, TerminalKind t = TerminalKind::
   return TrackingMpc(double_integrator(), seed_constraints(), s);
 }
 MpcForTracking for_tracking(qp::Backend b, OffsetCost offset = OffsetCost::StateQuadratic,
-                            TrackingTerminal t = TrackingTerminal::InvariantSet, Index N = 3) {
+                            TerminalKind t = TerminalKind::InvariantSet, Index N = 3) {
   MpcForTrackingSettings s;
   s.horizon = N;
   s.offset = offset;
   s.terminal = t;
   s.backend = b;
   return MpcForTracking(double_integrator(), seed_constraints(), s);
+}
+
+// KKT residuals each backend reports in result.qp (recomputed by the solver at its returned
+// point on its own QP: the condensed one for the active set, the OcpQp for the IPM): every
+// solver accepts at 1e-9 relative to the data's scale (max(1, ‖Hz‖∞, ‖g‖∞) for the active set,
+// ≤ 100 here), so 1e-7 absolute can only fail on a wrong residual or a wrong solution.
+constexpr double kTolKkt = 1e-7;
+
+// The seed's loop through sim::ClosedLoop, recording the largest KKT residuals of the solves.
+struct SeedRun {
+  sim::Trace trace;
+  double primal = 0.0, dual = 0.0;
+};
+template <class Controller>
+SeedRun run_seed_loop(Controller& ctl, const Reference& ref, Index steps) {
+  sim::LtiPlant plant(double_integrator(), kX0);
+  sim::ClosedLoopSettings cs;
+  cs.steps = steps;
+  sim::ClosedLoop loop(plant, ctl, ref, cs);
+  SeedRun out;
+  Status st = Status::Working;
+  while (st == Status::Working) {
+    st = loop.step();
+    if (ctl.result().status == Status::Optimal) {
+      out.primal = std::max(out.primal, ctl.result().qp.primal_residual);
+      out.dual = std::max(out.dual, ctl.result().qp.dual_residual);
+    }
+  }
+  out.trace = loop.take_trace();
+  return out;
+}
+
+double max_rel_gap(const Vector& a, const Vector& b) {
+  double g = 0.0;
+  for (Index k = 0; k < a.size(); ++k) {
+    g = std::max(g, std::abs(a(k) - b(k)) / std::max(1.0, std::abs(b(k))));
+  }
+  return g;
 }
 
 double rel_gap(double a, double b) {
@@ -158,27 +198,30 @@ TEST(Backends, NamesRoundTrip) {
 }
 
 // The seed's Fig. 1 loop (N = 3, r = −2 from x0, feasible) with every backend: the same inputs
-// and costs as the dense default at every step; r = 4.5 at x0 is infeasible (x0 ∉ X_3(4.5)),
-// and so is the terminal equality at x0: every backend reports PrimalInfeasible.
+// and costs as the dense default at every step, KKT residuals below kTolKkt; r = 4.5 at x0 is
+// infeasible (x0 ∉ X_3(4.5)), and so is the terminal equality at x0: every backend reports
+// PrimalInfeasible.
 TEST(Backends, SeedTrackingMpcClosedLoop) {
-  const model::LinearModel mdl = double_integrator();
-  TrackingMpc ref = tracking(qp::Backend::DenseActiveSet);
-  const ClosedLoopTrace dense = simulate(ref, mdl, kX0, ReferenceSchedule(vec({-2.0})), 60);
-  ASSERT_EQ(dense.failures, 0);
+  const Reference ref = Reference::constant(vec({-2.0}));
+  TrackingMpc dense_mpc = tracking(qp::Backend::DenseActiveSet);
+  const SeedRun dense = run_seed_loop(dense_mpc, ref, 60);
+  ASSERT_EQ(dense.trace.failed_steps(), 0);
+  EXPECT_LE(std::max(dense.primal, dense.dual), kTolKkt);
   for (qp::Backend b : kOthers) {
     TrackingMpc mpc = tracking(b);
-    const ClosedLoopTrace tr = simulate(mpc, mdl, kX0, ReferenceSchedule(vec({-2.0})), 60);
-    EXPECT_EQ(tr.failures, 0) << qp::to_string(b);
-    const double du = (tr.u - dense.u).cwiseAbs().maxCoeff();
+    const SeedRun run = run_seed_loop(mpc, ref, 60);
+    EXPECT_EQ(run.trace.failed_steps(), 0) << qp::to_string(b);
+    const double du = (run.trace.u - dense.trace.u).cwiseAbs().maxCoeff();
+    const double dcost = max_rel_gap(run.trace.cost, dense.trace.cost);
     EXPECT_LE(du, kTolU) << qp::to_string(b);
-    double dcost = 0.0;
-    for (Index k = 0; k < tr.cost.size(); ++k) {
-      dcost = std::max(dcost, rel_gap(tr.cost(k), dense.cost(k)));
-    }
     EXPECT_LE(dcost, kTolCost) << qp::to_string(b);
+    EXPECT_LE(run.primal, kTolKkt) << qp::to_string(b);
+    EXPECT_LE(run.dual, kTolKkt) << qp::to_string(b);
     std::cout << "[ backends ] TrackingMpc seed loop, " << qp::to_string(b) << ": max|du| = " << du
-              << ", max rel. cost gap = " << dcost << "\n";
-
+              << ", max rel. cost gap = " << dcost << ", max KKT residuals " << run.primal << " / "
+              << run.dual << " (dense " << dense.primal << " / " << dense.dual << ")\n";
+  }
+  for (qp::Backend b : kBackends) {
     TrackingMpc probe = tracking(b);
     EXPECT_EQ(probe.control(kX0, vec({4.5})).status, Status::PrimalInfeasible) << qp::to_string(b);
     TrackingMpc eq = tracking(b, 3, TerminalKind::Equality);
@@ -189,32 +232,32 @@ TEST(Backends, SeedTrackingMpcClosedLoop) {
 // Fig. 2: the MPC for tracking from x0 with r = 4.5 for k <= 30, then −2, for the quadratic
 // and the norm offset costs; the terminal-equality variant is infeasible at x0.
 TEST(Backends, SeedMpcForTrackingClosedLoop) {
-  const model::LinearModel mdl = double_integrator();
-  const ReferenceSchedule schedule({0, 31}, {vec({4.5}), vec({-2.0})});
+  const Reference ref = Reference::piecewise({0.0, 31.0}, {vec({4.5}), vec({-2.0})});
   for (OffsetCost offset : {OffsetCost::StateQuadratic, OffsetCost::OutputQuadratic,
                             OffsetCost::StateOneNorm, OffsetCost::StateInfNorm}) {
-    MpcForTracking ref = for_tracking(qp::Backend::DenseActiveSet, offset);
-    const ClosedLoopTrace dense = simulate(ref, mdl, kX0, schedule, 100);
-    ASSERT_EQ(dense.failures, 0) << to_string(offset);
+    MpcForTracking dense_mft = for_tracking(qp::Backend::DenseActiveSet, offset);
+    const SeedRun dense = run_seed_loop(dense_mft, ref, 100);
+    ASSERT_EQ(dense.trace.failed_steps(), 0) << to_string(offset);
+    EXPECT_LE(std::max(dense.primal, dense.dual), kTolKkt) << to_string(offset);
     for (qp::Backend b : kOthers) {
       MpcForTracking mft = for_tracking(b, offset);
-      const ClosedLoopTrace tr = simulate(mft, mdl, kX0, schedule, 100);
-      EXPECT_EQ(tr.failures, 0) << qp::to_string(b) << " " << to_string(offset);
-      const double du = (tr.u - dense.u).cwiseAbs().maxCoeff();
-      EXPECT_LE(du, kTolU) << qp::to_string(b) << " " << to_string(offset);
-      double dcost = 0.0;
-      for (Index k = 0; k < tr.cost.size(); ++k) {
-        dcost = std::max(dcost, rel_gap(tr.cost(k), dense.cost(k)));
-      }
-      EXPECT_LE(dcost, kTolCost) << qp::to_string(b) << " " << to_string(offset);
-      EXPECT_NEAR(tr.x(0, 100), -2.0, 1e-4);
-      std::cout << "[ backends ] MpcForTracking seed loop, " << to_string(offset) << ", "
-                << qp::to_string(b) << ": max|du| = " << du << ", max rel. cost gap = " << dcost
-                << "\n";
+      const SeedRun run = run_seed_loop(mft, ref, 100);
+      const std::string what = std::string(qp::to_string(b)) + " " + to_string(offset);
+      EXPECT_EQ(run.trace.failed_steps(), 0) << what;
+      const double du = (run.trace.u - dense.trace.u).cwiseAbs().maxCoeff();
+      const double dcost = max_rel_gap(run.trace.cost, dense.trace.cost);
+      EXPECT_LE(du, kTolU) << what;
+      EXPECT_LE(dcost, kTolCost) << what;
+      EXPECT_LE(run.primal, kTolKkt) << what;
+      EXPECT_LE(run.dual, kTolKkt) << what;
+      EXPECT_NEAR(run.trace.x_end(0), -2.0, 1e-4) << what;
+      std::cout << "[ backends ] MpcForTracking seed loop, " << what << ": max|du| = " << du
+                << ", max rel. cost gap = " << dcost << ", max KKT residuals " << run.primal
+                << " / " << run.dual << " (dense " << dense.primal << " / " << dense.dual << ")\n";
     }
   }
   for (qp::Backend b : kBackends) {
-    MpcForTracking eq = for_tracking(b, OffsetCost::StateQuadratic, TrackingTerminal::Equality);
+    MpcForTracking eq = for_tracking(b, OffsetCost::StateQuadratic, TerminalKind::Equality);
     EXPECT_EQ(eq.control(kX0, vec({4.5})).status, Status::PrimalInfeasible) << qp::to_string(b);
     EXPECT_EQ(eq.control(vec({2.91, -1.40}), vec({4.5})).status, Status::Optimal)
         << qp::to_string(b);
@@ -228,12 +271,15 @@ TEST(Backends, SeedMpcForTrackingClosedLoop) {
 TEST(Backends, RandomSystemsAgree) {
   std::mt19937_64 rng(4711);
   int systems = 0, feasible = 0, infeasible = 0;
-  double worst_du = 0.0, worst_cost = 0.0;
+  double worst_du = 0.0, worst_cost = 0.0, worst_kkt = 0.0;
   auto compare = [&](auto& ctls, const Vector& x, const Vector& r, bool is_feasible,
                      const std::string& what) {
     const auto& d = ctls[0]->control(x, r);
     const Status want = is_feasible ? Status::Optimal : Status::PrimalInfeasible;
     EXPECT_EQ(d.status, want) << what;
+    if (d.status == Status::Optimal) {
+      worst_kkt = std::max({worst_kkt, d.qp.primal_residual, d.qp.dual_residual});
+    }
     for (std::size_t b = 1; b < ctls.size(); ++b) {
       const auto& res = ctls[b]->control(x, r);
       EXPECT_EQ(res.status, want) << what << " " << qp::to_string(kBackends[b]);
@@ -244,6 +290,9 @@ TEST(Backends, RandomSystemsAgree) {
         worst_cost = std::max(worst_cost, dc);
         EXPECT_LE(dc, kTolCost) << what << " " << qp::to_string(kBackends[b]);
         EXPECT_LE(du, kTolU) << what << " " << qp::to_string(kBackends[b]);
+        worst_kkt = std::max({worst_kkt, res.qp.primal_residual, res.qp.dual_residual});
+        EXPECT_LE(std::max(res.qp.primal_residual, res.qp.dual_residual), kTolKkt)
+            << what << " " << qp::to_string(kBackends[b]);
       }
     }
     (is_feasible ? feasible : infeasible) += 1;
@@ -258,7 +307,7 @@ TEST(Backends, RandomSystemsAgree) {
     const OffsetCost offsets[] = {OffsetCost::StateQuadratic, OffsetCost::OutputQuadratic,
                                   OffsetCost::StateOneNorm, OffsetCost::StateInfNorm};
     ms.offset = offsets[trial % 4];
-    ms.terminal = trial % 3 == 2 ? TrackingTerminal::Equality : TrackingTerminal::InvariantSet;
+    ms.terminal = trial % 3 == 2 ? TerminalKind::Equality : TerminalKind::InvariantSet;
     TrackingMpcSettings ts;
     ts.horizon = N;
     ts.terminal = trial % 3 == 1 ? TerminalKind::Equality : TerminalKind::InvariantSet;
@@ -287,7 +336,8 @@ TEST(Backends, RandomSystemsAgree) {
   }
   std::cout << "[ backends ] " << systems << " random systems, " << feasible << " feasible and "
             << infeasible << " infeasible QPs; max|du| = " << worst_du
-            << ", max rel. cost gap = " << worst_cost << "\n";
+            << ", max rel. cost gap = " << worst_cost << ", max KKT residual = " << worst_kkt
+            << "\n";
   EXPECT_GE(systems, 20);
   EXPECT_GE(feasible, 100);
   EXPECT_GE(infeasible, 50);
@@ -310,7 +360,7 @@ TEST(Backends, ZeroAllocationsPerCall) {
     ms.backend = b;
     MpcForTracking mft(mdl, seed_constraints(), ms, dist);
     ms.offset = OffsetCost::StateOneNorm;
-    ms.terminal = TrackingTerminal::Equality;
+    ms.terminal = TerminalKind::Equality;
     ms.horizon = 10;
     MpcForTracking mft1(mdl, seed_constraints(), ms);
     Vector x1 = kX0, x2 = vec({1.0, 0.0}), x3 = kX0;
