@@ -514,6 +514,177 @@ void DenseActiveSetSolver::refine() noexcept {
   cz_.tail(n_) = z_;
 }
 
+// Copies the bounds of every row into lb_/ub_ and checks the vectors: false for wrong sizes,
+// NaN or infinite g/b_eq, NaN bounds, lb > ub, lb = +inf or ub = −inf.
+bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
+  if (qp.g.size() != n_ || qp.b_eq.size() != m_eq_ || qp.c_lb.size() != m_c_ ||
+      qp.c_ub.size() != m_c_ || qp.z_lb.size() != n_ || qp.z_ub.size() != n_) {
+    return false;
+  }
+  if (!qp.g.allFinite() || !qp.b_eq.allFinite()) return false;
+  lb_.head(m_eq_) = qp.b_eq;
+  ub_.head(m_eq_) = qp.b_eq;
+  lb_.segment(m_eq_, m_c_) = qp.c_lb;
+  ub_.segment(m_eq_, m_c_) = qp.c_ub;
+  lb_.tail(n_) = qp.z_lb;
+  ub_.tail(n_) = qp.z_ub;
+  for (Index i = 0; i < m_; ++i) {
+    if (!(lb_(i) <= ub_(i)) || lb_(i) == kInf || ub_(i) == -kInf) return false;
+  }
+  return true;
+}
+
+// Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
+// update of these through G (DAQP's least-distance form, see docs/qp.md).
+// Two ways to a backward-stable w (residual O(eps·‖H‖‖w‖), which keeps long condensed
+// horizons out of refinement): up to n = 64 the product with H⁻¹ plus one step of
+// refinement on w (three fast matrix-vector products), above it the two Cholesky
+// substitutions, which then cost less (measured on the benchmark QPs, native build).
+void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
+  if (n_ <= 64) {
+    w_.noalias() = Hinv_ * qp.g;
+    rd_ = qp.g;  // rd_ is scratch until compute_residuals()
+    rd_.noalias() -= H_ * w_;
+    w_.noalias() += Hinv_ * rd_;
+  } else {
+    w_ = qp.g;
+    h_solve(w_.data());
+  }
+  gen_rows_times(w_, aw_);
+  aw_.tail(n_) = w_;
+}
+
+// Hot start: the working set (and its factorisation) of the previous solve. Adapt the sides
+// to the new bounds, drop members whose bound vanished, then make the start dual feasible.
+void DenseActiveSetSolver::hot_start(int& iterations) noexcept {
+  if (!settings_.warm_start) reset_warm_start();
+  if (!factor_valid_) rebuild_working_set();
+  for (Index k = n_w_; k-- > 0;) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    signed char& s = side_[static_cast<std::size_t>(row)];
+    if (lb_(row) == ub_(row)) {
+      s = kEq;
+    } else if (s == kEq) {
+      s = y_(k) >= 0.0 ? kUpper : kLower;
+    }
+    const double bound = s == kLower ? lb_(row) : ub_(row);
+    if (!std::isfinite(bound)) factor_remove(k);
+  }
+  fix_dual_signs(iterations);
+}
+
+// The row outside the working set violated most, by more than `violation` on entry (the
+// tolerance); -1 if none. On return `side` is the violated side and `violation` its amount.
+Index DenseActiveSetSolver::most_violated(int& side, double& violation) const noexcept {
+  Index p = -1;
+  for (Index i = 0; i < m_; ++i) {
+    if (side_[static_cast<std::size_t>(i)] != kOut) continue;
+    const double vu = cz_(i) - ub_(i);
+    const double vl = lb_(i) - cz_(i);
+    if (vu > violation) {
+      violation = vu;
+      p = i;
+      side = kUpper;
+    } else if (vl > violation) {
+      violation = vl;
+      p = i;
+      side = kLower;
+    }
+  }
+  return p;
+}
+
+// Adds row p, violated by v on side s (GI step 2): raises its multiplier t >= 0 while the
+// working set stays active; a partial step drops the member whose multiplier reaches zero
+// first. Returns Optimal when p joined the working set, PrimalInfeasible (certificate written)
+// when no multiplier blocks a dependent row, NumericalFailure when the factor update fails.
+Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) noexcept {
+  double tp = 0.0;
+  const double* gcol = G_.col(p).data();
+  const double gpp = G_diag_(p);
+  for (;;) {
+    ++iterations;
+    const Index nw = n_w_;
+    for (Index j = 0; j < nw; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
+    for (Index i = 1; i < nw; ++i) {
+      const double* l = Lt_.col(i).data();
+      double acc = 0.0;
+      for (Index j = 0; j < i; ++j) acc += l[j] * f_(j);
+      f_(i) -= acc;
+    }
+    double c = gpp;
+    for (Index j = 0; j < nw; ++j) {
+      u_(j) = f_(j) / D_(j);
+      c -= f_(j) * u_(j);
+    }
+    for (Index i = nw - 1; i > 0; --i) {
+      const double* l = Lt_.col(i).data();
+      const double ui = u_(i);
+      for (Index j = 0; j < i; ++j) u_(j) -= l[j] * ui;
+    }
+    // With n independent members any further row is dependent (c = 0 up to rounding).
+    const double t1 = (nw < n_ && c > kDependence * gpp) ? v / c : kInf;
+    double t2 = kInf;
+    Index block = -1;
+    for (Index k = 0; k < nw; ++k) {
+      const signed char sk = side_[static_cast<std::size_t>(ws_rows_[k])];
+      if (sk == kEq) continue;
+      const double du = -s * u_(k);
+      if (sk * du < 0.0) {
+        const double ratio = -y_(k) / du;
+        if (ratio < t2) {
+          t2 = ratio;
+          block = k;
+        }
+      }
+    }
+    if (t1 == kInf && t2 == kInf) {
+      write_certificate(p, s, n_w_);
+      return Status::PrimalInfeasible;
+    }
+    const double t = std::min(t1, t2);
+    for (Index k = 0; k < nw; ++k) y_(k) -= t * s * u_(k);
+    tp += t;
+    v -= t * c;
+    if (t1 <= t2) {
+      if (!factor_append(p, f_.data(), c)) return Status::NumericalFailure;
+      y_(n_w_ - 1) = s * tp;
+      side_[static_cast<std::size_t>(p)] =
+          lb_(p) == ub_(p) ? static_cast<signed char>(kEq) : static_cast<signed char>(s);
+      return Status::Optimal;
+    }
+    y_(block) = 0.0;
+    factor_remove(block);
+  }
+}
+
+// The residuals of the final point, refinement when they exceed 1% of the (absolute)
+// tolerances — it only runs on ill-conditioned or badly scaled problems; well-conditioned ones
+// land at rounding level — and the acceptance test of an Optimal status. A second pass only
+// follows a first one that at least halved the residual: otherwise the residual is at its
+// rounding floor (e.g. ~1e-10 for ‖H‖ ~ 1e3, n = 120) and another pass costs as much as the
+// rest of the solve for nothing.
+Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
+  const double tol_p = settings_.tol_primal;
+  compute_residuals(qp);
+  auto residual = [&] {
+    return std::max(info_.primal_residual / tol_p, info_.dual_residual / settings_.tol_dual);
+  };
+  double before = residual();
+  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2; ++pass) {
+    refine();
+    compute_residuals(qp);
+    const double after = residual();
+    if (!(after < 0.5 * before)) break;
+    before = after;
+  }
+  if (status == Status::Optimal && (info_.primal_residual > tol_p * primal_scale_ ||
+                                    info_.dual_residual > settings_.tol_dual * dual_scale_)) {
+    status = Status::NumericalFailure;
+  }
+  return status;
+}
+
 Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   const Stopwatch watch;
   info_.iterations = 0;
@@ -526,61 +697,11 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     return s;
   };
   if (!set_up_) return finish(Status::NotSetUp);
-  if (qp.g.size() != n_ || qp.b_eq.size() != m_eq_ || qp.c_lb.size() != m_c_ ||
-      qp.c_ub.size() != m_c_ || qp.z_lb.size() != n_ || qp.z_ub.size() != n_) {
-    return finish(Status::InvalidInput);
-  }
-  if (!qp.g.allFinite() || !qp.b_eq.allFinite()) return finish(Status::InvalidInput);
-  lb_.head(m_eq_) = qp.b_eq;
-  ub_.head(m_eq_) = qp.b_eq;
-  lb_.segment(m_eq_, m_c_) = qp.c_lb;
-  ub_.segment(m_eq_, m_c_) = qp.c_ub;
-  lb_.tail(n_) = qp.z_lb;
-  ub_.tail(n_) = qp.z_ub;
-  for (Index i = 0; i < m_; ++i) {
-    // Rejects NaN, lb > ub, lb = +inf and ub = -inf.
-    if (!(lb_(i) <= ub_(i)) || lb_(i) == kInf || ub_(i) == -kInf) {
-      return finish(Status::InvalidInput);
-    }
-  }
-
-  // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
-  // update of these through G (DAQP's least-distance form, see docs/qp.md).
-  // Two ways to a backward-stable w (residual O(eps·‖H‖‖w‖), which keeps long condensed
-  // horizons out of refinement): up to n = 64 the product with H⁻¹ plus one step of
-  // refinement on w (three fast matrix-vector products), above it the two Cholesky
-  // substitutions, which then cost less (measured on the benchmark QPs, native build).
-  if (n_ <= 64) {
-    w_.noalias() = Hinv_ * qp.g;
-    rd_ = qp.g;  // rd_ is scratch until compute_residuals()
-    rd_.noalias() -= H_ * w_;
-    w_.noalias() += Hinv_ * rd_;
-  } else {
-    w_ = qp.g;
-    h_solve(w_.data());
-  }
-  gen_rows_times(w_, aw_);
-  aw_.tail(n_) = w_;
-
+  if (!load_data(qp)) return finish(Status::InvalidInput);
+  unconstrained_minimiser(qp);
   int it = 0;
-  if (!settings_.warm_start) reset_warm_start();
-  if (!factor_valid_) rebuild_working_set();
-  // Hot start: the working set (and its factorisation) of the previous solve. Adapt the sides
-  // to the new bounds, drop members whose bound vanished, then make the start dual feasible.
-  for (Index k = n_w_; k-- > 0;) {
-    const Index row = ws_rows_[static_cast<std::size_t>(k)];
-    signed char& s = side_[static_cast<std::size_t>(row)];
-    if (lb_(row) == ub_(row)) {
-      s = kEq;
-    } else if (s == kEq) {
-      s = y_(k) >= 0.0 ? kUpper : kLower;
-    }
-    const double bound = s == kLower ? lb_(row) : ub_(row);
-    if (!std::isfinite(bound)) factor_remove(k);
-  }
-  fix_dual_signs(it);
+  hot_start(it);
 
-  const double tol_p = settings_.tol_primal;
   const bool timed = settings_.time_limit_us > 0.0;
   Status status = Status::Optimal;
   bool exact = true;       // this pass uses the explicitly computed primal point
@@ -593,23 +714,9 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
       cz_ = -aw_;
       update_constraint_values();
     }
-    Index p = -1;
     int s = 0;
-    double v = tol_p;
-    for (Index i = 0; i < m_; ++i) {
-      if (side_[static_cast<std::size_t>(i)] != kOut) continue;
-      const double vu = cz_(i) - ub_(i);
-      const double vl = lb_(i) - cz_(i);
-      if (vu > v) {
-        v = vu;
-        p = i;
-        s = kUpper;
-      } else if (vl > v) {
-        v = vl;
-        p = i;
-        s = kLower;
-      }
-    }
+    double v = settings_.tol_primal;
+    const Index p = most_violated(s, v);
     if (p < 0) {
       if (exact) {
         confirmed = true;
@@ -627,99 +734,12 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
       status = Status::TimeLimit;
       break;
     }
-    // Add p (GI step 2): raise its multiplier t >= 0 while the working set stays active; a
-    // partial step drops the member whose multiplier reaches zero first.
-    double tp = 0.0;
-    const double* gcol = G_.col(p).data();
-    const double gpp = G_diag_(p);
-    bool infeasible = false;
-    for (;;) {
-      ++it;
-      const Index nw = n_w_;
-      for (Index j = 0; j < nw; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
-      for (Index i = 1; i < nw; ++i) {
-        const double* l = Lt_.col(i).data();
-        double acc = 0.0;
-        for (Index j = 0; j < i; ++j) acc += l[j] * f_(j);
-        f_(i) -= acc;
-      }
-      double c = gpp;
-      for (Index j = 0; j < nw; ++j) {
-        u_(j) = f_(j) / D_(j);
-        c -= f_(j) * u_(j);
-      }
-      for (Index i = nw - 1; i > 0; --i) {
-        const double* l = Lt_.col(i).data();
-        const double ui = u_(i);
-        for (Index j = 0; j < i; ++j) u_(j) -= l[j] * ui;
-      }
-      // With n independent members any further row is dependent (c = 0 up to rounding).
-      const double t1 = (nw < n_ && c > kDependence * gpp) ? v / c : kInf;
-      double t2 = kInf;
-      Index block = -1;
-      for (Index k = 0; k < nw; ++k) {
-        const signed char sk = side_[static_cast<std::size_t>(ws_rows_[k])];
-        if (sk == kEq) continue;
-        const double du = -s * u_(k);
-        if (sk * du < 0.0) {
-          const double ratio = -y_(k) / du;
-          if (ratio < t2) {
-            t2 = ratio;
-            block = k;
-          }
-        }
-      }
-      if (t1 == kInf && t2 == kInf) {
-        infeasible = true;
-        break;
-      }
-      const double t = std::min(t1, t2);
-      for (Index k = 0; k < nw; ++k) y_(k) -= t * s * u_(k);
-      tp += t;
-      v -= t * c;
-      if (t1 <= t2) {
-        if (!factor_append(p, f_.data(), c)) {
-          status = Status::NumericalFailure;
-          break;
-        }
-        y_(n_w_ - 1) = s * tp;
-        side_[static_cast<std::size_t>(p)] =
-            lb_(p) == ub_(p) ? static_cast<signed char>(kEq) : static_cast<signed char>(s);
-        break;
-      }
-      y_(block) = 0.0;
-      factor_remove(block);
-    }
-    if (infeasible) {
-      write_certificate(p, s, n_w_);
-      status = Status::PrimalInfeasible;
-      break;
-    }
+    status = add_row(p, s, v, it);
     if (status != Status::Optimal) break;
   }
 
   if (!confirmed) compute_primal();
-  compute_residuals(qp);
-  // Refine when the residuals exceed 1% of the (absolute) tolerances: it only runs on
-  // ill-conditioned or badly scaled problems; well-conditioned ones land at rounding level.
-  // A second pass only follows a first one that at least halved the residual: otherwise the
-  // residual is at its rounding floor (e.g. ~1e-10 for ‖H‖ ~ 1e3, n = 120) and another pass
-  // costs as much as the rest of the solve for nothing.
-  auto residual = [&] {
-    return std::max(info_.primal_residual / tol_p, info_.dual_residual / settings_.tol_dual);
-  };
-  double before = residual();
-  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2; ++pass) {
-    refine();
-    compute_residuals(qp);
-    const double after = residual();
-    if (!(after < 0.5 * before)) break;
-    before = after;
-  }
-  if (status == Status::Optimal && (info_.primal_residual > tol_p * primal_scale_ ||
-                                    info_.dual_residual > settings_.tol_dual * dual_scale_)) {
-    status = Status::NumericalFailure;
-  }
+  status = accept(qp, status);
   write_solution();
   info_.iterations = it;
   return finish(status);

@@ -59,6 +59,13 @@ class DenseActiveSetSolver {
 
  private:
   void factorize(const DenseQp& qp);
+  // Steps of solve().
+  bool load_data(const DenseQp& qp) noexcept;                // lb_/ub_ of all rows, checks
+  void unconstrained_minimiser(const DenseQp& qp) noexcept;  // w = H⁻¹g, A w
+  void hot_start(int& iterations) noexcept;                  // previous working set, dual feasible
+  Index most_violated(int& side, double& violation) const noexcept;
+  Status add_row(Index p, int side, double violation, int& iterations) noexcept;  // GI step 2
+  Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
   void h_solve(double* x) const noexcept;    // x <- H⁻¹x with the Cholesky factor L_
   void update_constraint_values() noexcept;  // cz_ -= G_{:,W} y_W
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
