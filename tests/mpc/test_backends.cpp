@@ -15,8 +15,6 @@
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/model/structure.hpp"
 #include "trackmpc/mpc.hpp"
-#include "trackmpc/sim/closed_loop.hpp"
-#include "trackmpc/sim/plant.hpp"
 
 using namespace trackmpc;
 using namespace trackmpc::mpc;
@@ -77,27 +75,35 @@ MpcForTracking for_tracking(qp::Backend b, OffsetCost offset = OffsetCost::State
 // ≤ 100 here), so 1e-7 absolute can only fail on a wrong residual or a wrong solution.
 constexpr double kTolKkt = 1e-7;
 
-// The seed's loop through sim::ClosedLoop, recording the largest KKT residuals of the solves.
+// The seed's loop (plant = model; the mpc layer's tests cannot use sim::ClosedLoop, which lies
+// above it), recording u(k), V*(k), the failures and the largest KKT residuals of the solves.
 struct SeedRun {
-  sim::Trace trace;
+  Matrix u;  // steps x m
+  Vector cost;
+  Vector x_end;
+  int failures = 0;
   double primal = 0.0, dual = 0.0;
 };
-template <class Controller>
-SeedRun run_seed_loop(Controller& ctl, const Reference& ref, Index steps) {
-  sim::LtiPlant plant(double_integrator(), kX0);
-  sim::ClosedLoopSettings cs;
-  cs.steps = steps;
-  sim::ClosedLoop loop(plant, ctl, ref, cs);
+template <class Controller, class RefAt>
+SeedRun run_seed_loop(Controller& ctl, RefAt ref_at, Index steps) {
+  const model::LinearModel mdl = double_integrator();
   SeedRun out;
-  Status st = Status::Working;
-  while (st == Status::Working) {
-    st = loop.step();
-    if (ctl.result().status == Status::Optimal) {
-      out.primal = std::max(out.primal, ctl.result().qp.primal_residual);
-      out.dual = std::max(out.dual, ctl.result().qp.dual_residual);
+  out.u = Matrix::Zero(steps, mdl.m());
+  out.cost = Vector::Zero(steps);
+  Vector x = kX0;
+  for (Index k = 0; k < steps; ++k) {
+    const auto& res = ctl.control(x, ref_at(k));
+    if (res.status == Status::Optimal) {
+      out.primal = std::max(out.primal, res.qp.primal_residual);
+      out.dual = std::max(out.dual, res.qp.dual_residual);
+    } else {
+      ++out.failures;
     }
+    out.u.row(k) = res.u.transpose();
+    out.cost(k) = res.cost;
+    x = mdl.A() * x + mdl.B() * res.u;
   }
-  out.trace = loop.take_trace();
+  out.x_end = x;
   return out;
 }
 
@@ -202,17 +208,18 @@ TEST(Backends, NamesRoundTrip) {
 // infeasible (x0 ∉ X_3(4.5)), and so is the terminal equality at x0: every backend reports
 // PrimalInfeasible.
 TEST(Backends, SeedTrackingMpcClosedLoop) {
-  const Reference ref = Reference::constant(vec({-2.0}));
+  const Vector r1 = vec({-2.0});
+  auto ref = [&](Index) -> const Vector& { return r1; };
   TrackingMpc dense_mpc = tracking(qp::Backend::DenseActiveSet);
   const SeedRun dense = run_seed_loop(dense_mpc, ref, 60);
-  ASSERT_EQ(dense.trace.failed_steps(), 0);
+  ASSERT_EQ(dense.failures, 0);
   EXPECT_LE(std::max(dense.primal, dense.dual), kTolKkt);
   for (qp::Backend b : kOthers) {
     TrackingMpc mpc = tracking(b);
     const SeedRun run = run_seed_loop(mpc, ref, 60);
-    EXPECT_EQ(run.trace.failed_steps(), 0) << qp::to_string(b);
-    const double du = (run.trace.u - dense.trace.u).cwiseAbs().maxCoeff();
-    const double dcost = max_rel_gap(run.trace.cost, dense.trace.cost);
+    EXPECT_EQ(run.failures, 0) << qp::to_string(b);
+    const double du = (run.u - dense.u).cwiseAbs().maxCoeff();
+    const double dcost = max_rel_gap(run.cost, dense.cost);
     EXPECT_LE(du, kTolU) << qp::to_string(b);
     EXPECT_LE(dcost, kTolCost) << qp::to_string(b);
     EXPECT_LE(run.primal, kTolKkt) << qp::to_string(b);
@@ -232,25 +239,26 @@ TEST(Backends, SeedTrackingMpcClosedLoop) {
 // Fig. 2: the MPC for tracking from x0 with r = 4.5 for k <= 30, then −2, for the quadratic
 // and the norm offset costs; the terminal-equality variant is infeasible at x0.
 TEST(Backends, SeedMpcForTrackingClosedLoop) {
-  const Reference ref = Reference::piecewise({0.0, 31.0}, {vec({4.5}), vec({-2.0})});
+  const Vector r1 = vec({-2.0}), r2 = vec({4.5});
+  auto ref = [&](Index k) -> const Vector& { return k <= 30 ? r2 : r1; };
   for (OffsetCost offset : {OffsetCost::StateQuadratic, OffsetCost::OutputQuadratic,
                             OffsetCost::StateOneNorm, OffsetCost::StateInfNorm}) {
     MpcForTracking dense_mft = for_tracking(qp::Backend::DenseActiveSet, offset);
     const SeedRun dense = run_seed_loop(dense_mft, ref, 100);
-    ASSERT_EQ(dense.trace.failed_steps(), 0) << to_string(offset);
+    ASSERT_EQ(dense.failures, 0) << to_string(offset);
     EXPECT_LE(std::max(dense.primal, dense.dual), kTolKkt) << to_string(offset);
     for (qp::Backend b : kOthers) {
       MpcForTracking mft = for_tracking(b, offset);
       const SeedRun run = run_seed_loop(mft, ref, 100);
       const std::string what = std::string(qp::to_string(b)) + " " + to_string(offset);
-      EXPECT_EQ(run.trace.failed_steps(), 0) << what;
-      const double du = (run.trace.u - dense.trace.u).cwiseAbs().maxCoeff();
-      const double dcost = max_rel_gap(run.trace.cost, dense.trace.cost);
+      EXPECT_EQ(run.failures, 0) << what;
+      const double du = (run.u - dense.u).cwiseAbs().maxCoeff();
+      const double dcost = max_rel_gap(run.cost, dense.cost);
       EXPECT_LE(du, kTolU) << what;
       EXPECT_LE(dcost, kTolCost) << what;
       EXPECT_LE(run.primal, kTolKkt) << what;
       EXPECT_LE(run.dual, kTolKkt) << what;
-      EXPECT_NEAR(run.trace.x_end(0), -2.0, 1e-4) << what;
+      EXPECT_NEAR(run.x_end(0), -2.0, 1e-4) << what;
       std::cout << "[ backends ] MpcForTracking seed loop, " << what << ": max|du| = " << du
                 << ", max rel. cost gap = " << dcost << ", max KKT residuals " << run.primal
                 << " / " << run.dual << " (dense " << dense.primal << " / " << dense.dual << ")\n";
