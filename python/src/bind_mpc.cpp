@@ -259,6 +259,7 @@ void bind_tracking_mpc(py::module_& m) {
       .def_readwrite("lam", &TrackingMpcSettings::lambda)
       .def_readwrite("target", &TrackingMpcSettings::target)
       .def_readwrite("qp", &TrackingMpcSettings::qp)
+      .def_readwrite("backend", &TrackingMpcSettings::backend)
       .def_readwrite("max_set_iterations", &TrackingMpcSettings::max_set_iterations)
       .def_readwrite("tol_state", &TrackingMpcSettings::tol_state);
 
@@ -325,6 +326,7 @@ void bind_mpc_for_tracking(py::module_& m) {
       .def_readwrite("theta_regularisation", &MpcForTrackingSettings::theta_regularisation)
       .def_readwrite("target", &MpcForTrackingSettings::target)
       .def_readwrite("qp", &MpcForTrackingSettings::qp)
+      .def_readwrite("backend", &MpcForTrackingSettings::backend)
       .def_readwrite("max_set_iterations", &MpcForTrackingSettings::max_set_iterations)
       .def_readwrite("tol_state", &MpcForTrackingSettings::tol_state);
 

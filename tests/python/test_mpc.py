@@ -376,3 +376,36 @@ def test_bad_inputs_raise():
     res = mft.control(np.array([np.nan, 0.0]), np.array([1.0]))
     assert res.status == t.Status.InvalidInput
     assert np.all(np.isfinite(res.u))
+
+
+def test_qp_backends_agree():
+    """Each QP backend through both controllers: the seed's loops give the dense inputs (1e-6)."""
+    assert t.TrackingMpcSettings().backend == t.QpBackend.DenseActiveSet
+    assert t.MpcForTrackingSettings().backend == t.QpBackend.DenseActiveSet
+    assert [b.key for b in (t.QpBackend.DenseActiveSet, t.QpBackend.RiccatiIpm,
+                            t.QpBackend.OcpSolver)] == ["dense_active_set", "riccati_ipm",
+                                                        "ocp_solver"]
+    assert t.QpBackend.from_key("riccati_ipm") == t.QpBackend.RiccatiIpm
+    with pytest.raises(t.InvalidArgument):
+        t.QpBackend.from_key("ipm")
+    ref = t.Reference.piecewise([0, 31], [np.array([4.5]), np.array([-2.0])])
+    traces = {}
+    for b in (t.QpBackend.DenseActiveSet, t.QpBackend.RiccatiIpm, t.QpBackend.OcpSolver):
+        s = t.MpcForTrackingSettings()
+        s.backend = b
+        mft = t.MpcForTracking(di(), Z(), s)
+        loop = t.ClosedLoop(t.LtiPlant(di(), X0), mft, ref, t.ClosedLoopSettings(steps=60))
+        traces[b] = loop.run()
+        assert traces[b].failed_steps() == 0
+        res = mft.control(traces[b].x_end, np.array([-2.0]))
+        assert res.qp.status == t.Status.Optimal
+        assert max(res.qp.primal_residual, res.qp.dual_residual) <= 1e-7
+        ts = t.TrackingMpcSettings()
+        ts.backend = b
+        mpc = t.TrackingMpc(di(), Z(), ts)
+        assert mpc.control(X0, np.array([-2.0])).status == t.Status.Optimal
+        assert mpc.control(X0, np.array([4.5])).status == t.Status.PrimalInfeasible
+    dense = traces[t.QpBackend.DenseActiveSet]
+    for b in (t.QpBackend.RiccatiIpm, t.QpBackend.OcpSolver):
+        np.testing.assert_allclose(traces[b].u, dense.u, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(traces[b].cost, dense.cost, rtol=1e-6, atol=1e-6)
