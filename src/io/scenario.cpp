@@ -282,6 +282,25 @@ void parse_offset_cost(const YamlReader& in, const YAML::Node& node, const std::
   if (node["alpha"].IsDefined()) s.alpha = positive_at(in, node, path, "alpha");
 }
 
+// controller.solver.kind into the controller's settings.backend (`auto` keeps the library's
+// default); the target + LQR controller has only its target QP, solved by the dense active set.
+void set_backend(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                 const std::string& solver, qp::Backend* backend) {
+  if (solver == "auto") return;
+  const YAML::Node kind = node["solver"]["kind"];
+  const std::string kp = YamlReader::join(YamlReader::join(path, "solver"), "kind");
+  if (backend == nullptr) {
+    if (solver != "dense_active_set") {
+      in.fail(kind, kp,
+              "a 'target' controller solves only its small target QP, with the dense active "
+              "set: expected auto or dense_active_set, got '" +
+                  solver + "'");
+    }
+    return;
+  }
+  if (!qp::from_string(solver, *backend)) in.fail(kind, kp, "unknown solver '" + solver + "'");
+}
+
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
                       const Dims& d, Scenario& sc) {
   in.expect_map(node, path,
@@ -295,6 +314,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     forbid_others(in, node, path, what, {"kind", "Q", "R", "lambda", "target", "solver"});
     mpc::TargetLqrSettings s;
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, nullptr, sc.solver);
+    set_backend(in, node, path, sc.solver, nullptr);
     sc.controller = s;
   } else if (kind == "tracking_mpc") {
     forbid_others(in, node, path, what,
@@ -302,6 +322,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     mpc::TrackingMpcSettings s;
     parse_horizon(in, node, path, s);
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
+    set_backend(in, node, path, sc.solver, &s.backend);
     if (node["terminal"].IsDefined()) {
       s.terminal = enum_choice(
           in, node["terminal"], tp,
@@ -312,6 +333,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     mpc::MpcForTrackingSettings s;
     parse_horizon(in, node, path, s);
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
+    set_backend(in, node, path, sc.solver, &s.backend);
     if (node["terminal"].IsDefined()) {
       // `none` reads (one name per mpc::TerminalKind); the controller rejects it at set-up.
       s.terminal = enum_choice(

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <variant>
 
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io.hpp"
@@ -220,4 +221,30 @@ TEST(Check, TargetLqrControllerThroughTheSameSetUp) {
   // An indefinite LQR weight is the controller's complaint, at controller.R.
   expect_setup_error(replace(text, "  R: 1\n", "  R: [1, -1]\n"), "[1, -1]", "controller.R",
                      "definite");
+}
+
+// controller.solver.kind chooses the controller's QP backend: every backend runs the seed's
+// closed loop to the same inputs (within the IPM's tolerance) and the settings say which was used.
+TEST(Check, SolverKindSelectsTheBackend) {
+  const std::string text = std::string(kBase) + "";
+  const io::RunResult dense = io::run_scenario(io::parse_scenario(text, "dense.yaml"));
+  ASSERT_EQ(dense.trace.failed_steps(), 0);
+  for (const char* kind : {"riccati_ipm", "ocp_solver", "dense_active_set"}) {
+    SCOPED_TRACE(kind);
+    const std::string with =
+        replace(text, "  N: 3\n", std::string("  N: 3\n  solver: {kind: ") + kind + "}\n");
+    const io::Scenario s = io::parse_scenario(with, "backend.yaml");
+    const auto& settings = std::get<mpc::MpcForTrackingSettings>(s.controller);
+    qp::Backend expected{};
+    ASSERT_TRUE(qp::from_string(kind, expected));
+    EXPECT_EQ(settings.backend, expected);
+    const io::RunResult r = io::run_scenario(s);
+    EXPECT_EQ(r.trace.failed_steps(), 0);
+    const double du = (r.trace.u - dense.trace.u).cwiseAbs().maxCoeff();
+    EXPECT_LT(du, 1e-6);
+  }
+  // The target + LQR controller has only its dense target QP.
+  std::string target = replace(text, "kind: mpc_for_tracking\n  N: 3\n",
+                               "kind: target\n  solver: {kind: riccati_ipm}\n");
+  EXPECT_THROW(io::parse_scenario(target, "target.yaml"), ParseError);
 }

@@ -41,7 +41,7 @@ struct TrackingMpcSettings {
   TerminalKind terminal = TerminalKind::InvariantSet;
   double lambda = 0.99;          ///< Z_s = λZ for the target (and the slice of Γ), λ ∈ (0, 1)
   TargetSettings target;         ///< target calculator; its lambda/use_custom_set are overridden
-  qp::QpSettings qp;             ///< dense active-set solver settings
+  qp::QpSettings qp;             ///< settings of the chosen QP backend (and of the target QP)
   qp::Backend backend{};         ///< QP solver (set-up), default DenseActiveSet; docs/qp.md
   int max_set_iterations = 200;  ///< Gilbert–Tan cap (set-up)
   double tol_state = 1e-9;       ///< x(0) ∈ X is checked with this tolerance
