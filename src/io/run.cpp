@@ -387,6 +387,7 @@ std::string compute_sets_json(const Scenario& s) {
     tracking.horizon = N;
     const mpc::TrackingMpc ctl = located(
         s, Part::Controller, [&] { return mpc::TrackingMpc(s.model, s.constraints, tracking); });
+    tracking.invariant_set = ctl.shared_invariant_set();  // Γ once for every horizon
     located(s, Part::Controller, [&] {
       for (const Vector& r : s.sets.references) {
         const std::string rs = r_text(r);

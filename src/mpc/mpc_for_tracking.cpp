@@ -88,8 +88,9 @@ struct MpcForTracking::Impl {
       throw InvalidArgument("settings.epigraph_regularisation", "expected a value > 0");
     }
     if (settings.terminal == TerminalKind::InvariantSet) {
-      inv = invariant_set_for_tracking(model, par, Z, settings.K, settings.lambda, dist,
-                                       settings.max_set_iterations);
+      inv = reuse_or_build_invariant_set(settings.invariant_set, model, par, Z, settings.K,
+                                         settings.lambda, dist, settings.max_set_iterations,
+                                         "settings.invariant_set");
     }
     ne = settings.offset == OffsetCost::StateOneNorm   ? n
          : settings.offset == OffsetCost::StateInfNorm ? 1
@@ -543,7 +544,7 @@ struct MpcForTracking::Impl {
   MpcForTrackingSettings settings;
   estimation::DisturbanceModel dist;
   SteadyStateTarget target;
-  std::optional<InvariantSetForTracking> inv;
+  std::shared_ptr<const InvariantSetForTracking> inv;
   Index ne = 0, ke = 0, n_term = 0, term_row = 0, epi_row = 0;
   double theta_reg = 0.0;
   std::vector<StageLayout> layout;
@@ -659,6 +660,10 @@ const SteadyStateParametrisation& MpcForTracking::parametrisation() const noexce
 }
 SteadyStateTarget& MpcForTracking::target() noexcept {
   return impl_->target;
+}
+std::shared_ptr<const InvariantSetForTracking> MpcForTracking::shared_invariant_set()
+    const noexcept {
+  return impl_->inv;
 }
 const InvariantSetForTracking& MpcForTracking::invariant_set() const {
   if (!impl_->inv) {

@@ -26,10 +26,14 @@ RedesignedTrackingMpc::RedesignedTrackingMpc(const model::LinearModel& model,
     check_finite(setpoints_[i], name);
   }
   controllers_.reserve(ns);
+  // Γ does not depend on the horizon or the setpoint: computed once, shared by every controller.
+  std::shared_ptr<const InvariantSetForTracking> gamma = settings.invariant_set;
   for (std::size_t i = 0; i < ns; ++i) {
     TrackingMpcSettings s = settings;
     s.horizon = horizons.size() == 1 ? horizons[0] : horizons[i];
+    s.invariant_set = gamma;
     controllers_.emplace_back(model, constraints, s);
+    gamma = controllers_.back().shared_invariant_set();
   }
 }
 

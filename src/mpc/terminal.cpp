@@ -6,9 +6,10 @@
 
 namespace trackmpc::mpc {
 
-InvariantSetForTracking invariant_set_for_tracking(
-    const model::LinearModel& model, const SteadyStateParametrisation& param, const Constraints& z,
-    const Matrix& K, double lambda, const estimation::DisturbanceModel& dist, int max_iterations) {
+InvariantSetForTracking invariant_set_data(const model::LinearModel& model,
+                                           const SteadyStateParametrisation& param,
+                                           const Constraints& z, const Matrix& K, double lambda,
+                                           const estimation::DisturbanceModel& dist) {
   const Index n = model.n(), m = model.m(), nt = param.n_theta(), nd = param.n_d();
   z.validate(n, m);
   check_shape(K, m, n, "K");
@@ -73,6 +74,14 @@ InvariantSetForTracking invariant_set_for_tracking(
     f.segment(2 * nz + nd, nd) = dist.d_max;
   }
   out.W = sets::Polyhedron(F, f);
+  return out;
+}
+
+InvariantSetForTracking invariant_set_for_tracking(
+    const model::LinearModel& model, const SteadyStateParametrisation& param, const Constraints& z,
+    const Matrix& K, double lambda, const estimation::DisturbanceModel& dist, int max_iterations) {
+  InvariantSetForTracking out = invariant_set_data(model, param, z, K, lambda, dist);
+  const Index n = out.n, nt = out.n_theta, nd = out.n_d;
   sets::InvariantSetResult res = sets::maximal_invariant_set(out.A_w, out.W, max_iterations);
   out.gamma = std::move(res.set);
   out.iterations = res.iterations;
@@ -81,6 +90,32 @@ InvariantSetForTracking invariant_set_for_tracking(
   out.F_d = out.gamma.H().rightCols(nd);
   out.g = out.gamma.h();
   return out;
+}
+
+std::shared_ptr<const InvariantSetForTracking> reuse_or_build_invariant_set(
+    const std::shared_ptr<const InvariantSetForTracking>& given, const model::LinearModel& model,
+    const SteadyStateParametrisation& param, const Constraints& z, const Matrix& K, double lambda,
+    const estimation::DisturbanceModel& dist, int max_iterations, const char* name) {
+  if (!given) {
+    return std::make_shared<const InvariantSetForTracking>(
+        invariant_set_for_tracking(model, param, z, K, lambda, dist, max_iterations));
+  }
+  // Γ is fixed by (A_w, W_λ): the cheap data are rebuilt and compared with the given set's.
+  const InvariantSetForTracking mine = invariant_set_data(model, param, z, K, lambda, dist);
+  const auto same = [](const Matrix& a, const Matrix& b) {
+    return a.rows() == b.rows() && a.cols() == b.cols() && (a - b).cwiseAbs().maxCoeff() <= 0.0;
+  };
+  const bool match = mine.n == given->n && mine.n_theta == given->n_theta &&
+                     mine.n_d == given->n_d && mine.lambda == given->lambda &&
+                     same(mine.K, given->K) && same(mine.A_w, given->A_w) &&
+                     same(mine.W.H(), given->W.H()) && same(mine.W.h(), given->W.h());
+  if (!match) {
+    throw InvalidArgument(name,
+                          "the given invariant set for tracking was built for another model, "
+                          "constraint set, terminal gain K, λ or disturbance model than this "
+                          "controller's (A_w or W_λ differ): expected one built for the same");
+  }
+  return given;
 }
 
 sets::Polyhedron standard_terminal_set(const model::LinearModel& model, const Constraints& z,

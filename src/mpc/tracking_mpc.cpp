@@ -28,8 +28,9 @@ struct TrackingMpc::Impl {
     detail::check_horizon_lambda(settings.horizon, settings.lambda);
     detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, settings.P);
     if (settings.terminal == TerminalKind::InvariantSet) {
-      inv = invariant_set_for_tracking(model, target.parametrisation(), Z, settings.K,
-                                       settings.lambda, dist, settings.max_set_iterations);
+      inv = reuse_or_build_invariant_set(settings.invariant_set, model, target.parametrisation(), Z,
+                                         settings.K, settings.lambda, dist,
+                                         settings.max_set_iterations, "settings.invariant_set");
     }
     build_ocp();
     condenser = qp::Condenser(ocp, dense);
@@ -243,7 +244,7 @@ struct TrackingMpc::Impl {
   estimation::DisturbanceModel dist;
   SteadyStateTarget target;
   SteadyStateTarget analysis_target;
-  std::optional<InvariantSetForTracking> inv;
+  std::shared_ptr<const InvariantSetForTracking> inv;
   qp::OcpQp ocp;
   qp::Condenser condenser;
   qp::DenseQp dense;
@@ -337,6 +338,9 @@ const TrackingMpcSettings& TrackingMpc::settings() const noexcept {
 }
 SteadyStateTarget& TrackingMpc::target() noexcept {
   return impl_->target;
+}
+std::shared_ptr<const InvariantSetForTracking> TrackingMpc::shared_invariant_set() const noexcept {
+  return impl_->inv;
 }
 const InvariantSetForTracking& TrackingMpc::invariant_set() const {
   if (!impl_->inv) {

@@ -316,3 +316,49 @@ TEST(Disturbance, CorrectedTargetAndOffsetFreeSteadyState) {
   }
   EXPECT_GT(std::abs(x(0) - 2.0), 1e-3);
 }
+
+// Γ is one immutable object that several controllers share (computed once): the controllers
+// built from a shared Γ act exactly as those that computed their own; a Γ of another design is
+// rejected.
+TEST(SharedInvariantSet, ReusedAcrossHorizonsAndControllersAndChecked) {
+  TrackingMpcSettings s3;
+  s3.horizon = 3;
+  const TrackingMpc own3(di(), Z(), s3);
+  const std::shared_ptr<const InvariantSetForTracking> gamma = own3.shared_invariant_set();
+  ASSERT_TRUE(gamma);
+  TrackingMpcSettings s10;
+  s10.horizon = 10;
+  TrackingMpc own10(di(), Z(), s10);
+  s10.invariant_set = gamma;
+  TrackingMpc shared10(di(), Z(), s10);
+  EXPECT_EQ(shared10.shared_invariant_set().get(), gamma.get());  // the same object, not a copy
+  EXPECT_EQ(shared10.invariant_set().gamma.num_constraints(),
+            own10.invariant_set().gamma.num_constraints());
+  MpcForTrackingSettings ms;
+  MpcForTracking own_mft(di(), Z(), ms);
+  ms.invariant_set = gamma;  // the MPC for tracking's Γ is the same set (same K, λ, Z)
+  MpcForTracking shared_mft(di(), Z(), ms);
+  Vector x = v2(2.91, -1.83);
+  for (int k = 0; k < 40; ++k) {
+    const Vector r = v1(k < 20 ? 4.5 : -2.0);
+    const auto& a = own_mft.control(x, r);
+    const auto& b = shared_mft.control(x, r);
+    ASSERT_EQ(a.status, Status::Optimal);
+    ASSERT_EQ(b.status, Status::Optimal);
+    EXPECT_EQ((a.u - b.u).cwiseAbs().maxCoeff(), 0.0) << k;
+    const auto& c = own10.control(x, r);
+    const auto& d = shared10.control(x, r);
+    EXPECT_EQ(c.status, d.status);
+    EXPECT_EQ((c.u - d.u).cwiseAbs().maxCoeff(), 0.0) << k;
+    x = di().A() * x + di().B() * a.u;
+  }
+  // Another λ, another constraint set: not the same Γ.
+  TrackingMpcSettings other = s10;
+  other.lambda = 0.95;
+  expect_throw_naming([&] { TrackingMpc bad(di(), Z(), other); }, "settings.invariant_set");
+  MpcForTrackingSettings wide;
+  wide.invariant_set = gamma;
+  expect_throw_naming(
+      [&] { MpcForTracking bad(di(), Constraints::symmetric_box(2, 6.0, 2, 0.3), wide); },
+      "settings.invariant_set");
+}

@@ -63,6 +63,10 @@ struct MpcForTrackingSettings {
   TargetSettings target;  ///< the calculator that provides x_t (its lambda is overridden)
   qp::QpSettings qp;
   qp::Backend backend = qp::Backend::DenseActiveSet;  ///< QP solver (set-up), docs/qp.md
+  /// A Γ built before for the same model, Z, K, λ and disturbance model (another controller's
+  /// shared_invariant_set(), e.g. of another horizon or setpoint) to reuse instead of running
+  /// Gilbert–Tan again; checked at set-up (A_w and W_λ must match). Empty: computed here.
+  std::shared_ptr<const InvariantSetForTracking> invariant_set;
   int max_set_iterations = 200;
   double tol_state = 1e-9;
 };
@@ -120,6 +124,9 @@ class MpcForTracking final : public Controller {
   const SteadyStateParametrisation& parametrisation() const noexcept;
   SteadyStateTarget& target() noexcept;
   const InvariantSetForTracking& invariant_set() const;
+  /// Γ as the immutable shared object (empty without the invariant-set terminal): give it to
+  /// other controllers' settings.invariant_set so that Γ is computed once.
+  std::shared_ptr<const InvariantSetForTracking> shared_invariant_set() const noexcept;
   /// Dimensions of the condensed QP (variables, inequality rows).
   Index qp_variables() const noexcept;
   Index qp_constraints() const noexcept;

@@ -3,6 +3,8 @@
 // cost ‖x − x_s‖²_P, the invariant set for tracking Γ = O^w_{∞,λ} on the extended state
 // w = (x, θ[, d]) (Limon et al. 2008; Gilbert & Tan 1991) and the standard terminal set
 // X_f(r) = x_r ⊕ O_∞(r). Set-up code (allocates, solves LPs, throws).
+#include <memory>
+
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
@@ -35,6 +37,22 @@ InvariantSetForTracking invariant_set_for_tracking(
     const model::LinearModel& model, const SteadyStateParametrisation& param,
     const Constraints& constraints, const Matrix& K, double lambda,
     const estimation::DisturbanceModel& disturbance = {}, int max_iterations = 200);
+
+/// The data Γ is computed from (K, L, L_d, A_w, W_λ, sizes), without the Gilbert–Tan run (cheap).
+InvariantSetForTracking invariant_set_data(const model::LinearModel& model,
+                                           const SteadyStateParametrisation& param,
+                                           const Constraints& constraints, const Matrix& K,
+                                           double lambda,
+                                           const estimation::DisturbanceModel& disturbance = {});
+
+/// A controller's Γ: `given` (an immutable set shared by several controllers, e.g. one per
+/// horizon or per setpoint, so Γ is computed once) after checking that it was built from the same
+/// A_w and W_λ (else InvalidArgument naming `name`), or a new one when `given` is empty.
+std::shared_ptr<const InvariantSetForTracking> reuse_or_build_invariant_set(
+    const std::shared_ptr<const InvariantSetForTracking>& given, const model::LinearModel& model,
+    const SteadyStateParametrisation& param, const Constraints& constraints, const Matrix& K,
+    double lambda, const estimation::DisturbanceModel& disturbance, int max_iterations,
+    const char* name);
 
 /// The standard terminal set of the seed's eq. (6d), computed directly in the error coordinates
 /// e = x − x_r: O_∞(r) = maximal invariant set of e⁺ = (A+BK)e under (e + x_r, Ke + u_r) ∈ Z,

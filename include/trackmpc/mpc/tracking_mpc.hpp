@@ -39,10 +39,14 @@ struct TrackingMpcSettings {
   Matrix K;           ///< m x n terminal gain (u = Kx); empty = LQR(Q, R)
   Matrix P;           ///< n x n terminal cost; empty = the LQR Riccati solution
   TerminalKind terminal = TerminalKind::InvariantSet;
-  double lambda = 0.99;          ///< Z_s = λZ for the target (and the slice of Γ), λ ∈ (0, 1)
-  TargetSettings target;         ///< target calculator; its lambda/use_custom_set are overridden
-  qp::QpSettings qp;             ///< settings of the chosen QP backend (and of the target QP)
-  qp::Backend backend{};         ///< QP solver (set-up), default DenseActiveSet; docs/qp.md
+  double lambda = 0.99;   ///< Z_s = λZ for the target (and the slice of Γ), λ ∈ (0, 1)
+  TargetSettings target;  ///< target calculator; its lambda/use_custom_set are overridden
+  qp::QpSettings qp;      ///< settings of the chosen QP backend (and of the target QP)
+  qp::Backend backend{};  ///< QP solver (set-up), default DenseActiveSet; docs/qp.md
+  /// A Γ built before for the same model, Z, K, λ and disturbance model (another controller's
+  /// shared_invariant_set(), e.g. of another horizon or setpoint) to reuse instead of running
+  /// Gilbert–Tan again; checked at set-up (A_w and W_λ must match). Empty: computed here.
+  std::shared_ptr<const InvariantSetForTracking> invariant_set;
   int max_set_iterations = 200;  ///< Gilbert–Tan cap (set-up)
   double tol_state = 1e-9;       ///< x(0) ∈ X is checked with this tolerance
 };
@@ -99,6 +103,9 @@ class TrackingMpc final : public Controller {
   SteadyStateTarget& target() noexcept;
   /// Γ (InvariantSet only; throws InvalidArgument otherwise).
   const InvariantSetForTracking& invariant_set() const;
+  /// Γ as the immutable shared object (empty without the invariant-set terminal): give it to
+  /// other controllers' settings.invariant_set so that Γ is computed once.
+  std::shared_ptr<const InvariantSetForTracking> shared_invariant_set() const noexcept;
 
  private:
   struct Impl;
