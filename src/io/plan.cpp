@@ -338,13 +338,7 @@ void sample_row(Matrix& S, Index k, double t, const Vector3& p, const Vector3& v
     const Vector3 z = thrust / f;
     rate = (j - z.dot(j) * z).norm() / f;
   }
-  S(k, 0) = t;
-  S.block<1, 3>(k, 1) = p.transpose();
-  S.block<1, 3>(k, 4) = v.transpose();
-  S.block<1, 3>(k, 7) = a.transpose();
-  S.block<1, 3>(k, 10) = j.transpose();
-  S(k, 13) = f;
-  S(k, 14) = rate;
+  mc::set_sample_row(S, k, t, p, v, a, j, f, rate);
 }
 
 // Limits checked on the samples: thrust, rates, speed, environment.

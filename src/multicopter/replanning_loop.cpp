@@ -102,13 +102,18 @@ void ReplanningLoop::record(Index row, double t, const MotionPrimitive& primitiv
                 a = primitive.acceleration(tau), j = primitive.jerk(tau);
   double f = 0.0, rate = 0.0;
   thrust_and_rate(primitive, gravity_, tau, f, rate);
-  samples_(row, 0) = t;
-  samples_.block<1, 3>(row, 1) = p.transpose();
-  samples_.block<1, 3>(row, 4) = v.transpose();
-  samples_.block<1, 3>(row, 7) = a.transpose();
-  samples_.block<1, 3>(row, 10) = j.transpose();
-  samples_(row, 13) = f;
-  samples_(row, 14) = rate;
+  set_sample_row(samples_, row, t, p, v, a, j, f, rate);
+}
+
+void set_sample_row(Matrix& table, Index row, double t, const Vector3& p, const Vector3& v,
+                    const Vector3& a, const Vector3& j, double f, double rate) noexcept {
+  table(row, 0) = t;
+  table.block<1, 3>(row, 1) = p.transpose();
+  table.block<1, 3>(row, 4) = v.transpose();
+  table.block<1, 3>(row, 7) = a.transpose();
+  table.block<1, 3>(row, 10) = j.transpose();
+  table(row, 13) = f;
+  table(row, 14) = rate;
 }
 
 }  // namespace trackmpc::multicopter

@@ -21,6 +21,12 @@ struct ReplanningLoopSettings {
   double sample_time = 0.0;  ///< s between recorded samples; 0 = one sample per period
 };
 
+/// Row `row` of a flat-output sample table (ReplanningLoop::kColumns columns, the layout of
+/// ReplanningLoop::samples() and of trackmpc plan's trajectory.csv): t, p, v, a, j, f, rate.
+/// Real-time safe.
+void set_sample_row(Matrix& table, Index row, double t, const Vector3& p, const Vector3& v,
+                    const Vector3& a, const Vector3& j, double f, double rate) noexcept;
+
 class ReplanningLoop {
  public:
   /// Columns of samples(): t, p (3), v (3), a (3), j (3), thrust f = ‖a − g‖ (m/s²) and the
