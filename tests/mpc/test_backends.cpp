@@ -11,6 +11,7 @@
 #include <random>
 #include <string>
 
+#include "mpc/mpc_test_systems.hpp"
 #include "support/alloc_counter.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/model/structure.hpp"
@@ -18,6 +19,12 @@
 
 using namespace trackmpc;
 using namespace trackmpc::mpc;
+using test::double_integrator;
+using test::random_case;
+using test::RandomCase;
+using test::seed_constraints;
+using test::uniform;
+using test::vec;
 
 namespace {
 
@@ -34,22 +41,6 @@ constexpr double kTolU = 1e-6;
 // enters through the active constraints' multipliers only (first order, ~λ·1e-6 ≤ 1e-6·V*).
 constexpr double kTolCost = 1e-6;
 
-model::LinearModel double_integrator() {
-  Matrix A(2, 2), B(2, 2), C(1, 2);
-  A << 1, 1, 0, 1;
-  B << 0, 0.5, 1, 0.5;
-  C << 1, 0;
-  return model::LinearModel(A, B, C);
-}
-Constraints seed_constraints() {
-  return Constraints::symmetric_box(2, 5.0, 2, 0.3);
-}
-Vector vec(std::initializer_list<double> v) {
-  Vector out(static_cast<Index>(v.size()));
-  Index i = 0;
-  for (double x : v) out(i++) = x;
-  return out;
-}
 const Vector kX0 = vec({2.91, -1.83});
 
 TrackingMpc tracking(qp::Backend b, Index N = 3, TerminalKind t = TerminalKind::InvariantSet) {
@@ -119,41 +110,7 @@ double rel_gap(double a, double b) {
   return std::abs(a - b) / std::max(1.0, std::abs(b));
 }
 
-// ---- random systems (the generator of test_random.cpp) ----
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
-struct RandomCase {
-  model::LinearModel model;
-  Constraints Z;
-};
-RandomCase random_case(std::mt19937_64& rng) {
-  for (;;) {
-    const Index n = static_cast<Index>(std::uniform_int_distribution<int>(2, 4)(rng));
-    const Index m = static_cast<Index>(std::uniform_int_distribution<int>(1, 2)(rng));
-    const Index p =
-        static_cast<Index>(std::uniform_int_distribution<int>(1, static_cast<int>(m))(rng));
-    Matrix A(n, n), B(n, m), C(p, n);
-    for (Index i = 0; i < A.size(); ++i) A.data()[i] = uniform(rng, -1.0, 1.0);
-    for (Index i = 0; i < B.size(); ++i) B.data()[i] = uniform(rng, -1.0, 1.0);
-    for (Index i = 0; i < C.size(); ++i) C.data()[i] = uniform(rng, -1.0, 1.0);
-    const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
-    if (rho < 1e-3) continue;
-    A *= uniform(rng, 0.5, 1.2) / rho;
-    if (!model::is_stabilizable(A, B)) continue;
-    model::LinearModel mdl(A, B, C);
-    Vector xl(n), xu(n), ul(m), uu(m);
-    for (Index i = 0; i < n; ++i) {
-      xl(i) = -uniform(rng, 2.0, 6.0);
-      xu(i) = uniform(rng, 2.0, 6.0);
-    }
-    for (Index i = 0; i < m; ++i) {
-      ul(i) = -uniform(rng, 0.5, 2.0);
-      uu(i) = uniform(rng, 0.5, 2.0);
-    }
-    return {mdl, Constraints::box(xl, xu, ul, uu)};
-  }
-}
+// ---- random systems (test::random_case, mpc_test_systems.hpp) ----
 Vector random_in_box(std::mt19937_64& rng, const Constraints& Z, double scale) {
   Vector x(Z.n());
   for (Index i = 0; i < Z.n(); ++i) x(i) = scale * uniform(rng, Z.x_min(i), Z.x_max(i));

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "mpc/mpc_test_systems.hpp"
 #include "trackmpc/model/riccati.hpp"
 #include "trackmpc/mpc.hpp"
 #include "trackmpc/sets/invariant.hpp"
@@ -12,27 +13,11 @@
 
 using namespace trackmpc;
 using namespace trackmpc::mpc;
+using test::double_integrator;
+using test::seed_constraints;
+using test::vec;
 
 namespace {
-
-model::LinearModel double_integrator() {
-  Matrix A(2, 2), B(2, 2), C(1, 2);
-  A << 1, 1, 0, 1;
-  B << 0, 0.5, 1, 0.5;
-  C << 1, 0;
-  return model::LinearModel(A, B, C);
-}
-
-Constraints seed_constraints() {
-  return Constraints::symmetric_box(2, 5.0, 2, 0.3);
-}
-
-Vector vec(std::initializer_list<double> v) {
-  Vector out(static_cast<Index>(v.size()));
-  Index i = 0;
-  for (double x : v) out(i++) = x;
-  return out;
-}
 
 const Vector kX0 = vec({2.91, -1.83});
 const double kR1 = -2.0;

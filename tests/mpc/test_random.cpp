@@ -7,6 +7,7 @@
 #include <iostream>
 #include <random>
 
+#include "mpc/mpc_test_systems.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/model/structure.hpp"
 #include "trackmpc/mpc.hpp"
@@ -14,47 +15,11 @@
 
 using namespace trackmpc;
 using namespace trackmpc::mpc;
+using test::random_case;
+using test::RandomCase;
+using test::uniform;
 
 namespace {
-
-struct RandomCase {
-  model::LinearModel model;
-  Constraints Z;
-};
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
-
-// Stabilisable (A, B) with at least one steady state besides 0, C of full row rank p <= m.
-RandomCase random_case(std::mt19937_64& rng) {
-  for (;;) {
-    const Index n = static_cast<Index>(std::uniform_int_distribution<int>(2, 4)(rng));
-    const Index m = static_cast<Index>(std::uniform_int_distribution<int>(1, 2)(rng));
-    const Index p =
-        static_cast<Index>(std::uniform_int_distribution<int>(1, static_cast<int>(m))(rng));
-    Matrix A(n, n), B(n, m), C(p, n);
-    for (Index i = 0; i < A.size(); ++i) A.data()[i] = uniform(rng, -1.0, 1.0);
-    for (Index i = 0; i < B.size(); ++i) B.data()[i] = uniform(rng, -1.0, 1.0);
-    for (Index i = 0; i < C.size(); ++i) C.data()[i] = uniform(rng, -1.0, 1.0);
-    // Scale A to a spectral radius in [0.5, 1.2] (some open-loop unstable plants).
-    const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
-    if (rho < 1e-3) continue;
-    A *= uniform(rng, 0.5, 1.2) / rho;
-    if (!model::is_stabilizable(A, B)) continue;
-    model::LinearModel mdl(A, B, C);
-    Vector xl(n), xu(n), ul(m), uu(m);
-    for (Index i = 0; i < n; ++i) {
-      xl(i) = -uniform(rng, 2.0, 6.0);
-      xu(i) = uniform(rng, 2.0, 6.0);
-    }
-    for (Index i = 0; i < m; ++i) {
-      ul(i) = -uniform(rng, 0.5, 2.0);
-      uu(i) = uniform(rng, 0.5, 2.0);
-    }
-    return {mdl, Constraints::box(xl, xu, ul, uu)};
-  }
-}
 
 // A feasible initial state for `feasible`: a random point, pulled towards 0 until feasible.
 template <class F>
