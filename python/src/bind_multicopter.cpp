@@ -158,7 +158,7 @@ void bind_collision(py::module_& m) {
   m.def("check_collision", &check_collision, py::arg("primitive"), py::arg("environment"));
 }
 
-void bind_replanner(py::module_& m) {
+void bind_goal(py::module_& m) {
   py::class_<Goal> goal(m, "Goal");
   py::enum_<Goal::Kind>(goal, "Kind")
       .value("Point", Goal::Kind::Point)
@@ -182,7 +182,9 @@ void bind_replanner(py::module_& m) {
       .def_static("point_only", &Goal::point_only, py::arg("p"))
       .def_static("region_at_rest", &Goal::region_at_rest, py::arg("box"))
       .def_static("stop", &Goal::stop, py::arg("zero_acceleration") = true);
+}
 
+void bind_replan_fallbacks(py::module_& m) {
   py::enum_<ReplanFallback>(m, "ReplanFallback",
                             "What Replanner.plan flies when no candidate is feasible.")
       .value("KeepLastFeasible", ReplanFallback::KeepLastFeasible)
@@ -195,7 +197,9 @@ void bind_replanner(py::module_& m) {
       .value("EmergencyStop", ReplanFallbackUsed::EmergencyStop)
       .def_property_readonly("text",
                              [](ReplanFallbackUsed f) { return std::string(to_string(f)); });
+}
 
+void bind_replanner_settings_and_result(py::module_& m) {
   py::class_<ReplannerSettings>(m, "ReplannerSettings")
       .def(py::init<>())
       .def_readwrite("fallback", &ReplannerSettings::fallback)
@@ -225,7 +229,10 @@ void bind_replanner(py::module_& m) {
       .def_readonly("rejected_velocity", &ReplannerResult::rejected_velocity)
       .def_readonly("rejected_position", &ReplannerResult::rejected_position)
       .def_readonly("solve_time_us", &ReplannerResult::solve_time_us);
+}
 
+// Needs Vehicle, Environment, Goal, ReplannerSettings and ReplannerResult bound first.
+void bind_replanner_class(py::module_& m) {
   py::class_<Replanner>(m, "Replanner",
                         "Cheapest feasible primitive over a grid of durations × end states.")
       .def(py::init<const Vehicle&, const Environment&, const ReplannerSettings&>(),
@@ -249,7 +256,10 @@ void bind_replanner(py::module_& m) {
       .def_property_readonly("max_candidates", &Replanner::max_candidates)
       .def_property_readonly("durations", &Replanner::durations)
       .def("set_environment", &Replanner::set_environment, py::arg("environment"));
+}
 
+// Needs Replanner bound first.
+void bind_replanning_loop(py::module_& m) {
   py::class_<ReplanningLoopSettings>(m, "ReplanningLoopSettings")
       .def(py::init<>())
       .def_readwrite("period", &ReplanningLoopSettings::period, "s between plan() calls")
@@ -281,6 +291,14 @@ void bind_replanner(py::module_& m) {
       .def_property_readonly("kept_last_feasible", &ReplanningLoop::kept_last_feasible)
       .def_property_readonly("emergency_stops", &ReplanningLoop::emergency_stops)
       .def_property_readonly("not_flyable", &ReplanningLoop::not_flyable);
+}
+
+void bind_replanner(py::module_& m) {
+  bind_goal(m);
+  bind_replan_fallbacks(m);
+  bind_replanner_settings_and_result(m);
+  bind_replanner_class(m);
+  bind_replanning_loop(m);
 }
 
 }  // namespace
