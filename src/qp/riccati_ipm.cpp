@@ -794,6 +794,151 @@ bool RiccatiIpm::step(double mu, double& sigma_mu, bool& finite) noexcept {
   return solve_newton(finite);
 }
 
+// Validate and load the data of `qp`: false on changed dimensions, non-finite data or invalid
+// bounds (InvalidInput).
+bool RiccatiIpm::load_checked(const OcpQp& qp) noexcept {
+  if (!dims_match(qp)) return false;
+  load(qp);
+  bool finite = qp.x0.allFinite();
+  for (const Stage& s : st_) {
+    finite = finite && s.H.allFinite() && s.g.allFinite() && s.BA.allFinite() && s.b.allFinite() &&
+             s.Gen.allFinite();
+  }
+  return finite && classify();
+}
+
+// Initial iterate (with the exact initial state) and the regularisation and loop state.
+void RiccatiIpm::start_iteration(const OcpQp& qp, IterationState& state) noexcept {
+  initial_point();
+  st_[0].w.tail(st_[0].nx) = qp.x0;
+  rho_ = opt_.reg_primal;
+  delta_ = opt_.reg_equality;
+  state.prev_res_p = kInf;
+  state.prev_res_p_stall = kInf;
+  state.inaccurate_steps = 0;
+  last_alpha_ = 1.0;
+}
+
+// Termination tests of iteration `it` on the residuals of the current iterate; also adapts δ.
+// Returns true (and sets `status`) when the iteration stops.
+bool RiccatiIpm::terminated(int it, double res_p, double res_d, double mu, IterationState& state,
+                            const Stopwatch& clock, Status& status) noexcept {
+  if (!std::isfinite(res_p) || !std::isfinite(res_d) || !std::isfinite(mu)) {
+    status = Status::NumericalFailure;
+    return true;
+  }
+  if (res_p <= settings_.tol_primal && res_d <= settings_.tol_dual &&
+      comp_max_ <= settings_.tol_complementarity) {
+    status = Status::Optimal;
+    return true;
+  }
+  // Proximal (dual-regularised) steps leave the equality residual at δ·dy. Without a Slater
+  // point the multipliers drift and the primal residual stalls at that level: shrink δ.
+  if (res_p > settings_.tol_primal && res_p > 0.7 * state.prev_res_p) {
+    delta_ = std::max(0.1 * delta_, opt_.reg_equality_min);
+  }
+  state.prev_res_p = res_p;
+  // Certificate test: strict every iteration; relaxed once the iteration has stalled (steps
+  // α < 0.01 while the primal residual does not fall), where an infeasible problem's duals
+  // grow geometrically and the Newton systems degrade before the strict test can pass.
+  const bool stalled = last_alpha_ < 1e-2 && res_p > 0.9 * state.prev_res_p_stall;
+  state.prev_res_p_stall = res_p;
+  if (res_p > settings_.tol_primal && primal_infeasible(stalled)) {
+    status = Status::PrimalInfeasible;
+    return true;
+  }
+  if (it >= settings_.max_iterations) {
+    status = Status::MaxIterations;
+    return true;
+  }
+  if (settings_.time_limit_us > 0.0 && clock.elapsed_us() > settings_.time_limit_us) {
+    status = Status::TimeLimit;
+    return true;
+  }
+  return false;
+}
+
+// Factorise and compute the predictor-corrector step; on a failed factorisation or an
+// inaccurate step raise the primal regularisation ρ (×100) and redo the iteration. Returns
+// false (and sets `status`) when no usable step exists or the problem is dual infeasible.
+bool RiccatiIpm::newton_direction(double res_p, double mu, IterationState& state,
+                                  Status& status) noexcept {
+  bool ok = false;
+  double sigma_mu = 0.0;
+  bool finite_step = false;
+  for (;;) {
+    finite_step = false;
+    ok = factorise() && step(mu, sigma_mu, finite_step);
+    if (ok || rho_ >= opt_.reg_primal_max) break;
+    rho_ = std::min(rho_ * 100.0, opt_.reg_primal_max);
+  }
+  // Even the largest ρ left the step inaccurate (rounding floor near the solution): take
+  // the finite step anyway, at most 3 times in a row; the residuals of the next iterate
+  // are recomputed exactly, so an inaccurate step cannot produce a false Optimal.
+  if (!ok && finite_step && state.inaccurate_steps < 3) {
+    ok = true;
+    ++state.inaccurate_steps;
+  } else if (ok) {
+    state.inaccurate_steps = 0;
+    rho_ = std::max(opt_.reg_primal, rho_ * 0.01);  // relax ρ again after a good step
+  }
+  if (!ok) {
+    // A breakdown on a stalled, primally infeasible iterate: try the relaxed certificate.
+    status = (res_p > settings_.tol_primal && primal_infeasible(true)) ? Status::PrimalInfeasible
+                                                                       : Status::NumericalFailure;
+    return false;
+  }
+  if (dual_infeasible()) {
+    status = Status::DualInfeasible;
+    return false;
+  }
+  return true;
+}
+
+// Step length α = min(1, τ α_max) and the update of every iterate along the Newton direction.
+void RiccatiIpm::take_step(const OcpQp& qp) noexcept {
+  const double tau = opt_.fraction_to_boundary;
+  const double alpha = n_ineq_ > 0 ? std::min(1.0, tau * max_step()) : 1.0;
+  last_alpha_ = alpha;
+  for (std::size_t kk = 0; kk < st_.size(); ++kk) {
+    Stage& s = st_[kk];
+    s.w += alpha * s.dw;
+    s.pi += alpha * s.dpi;
+    s.y += alpha * s.dy;
+    s.sl += alpha * s.dsl;
+    s.su += alpha * s.dsu;
+    s.ll += alpha * s.dll;
+    s.lu += alpha * s.dlu;
+  }
+  st_[0].w.tail(st_[0].nx) = qp.x0;  // exact (dw_0's state part is zero)
+  // Keep unused slack entries inert.
+  for (Stage& s : st_) {
+    for (Index j = 0; j < s.nc; ++j) {
+      const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
+      if (!(kind & kLower)) {
+        s.sl(j) = 1.0;
+        s.ll(j) = 0.0;
+      }
+      if (!(kind & kUpper)) {
+        s.su(j) = 1.0;
+        s.lu(j) = 0.0;
+      }
+    }
+  }
+}
+
+// Write solution() and, after an optimal solve, keep it as the next warm start.
+void RiccatiIpm::store_solution(const OcpQp& qp, Status status) noexcept {
+  write_solution(qp);
+  if (status == Status::Optimal) {
+    for (std::size_t kk = 0; kk < st_.size(); ++kk) {
+      prev_.x[kk] = sol_.x[kk];
+      prev_.u[kk] = sol_.u[kk];
+    }
+    have_previous_ = true;
+  }
+}
+
 Status RiccatiIpm::solve(const OcpQp& qp) noexcept {
   Stopwatch clock;
   info_.iterations = 0;
@@ -804,128 +949,21 @@ Status RiccatiIpm::solve(const OcpQp& qp) noexcept {
     info_.solve_time_us = clock.elapsed_us();
     return status;
   };
-  if (!dims_match(qp)) return finish(Status::InvalidInput);
-  load(qp);
-  bool finite = qp.x0.allFinite();
-  for (const Stage& s : st_) {
-    finite = finite && s.H.allFinite() && s.g.allFinite() && s.BA.allFinite() && s.b.allFinite() &&
-             s.Gen.allFinite();
-  }
-  if (!finite || !classify()) return finish(Status::InvalidInput);
+  if (!load_checked(qp)) return finish(Status::InvalidInput);
 
-  initial_point();
-  st_[0].w.tail(st_[0].nx) = qp.x0;
-  rho_ = opt_.reg_primal;
-  delta_ = opt_.reg_equality;
-  double prev_res_p = kInf, prev_res_p_stall = kInf;
-  int inaccurate_steps = 0;
-  last_alpha_ = 1.0;
-  const double tau = opt_.fraction_to_boundary;
+  IterationState state;
+  start_iteration(qp, state);
   Status status = Status::MaxIterations;
   int it = 0;
   for (;; ++it) {
     double res_p = 0.0, res_d = 0.0, mu = 0.0;
     residuals(res_p, res_d, mu);
-    if (!std::isfinite(res_p) || !std::isfinite(res_d) || !std::isfinite(mu)) {
-      status = Status::NumericalFailure;
-      break;
-    }
-    if (res_p <= settings_.tol_primal && res_d <= settings_.tol_dual &&
-        comp_max_ <= settings_.tol_complementarity) {
-      status = Status::Optimal;
-      break;
-    }
-    // Proximal (dual-regularised) steps leave the equality residual at δ·dy. Without a Slater
-    // point the multipliers drift and the primal residual stalls at that level: shrink δ.
-    if (res_p > settings_.tol_primal && res_p > 0.7 * prev_res_p) {
-      delta_ = std::max(0.1 * delta_, opt_.reg_equality_min);
-    }
-    prev_res_p = res_p;
-    // Certificate test: strict every iteration; relaxed once the iteration has stalled (steps
-    // α < 0.01 while the primal residual does not fall), where an infeasible problem's duals
-    // grow geometrically and the Newton systems degrade before the strict test can pass.
-    const bool stalled = last_alpha_ < 1e-2 && res_p > 0.9 * prev_res_p_stall;
-    prev_res_p_stall = res_p;
-    if (res_p > settings_.tol_primal && primal_infeasible(stalled)) {
-      status = Status::PrimalInfeasible;
-      break;
-    }
-    if (it >= settings_.max_iterations) {
-      status = Status::MaxIterations;
-      break;
-    }
-    if (settings_.time_limit_us > 0.0 && clock.elapsed_us() > settings_.time_limit_us) {
-      status = Status::TimeLimit;
-      break;
-    }
-    // Factorise and compute the predictor-corrector step; on a failed factorisation or an
-    // inaccurate step raise the primal regularisation ρ (×100) and redo the iteration.
-    bool ok = false;
-    double sigma_mu = 0.0;
-    bool finite_step = false;
-    for (;;) {
-      finite_step = false;
-      ok = factorise() && step(mu, sigma_mu, finite_step);
-      if (ok || rho_ >= opt_.reg_primal_max) break;
-      rho_ = std::min(rho_ * 100.0, opt_.reg_primal_max);
-    }
-    // Even the largest ρ left the step inaccurate (rounding floor near the solution): take
-    // the finite step anyway, at most 3 times in a row; the residuals of the next iterate
-    // are recomputed exactly, so an inaccurate step cannot produce a false Optimal.
-    if (!ok && finite_step && inaccurate_steps < 3) {
-      ok = true;
-      ++inaccurate_steps;
-    } else if (ok) {
-      inaccurate_steps = 0;
-      rho_ = std::max(opt_.reg_primal, rho_ * 0.01);  // relax ρ again after a good step
-    }
-    if (!ok) {
-      // A breakdown on a stalled, primally infeasible iterate: try the relaxed certificate.
-      status = (res_p > settings_.tol_primal && primal_infeasible(true)) ? Status::PrimalInfeasible
-                                                                         : Status::NumericalFailure;
-      break;
-    }
-    if (dual_infeasible()) {
-      status = Status::DualInfeasible;
-      break;
-    }
-    const double alpha = n_ineq_ > 0 ? std::min(1.0, tau * max_step()) : 1.0;
-    last_alpha_ = alpha;
-    for (std::size_t kk = 0; kk < st_.size(); ++kk) {
-      Stage& s = st_[kk];
-      s.w += alpha * s.dw;
-      s.pi += alpha * s.dpi;
-      s.y += alpha * s.dy;
-      s.sl += alpha * s.dsl;
-      s.su += alpha * s.dsu;
-      s.ll += alpha * s.dll;
-      s.lu += alpha * s.dlu;
-    }
-    st_[0].w.tail(st_[0].nx) = qp.x0;  // exact (dw_0's state part is zero)
-    // Keep unused slack entries inert.
-    for (Stage& s : st_) {
-      for (Index j = 0; j < s.nc; ++j) {
-        const std::uint8_t kind = s.kind[static_cast<std::size_t>(j)];
-        if (!(kind & kLower)) {
-          s.sl(j) = 1.0;
-          s.ll(j) = 0.0;
-        }
-        if (!(kind & kUpper)) {
-          s.su(j) = 1.0;
-          s.lu(j) = 0.0;
-        }
-      }
-    }
+    if (terminated(it, res_p, res_d, mu, state, clock, status)) break;
+    if (!newton_direction(res_p, mu, state, status)) break;
+    take_step(qp);
   }
   info_.iterations = it;
-  write_solution(qp);
-  if (status == Status::Optimal) {
-    for (std::size_t kk = 0; kk < st_.size(); ++kk) {
-      prev_.x[kk] = sol_.x[kk];
-      prev_.u[kk] = sol_.u[kk];
-    }
-    have_previous_ = true;
-  }
+  store_solution(qp, status);
   return finish(status);
 }
 

@@ -14,6 +14,10 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/qp/problem.hpp"
 
+namespace trackmpc {
+class Stopwatch;
+}  // namespace trackmpc
+
 namespace trackmpc::qp {
 
 /// Algorithm constants of RiccatiIpm (set-up; defaults are the tested ones).
@@ -127,16 +131,31 @@ class RiccatiIpm {
   bool dual_infeasible() noexcept;
   void write_solution(const OcpQp& qp) noexcept;
 
+  // Steps of solve().
+  /// State carried between iterations of solve() (stall tests, inaccurate-step count).
+  struct IterationState {
+    double prev_res_p = 0.0;
+    double prev_res_p_stall = 0.0;
+    int inaccurate_steps = 0;
+  };
+  bool load_checked(const OcpQp& qp) noexcept;
+  void start_iteration(const OcpQp& qp, IterationState& state) noexcept;
+  bool terminated(int it, double res_p, double res_d, double mu, IterationState& state,
+                  const Stopwatch& clock, Status& status) noexcept;
+  bool newton_direction(double res_p, double mu, IterationState& state, Status& status) noexcept;
+  void take_step(const OcpQp& qp) noexcept;
+  void store_solution(const OcpQp& qp, Status status) noexcept;
+
   QpSettings settings_;
   RiccatiIpmOptions opt_;
   std::vector<StageDims> dims_;
   std::vector<Stage> st_;
   Index n_ineq_ = 0;
   double rho_ = 0.0;
-  double delta_ = 0.0;
-  double last_alpha_ = 1.0;  // current dual regularisation δ
-  double comp_max_ = 0.0;
-  double last_refine_res_ = 0.0;  // max_i s_i λ_i of the current iterate
+  double delta_ = 0.0;            // current dual regularisation δ
+  double last_alpha_ = 1.0;       // step length of the last iteration
+  double comp_max_ = 0.0;         // max_i s_i λ_i of the current iterate
+  double last_refine_res_ = 0.0;  // Newton-system residual after the last refinement
   bool have_previous_ = false;
   bool have_guess_ = false;
   OcpQpSolution sol_;
