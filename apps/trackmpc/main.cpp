@@ -28,7 +28,13 @@ int run_demos(const std::string& out_dir, const std::vector<std::string>& only, 
   for (const auto& d : demos) {
     if (!only.empty() && std::find(only.begin(), only.end(), d.name) == only.end()) continue;
     const std::filesystem::path dir = std::filesystem::path(out_dir) / d.name;
-    std::filesystem::create_directories(dir);
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+      std::cerr << "trackmpc demo: error: " << dir.string()
+                << ": cannot create the output directory (" << ec.message() << ")\n";
+      return trackmpc::apps::kExitWriteFailed;
+    }
     std::cout << "== " << d.name << ": " << d.description << "\n";
     int rc = 1;
     try {

@@ -274,8 +274,12 @@ def main(argv=None):
         if not os.path.isdir(d):
             print(f"{d}: not a directory", file=sys.stderr)
             return 2
-        _, f = plot_tree(d)
+        written, f = plot_tree(d)
         failures += f
+        if not written and not f:
+            # Nothing to draw is an error, not a silent success (a mistyped or empty folder).
+            print(f"{d}: no trackmpc results (no summary.json below it)", file=sys.stderr)
+            failures += 1
     return 1 if failures else 0
 
 

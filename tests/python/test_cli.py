@@ -224,3 +224,21 @@ def test_unknown_solver_kind_is_an_error(tmp_path):
     res = trackmpc("check", good)
     assert res.returncode == 0, res.stderr
     assert "solver       dense_active_set" in res.stdout
+
+
+def test_plot_of_an_empty_folder_is_an_error(tmp_path):
+    import sys
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
+                         capture_output=True, text=True,
+                         env=dict(os.environ, MPLBACKEND="Agg"), timeout=300)
+    assert res.returncode == 1
+    assert "no trackmpc results" in res.stderr
+
+
+def test_demo_out_an_existing_file_exits_5_without_aborting(tmp_path):
+    target = tmp_path / "a_file"
+    target.write_text("not a directory\n")
+    res = trackmpc("demo", "--out", target, "--only", "fig1")
+    assert res.returncode == 5, res.stderr
+    assert "cannot create the output directory" in res.stderr
+    assert target.read_text() == "not a directory\n"
