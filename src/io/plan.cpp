@@ -225,7 +225,7 @@ PlanSpec parse_plan(const std::string& text, const std::string& file) {
   in.expect_map(root, "",
                 {"name", "description", "kind", "vehicle", "environment", "sample_time",
                  "min_section", "primitive", "waypoints", "replanning"});
-  s.name = root["name"].IsDefined() ? in.text(root["name"], "name")
+  s.name = root["name"].IsDefined() ? in.output_name(root["name"], "name")
                                     : std::filesystem::path(file).stem().string();
   if (root["description"].IsDefined()) s.description = in.text(root["description"], "description");
   const std::string kind =

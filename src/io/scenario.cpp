@@ -678,7 +678,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   Scenario s(std::move(pm.model));
   s.continuous = std::move(pm.continuous);
   s.file = file;
-  s.name = root["name"].IsDefined() ? in.text(root["name"], "name")
+  s.name = root["name"].IsDefined() ? in.output_name(root["name"], "name")
                                     : std::filesystem::path(file).stem().string();
   if (root["description"].IsDefined()) s.description = in.text(root["description"], "description");
   const Dims d{s.model.n(), s.model.m(), s.model.p()};

@@ -117,6 +117,21 @@ std::string YamlReader::text(const YAML::Node& node, const std::string& path) co
   return node.Scalar();
 }
 
+std::string YamlReader::output_name(const YAML::Node& node, const std::string& path) const {
+  const std::string value = text(node, path);
+  bool bad = value.empty() || value == "." || value == "..";
+  for (const char c : value) {
+    bad = bad || c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20;
+  }
+  if (bad) {
+    fail(node, path,
+         "expected a non-empty name without '/', '\\' or control characters, not '.' or '..' "
+         "(it names the output folder out/<name>), got '" +
+             value + "'");
+  }
+  return value;
+}
+
 std::string YamlReader::choice(const YAML::Node& node, const std::string& path,
                                std::initializer_list<const char*> choices) const {
   const std::string value = text(node, path);

@@ -39,6 +39,9 @@ class YamlReader {
   int integer(const YAML::Node& node, const std::string& path) const;
   bool boolean(const YAML::Node& node, const std::string& path) const;
   std::string text(const YAML::Node& node, const std::string& path) const;
+  /// A string that names an output folder (out/<name>): one path component, not empty, not
+  /// "." or "..", no control characters.
+  std::string output_name(const YAML::Node& node, const std::string& path) const;
   /// One of `choices` (error lists them).
   std::string choice(const YAML::Node& node, const std::string& path,
                      std::initializer_list<const char*> choices) const;

@@ -194,3 +194,22 @@ replanning:
                 .replanner.fallback,
             multicopter::ReplanFallback::KeepLastFeasible);
 }
+
+// A plan's `name` is one folder name too (out/<name>): "../x" is an error at the key.
+TEST(Plan, NameIsOneFolderName) {
+  std::ifstream in(std::string(TRACKMPC_SOURCE_DIR) + "/examples/plan_primitive.yaml");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  std::string text = buf.str();
+  const auto pos = text.find("name: plan_primitive");
+  ASSERT_NE(pos, std::string::npos);
+  EXPECT_EQ(io::parse_plan(text, "ok.yaml").name, "plan_primitive");
+  text.replace(pos, std::string("name: plan_primitive").size(), "name: \"../../x\"");
+  try {
+    io::parse_plan(text, "bad.yaml");
+    ADD_FAILURE() << "a name with '/' was accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), 4) << e.what();
+    EXPECT_NE(std::string(e.what()).find("expected a non-empty name"), std::string::npos);
+  }
+}

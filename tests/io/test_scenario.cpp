@@ -299,3 +299,14 @@ TEST(Scenario, FileErrors) {
   expect_error("", 1, 1, "empty file");
   expect_error("- 1\n- 2\n", 1, 1, "expected a map");
 }
+
+// `name` names the output folder out/<name>: a path, "", "." or ".." would write elsewhere.
+TEST(Scenario, NameIsOneFolderName) {
+  for (const char* bad : {"\"../../x\"", "\"a/b\"", "\"\"", "\"..\"", "\".\""}) {
+    SCOPED_TRACE(bad);
+    expect_error(std::string("name: ") + bad + "\n" + kBase, 1, 7, "name",
+                 "expected a non-empty name");
+  }
+  EXPECT_EQ(io::parse_scenario(std::string("name: fig2_v2.b\n") + kBase, "ok.yaml").name,
+            "fig2_v2.b");
+}
