@@ -17,6 +17,16 @@ struct SteadyStateTarget::Impl {
   Impl(const model::LinearModel& model, const Constraints& z, const TargetSettings& s,
        const estimation::DisturbanceModel& dist)
       : settings(s), param(model, dist) {
+    check_settings(model, z);
+    const Matrix H = cost_in_theta();
+    const Matrix Crows = constraint_rows(model);
+    const Matrix EqRows = exact_target_rows();
+    set_up_qps(H, Crows, EqRows);
+    allocate_workspaces(model);
+  }
+
+  // Defaults and checks of the settings; Z_s = λZ or the custom set (checked ⊆ Z).
+  void check_settings(const model::LinearModel& model, const Constraints& z) {
     const Index n = model.n(), m = model.m(), p = model.p();
     z.validate(n, m);
     if (settings.Q_s.size() == 0) settings.Q_s = Matrix::Identity(p, p);
@@ -51,27 +61,36 @@ struct SteadyStateTarget::Impl {
     } else {
       Z_s = z.scaled(settings.lambda);
     }
-    const Index nt = param.n_theta(), nd = param.n_d();
+  }
 
+  // The Hessian of ℓ_t in θ (with ε‖x_s‖² when ℓ_t alone is not strictly convex) and the maps
+  // of the linear term, g = g_r r + g_d d.
+  Matrix cost_in_theta() {
     // Cost in θ (theory.md A.1): y_s = N_θθ + N_d d, u_s = M_uθ + G_u d, x_s = M_xθ + G_x d.
     const Matrix& Nt = param.N_theta();
     const Matrix& Mu = param.M_u();
     const Matrix& Mx = param.M_x();
     Matrix H = 2.0 * (Nt.transpose() * settings.Q_s * Nt + Mu.transpose() * settings.R_s * Mu);
     eps = 0.0;
-    if (nt > 0) {
+    if (param.n_theta() > 0) {
       Eigen::SelfAdjointEigenSolver<Matrix> es(H);
       const double lmax = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
       if (es.eigenvalues().minCoeff() <= 1e-10 * lmax)
         eps = std::max(settings.regularisation, 1e-12);
     }
     H += 2.0 * eps * Mx.transpose() * Mx;
-    // Linear-term maps: g = g_r r + g_d d.
     g_r = -2.0 * Nt.transpose() * settings.Q_s;
     g_d = 2.0 * (Nt.transpose() * settings.Q_s * param.N_d() +
                  Mu.transpose() * settings.R_s * param.G_u() + eps * Mx.transpose() * param.G_x());
+    return H;
+  }
 
-    // Rows: the box of Z_s as two-sided rows on M_θθ, then the general rows.
+  // Rows of Z_s on θ: the box as two-sided rows on M_θθ, then the general rows; and their
+  // d-dependent shift G_d.
+  Matrix constraint_rows(const model::LinearModel& model) {
+    const Index n = model.n(), m = model.m(), nt = param.n_theta(), nd = param.n_d();
+    const Matrix& Mx = param.M_x();
+    const Matrix& Mu = param.M_u();
     const Index q = Z_s.n_general();
     n_box = n + m;
     Matrix Crows(n_box + q, nt);
@@ -84,9 +103,14 @@ struct SteadyStateTarget::Impl {
     Gd_rows = Matrix(n_box + q, nd);
     Gd_rows.topRows(n_box) = param.G_d();
     if (q > 0) Gd_rows.bottomRows(q) = Z_s.H_x * param.G_x() + Z_s.H_u * param.G_u();
+    return Crows;
+  }
 
-    // Exact-target rows: U₁ᵀN_θθ = U₁ᵀ(r − N_d d) with U₁ a basis of range(N_θ); the part of
-    // r − N_d d along the left null space U₂ must vanish for r to be reachable at all.
+  // Exact-target rows: U₁ᵀN_θθ = U₁ᵀ(r − N_d d) with U₁ a basis of range(N_θ); the part of
+  // r − N_d d along the left null space U₂ must vanish for r to be reachable at all.
+  Matrix exact_target_rows() {
+    const Matrix& Nt = param.N_theta();
+    const Index nt = param.n_theta(), p = param.p();
     Eigen::JacobiSVD<Matrix> svd(Nt, Eigen::ComputeFullU);
     Index rank_n = 0;
     if (nt > 0) {
@@ -96,8 +120,12 @@ struct SteadyStateTarget::Impl {
     const Matrix U = p > 0 ? Matrix(svd.matrixU()) : Matrix(0, 0);
     U1 = U.leftCols(rank_n);
     U2 = U.rightCols(p - rank_n);
-    const Matrix EqRows = U1.transpose() * Nt;
+    return U1.transpose() * Nt;
+  }
 
+  // The weighted problem (5) and the exact-target problem (y_s = r, Muske 1997), set up once.
+  void set_up_qps(const Matrix& H, const Matrix& Crows, const Matrix& EqRows) {
+    const Index nt = param.n_theta(), q = Z_s.n_general(), rank_n = EqRows.rows();
     weighted = qp::DenseQp(nt, 0, n_box + q);
     weighted.H = H;
     weighted.C = Crows;
@@ -123,7 +151,11 @@ struct SteadyStateTarget::Impl {
     exact.z_ub.setConstant(qp::kInf);
     exact.g.setZero();
     if (settings.exact_first) exact_solver.setup(exact, settings.qp);
+  }
 
+  void allocate_workspaces(const model::LinearModel& model) {
+    const Index n = model.n(), m = model.m(), p = model.p(), nt = param.n_theta(), nd = param.n_d(),
+                q = Z_s.n_general();
     h_gen = Z_s.h;
     rhs = Vector::Zero(p);
     shift = Vector::Zero(n_box + q);
