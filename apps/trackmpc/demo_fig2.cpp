@@ -48,13 +48,7 @@ int run_fig2(const std::filesystem::path& dir, std::ostream& out) {
     max_x = std::max(max_x, loop.x.row(k).cwiseAbs().maxCoeff());
     max_u = std::max(max_u, loop.u.row(k).cwiseAbs().maxCoeff());
   }
-  double median_us = 0.0, worst_us = 0.0;
-  {
-    std::vector<double> t(loop.solve_time_us.data(), loop.solve_time_us.data() + steps);
-    std::sort(t.begin(), t.end());
-    median_us = t[t.size() / 2];
-    worst_us = t.back();
-  }
+  const double median_us = loop.solve_time_median_us(), worst_us = loop.solve_time_max_us();
   // V* non-increasing while r is constant (by at least the stage cost; checked in the tests).
   for (Index k = 1; k < steps; ++k) {
     if (k != k_switch) worst_increase = std::max(worst_increase, loop.cost(k) - loop.cost(k - 1));

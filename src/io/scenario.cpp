@@ -301,6 +301,22 @@ void set_backend(const YamlReader& in, const YAML::Node& node, const std::string
   if (!qp::from_string(solver, *backend)) in.fail(kind, kp, "unknown solver '" + solver + "'");
 }
 
+// What the two MPC controllers' settings share: horizon, weights, λ, target, solver (backend)
+// and terminal. `none` reads for both (one name per mpc::TerminalKind); the MPC for tracking
+// rejects it at set-up.
+template <class Settings>
+void parse_mpc(const YamlReader& in, const YAML::Node& node, const std::string& path, const Dims& d,
+               Settings& s, std::string& solver) {
+  parse_horizon(in, node, path, s);
+  parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, solver);
+  set_backend(in, node, path, solver, &s.backend);
+  if (node["terminal"].IsDefined()) {
+    s.terminal = enum_choice(
+        in, node["terminal"], YamlReader::join(path, "terminal"),
+        {mpc::TerminalKind::InvariantSet, mpc::TerminalKind::Equality, mpc::TerminalKind::None});
+  }
+}
+
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
                       const Dims& d, Scenario& sc) {
   in.expect_map(node, path,
@@ -309,7 +325,6 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
                 {"target", "tracking_mpc", "mpc_for_tracking"});
   const std::string what = "a '" + kind + "' controller";
-  const std::string tp = YamlReader::join(path, "terminal");
   if (kind == "target") {
     forbid_others(in, node, path, what, {"kind", "Q", "R", "lambda", "target", "solver"});
     mpc::TargetLqrSettings s;
@@ -320,26 +335,11 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     forbid_others(in, node, path, what,
                   {"kind", "N", "Q", "R", "terminal", "lambda", "target", "solver"});
     mpc::TrackingMpcSettings s;
-    parse_horizon(in, node, path, s);
-    parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
-    set_backend(in, node, path, sc.solver, &s.backend);
-    if (node["terminal"].IsDefined()) {
-      s.terminal = enum_choice(
-          in, node["terminal"], tp,
-          {mpc::TerminalKind::InvariantSet, mpc::TerminalKind::Equality, mpc::TerminalKind::None});
-    }
+    parse_mpc(in, node, path, d, s, sc.solver);
     sc.controller = s;
   } else {
     mpc::MpcForTrackingSettings s;
-    parse_horizon(in, node, path, s);
-    parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, sc.solver);
-    set_backend(in, node, path, sc.solver, &s.backend);
-    if (node["terminal"].IsDefined()) {
-      // `none` reads (one name per mpc::TerminalKind); the controller rejects it at set-up.
-      s.terminal = enum_choice(
-          in, node["terminal"], tp,
-          {mpc::TerminalKind::InvariantSet, mpc::TerminalKind::Equality, mpc::TerminalKind::None});
-    }
+    parse_mpc(in, node, path, d, s, sc.solver);
     parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), d, s,
                       sc.T_scale);
     sc.controller = s;

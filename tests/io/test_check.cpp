@@ -5,6 +5,7 @@
 #include <string>
 #include <variant>
 
+#include "io/io_test_files.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io.hpp"
 
@@ -12,28 +13,8 @@ using namespace trackmpc;
 
 namespace {
 
-const char* kBase = R"(model:
-  A: [[1, 1], [0, 1]]
-  B: [[0, 0.5], [1, 0.5]]
-  C: [[1, 0]]
-constraints:
-  x: {min: -5, max: 5}
-  u: {min: -0.3, max: 0.3}
-controller:
-  kind: mpc_for_tracking
-  N: 3
-reference:
-  kind: piecewise_constant
-  steps:
-    - {time: 0, value: 4.5}
-duration: 10
-)";
-
-std::string replace(std::string s, const std::string& from, const std::string& to) {
-  const auto pos = s.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return s.replace(pos, from.size(), to);
-}
+const char* const kBase = test::kBaseScenario;
+using test::replace;
 
 // 1-based line and column of the first occurrence of `needle` in `text`.
 std::pair<int, int> where(const std::string& text, const std::string& needle) {

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "io/io_test_files.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io.hpp"
 
@@ -14,22 +15,8 @@ using namespace trackmpc;
 
 namespace {
 
-const char* kBase = R"(model:
-  A: [[1, 1], [0, 1]]
-  B: [[0, 0.5], [1, 0.5]]
-  C: [[1, 0]]
-constraints:
-  x: {min: -5, max: 5}
-  u: {min: -0.3, max: 0.3}
-controller:
-  kind: mpc_for_tracking
-  N: 3
-reference:
-  kind: piecewise_constant
-  steps:
-    - {time: 0, value: 4.5}
-duration: 10
-)";
+const char* const kBase = test::kBaseScenario;
+using test::replace;
 
 // Parses `text` and expects a ParseError at (line, column) whose message contains `key` and
 // `words`.
@@ -47,12 +34,6 @@ void expect_error(const std::string& text, int line, int column, const std::stri
     const std::string prefix = "bad.yaml:" + std::to_string(line) + ":" + std::to_string(column);
     EXPECT_EQ(std::string(e.what()).rfind(prefix, 0), 0u) << e.what();
   }
-}
-
-std::string replace(std::string s, const std::string& from, const std::string& to) {
-  const auto pos = s.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return s.replace(pos, from.size(), to);
 }
 
 }  // namespace
