@@ -362,3 +362,21 @@ TEST(SharedInvariantSet, ReusedAcrossHorizonsAndControllersAndChecked) {
       [&] { MpcForTracking bad(di(), Constraints::symmetric_box(2, 6.0, 2, 0.3), wide); },
       "settings.invariant_set");
 }
+
+// The controllers added with the interface are allocation-free in control() too.
+TEST(RealTime, TargetLqrAndRedesignBankDoNotAllocate) {
+  const Vector x0 = v2(2.91, -1.83);
+  const Vector r1 = v1(-2.0), r2 = v1(4.5), bad = v1(std::numeric_limits<double>::quiet_NaN());
+  TargetLqr lqr(di(), Z());
+  EXPECT_EQ(allocations(x0, 500,
+                        [&](int k, const Vector& x) -> const Vector& {
+                          return lqr.control(x, k % 50 == 7 ? bad : (k < 250 ? r1 : r2)).u;
+                        }),
+            0u);
+  RedesignedTrackingMpc bank(di(), Z(), {r1, r2}, {3, 10});
+  EXPECT_EQ(allocations(x0, 500,
+                        [&](int k, const Vector& x) -> const Vector& {
+                          return bank.control(x, k % 50 == 7 ? bad : (k < 250 ? r1 : r2)).u;
+                        }),
+            0u);
+}
