@@ -366,8 +366,8 @@ struct MpcForTracking::Impl {
     if (settings.terminal == TerminalKind::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     const Index nr = ref_vec.size();
     pvec = Vector::Zero(n + nr + nd + n_window);
-    solver.setup(settings.backend, ocp, condenser, dense, settings.qp, pvec.size(),
-                 [&](const Vector& p) {
+    solver.setup(settings.backend, settings.condensing, ocp, condenser, dense, settings.qp,
+                 pvec.size(), [&](const Vector& p) {
                    fill_ocp(p.head(n), p.segment(n, nr), p.segment(n + nr, nd), p.tail(n_window));
                  });
   }
@@ -760,6 +760,13 @@ qp::ParametricQp MpcForTracking::parametric_qp(const Vector& p_min, const Vector
   if (im.settings.backend != qp::Backend::DenseActiveSet) {
     throw InvalidArgument("settings.backend",
                           "explicit MPC needs the condensed QP (DenseActiveSet)");
+  }
+  if (im.solver.condensing() != qp::Condensing::Plain) {
+    throw InvalidArgument("settings.condensing",
+                          std::string("explicit MPC needs the plain condensed QP, but set-up "
+                                      "chose ") +
+                              qp::to_string(im.solver.condensing()) +
+                              " (set condensing to plain; explicit MPC is for short horizons)");
   }
   const Index np = im.pvec.size();
   check_size(p_min, np, "p_min");

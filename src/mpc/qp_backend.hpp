@@ -59,10 +59,11 @@ class DenseBackend {
 class QpBackend {
  public:
   /// Set-up (allocates; throws what the chosen solver throws, e.g. H not positive definite).
-  /// `ocp` holds the controller's matrices, `condenser`/`dense` its condensation; `fill(p)`
-  /// writes the OcpQp's per-sample data for the parameter p (n_p entries), affine in p.
-  void setup(qp::Backend kind, qp::OcpQp& ocp, qp::Condenser& condenser, qp::DenseQp& dense,
-             const qp::QpSettings& settings, Index n_p,
+  /// `ocp` holds the controller's matrices, `condenser`/`dense` its (plain) condensation;
+  /// `fill(p)` writes the OcpQp's per-sample data for the parameter p (n_p entries), affine in p.
+  /// `condensing` applies to DenseActiveSet (Auto or Plain for the other backends).
+  void setup(qp::Backend kind, qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
+             qp::DenseQp& dense, const qp::QpSettings& settings, Index n_p,
              const std::function<void(const Vector&)>& fill) {
     if (kind != qp::Backend::DenseActiveSet && kind != qp::Backend::RiccatiIpm &&
         kind != qp::Backend::OcpSolver) {
@@ -70,40 +71,53 @@ class QpBackend {
                             "expected DenseActiveSet, RiccatiIpm or OcpSolver, got " +
                                 std::to_string(static_cast<int>(kind)));
     }
+    check_condensing(kind, condensing);
     kind_ = kind;
+    const Index N = ocp.horizon();
+    u_offset_.resize(static_cast<std::size_t>(N));
+    for (Index k = 0; k < N; ++k)
+      u_offset_[static_cast<std::size_t>(k)] = condenser.input_offset(k);
+    z_ = Vector::Zero(condenser.nz());
     if (kind == qp::Backend::DenseActiveSet) {
-      dense_map_.build(ocp, condenser, dense, n_p, fill);
-      active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense, settings);
+      setup_dense(condensing, ocp, condenser, dense, settings, n_p, fill);
+      return;
+    }
+    info_.condensing = qp::Condensing::None;
+    ocp_map_.build(ocp, n_p, fill);
+    if (kind == qp::Backend::RiccatiIpm) {
+      ipm_ = std::make_unique<qp::RiccatiIpm>(ocp, settings);
     } else {
-      ocp_map_.build(ocp, n_p, fill);
-      if (kind == qp::Backend::RiccatiIpm) {
-        ipm_ = std::make_unique<qp::RiccatiIpm>(ocp, settings);
-      } else {
-        ocp_solver_ = std::make_unique<qp::OcpSolver>(ocp, settings);
-      }
-      const Index N = ocp.horizon();
-      u_offset_.resize(static_cast<std::size_t>(N));
-      for (Index k = 0; k < N; ++k)
-        u_offset_[static_cast<std::size_t>(k)] = condenser.input_offset(k);
-      z_ = Vector::Zero(condenser.nz());
+      ocp_solver_ = std::make_unique<qp::OcpSolver>(ocp, settings);
     }
   }
 
   /// Real-time safe: the QP data for parameter p, then one (hot-started) solve.
   Status solve(const VectorCRef& p, qp::OcpQp& ocp, qp::DenseQp& dense) noexcept {
+    Status st = Status::NotSetUp;
     switch (kind_) {
       case qp::Backend::DenseActiveSet:
         if (!active_set_) return Status::NotSetUp;
-        dense_map_.apply(p, dense);
-        return active_set_->solve(dense);
+        if (!prestabilised_) {
+          dense_map_.apply(p, dense);
+          return note(active_set_->solve(dense), active_set_->info());
+        }
+        dense_map_.apply(p, dense_v_);
+        st = active_set_->solve(dense_v_);
+        if (st == Status::Optimal) {
+          ocp_map_.apply(p, ocp);  // x0 and the offsets b of this sample, for the recursion
+          pre_.recover(ocp, condenser_v_, active_set_->solution().z, z_);
+        }
+        return note(st, active_set_->info());
       case qp::Backend::RiccatiIpm:
         if (!ipm_) return Status::NotSetUp;
         ocp_map_.apply(p, ocp);
-        return gather(solve_ipm(ocp), *ipm_);
+        st = gather(solve_ipm(ocp), *ipm_);
+        return note(st, ipm_info_);
       case qp::Backend::OcpSolver:
         if (!ocp_solver_) return Status::NotSetUp;
         ocp_map_.apply(p, ocp);
-        return gather(ocp_solver_->solve(ocp), *ocp_solver_);
+        st = gather(ocp_solver_->solve(ocp), *ocp_solver_);
+        return note(st, ocp_solver_->info());
     }
     return Status::NotSetUp;
   }
@@ -111,21 +125,22 @@ class QpBackend {
   /// Set-up: the condensed QP's vectors for parameter p written into `dense` (the dense active
   /// set backend only; false otherwise). For the parametric QP of explicit MPC.
   bool fill_dense(const VectorCRef& p, qp::DenseQp& dense) const {
-    if (kind_ != qp::Backend::DenseActiveSet || !active_set_) return false;
+    if (kind_ != qp::Backend::DenseActiveSet || !active_set_ || prestabilised_) return false;
     dense_map_.apply(p, dense);
     return true;
   }
 
   /// The last solution in the condensed layout (valid after an Optimal solve).
   const Vector& z() const noexcept {
-    return kind_ == qp::Backend::DenseActiveSet ? active_set_->solution().z : z_;
+    return kind_ == qp::Backend::DenseActiveSet && !prestabilised_ ? active_set_->solution().z : z_;
   }
-  const qp::QpInfo& info() const noexcept {
-    if (active_set_) return active_set_->info();
-    if (ipm_) return ipm_info_;
-    if (ocp_solver_) return ocp_solver_->info();
-    return none_;
-  }
+  /// The last solve's info, with the condensing used.
+  const qp::QpInfo& info() const noexcept { return info_; }
+  /// What set-up chose: Plain or Prestabilised (DenseActiveSet), None (the OcpQp backends).
+  qp::Condensing condensing() const noexcept { return info_.condensing; }
+  /// The estimated condition number of the plain condensed Hessian (DenseActiveSet with
+  /// Auto; 0 when not estimated).
+  double plain_condition() const noexcept { return plain_condition_; }
   int iterations() const noexcept { return info().iterations; }
   qp::Backend kind() const noexcept { return kind_; }
   /// Real-time safe: the next solve starts cold.
@@ -171,7 +186,67 @@ class QpBackend {
     return st;
   }
 
+  static void check_condensing(qp::Backend kind, qp::Condensing c) {
+    const bool dense = kind == qp::Backend::DenseActiveSet;
+    if (c == qp::Condensing::Auto || c == qp::Condensing::Plain ||
+        (dense && c == qp::Condensing::Prestabilised)) {
+      return;
+    }
+    throw InvalidArgument("settings.condensing",
+                          std::string("expected auto, plain or prestabilised") +
+                              (dense ? ""
+                                     : " (prestabilised with the dense_active_set backend "
+                                       "only)") +
+                              ", got " + qp::to_string(c));
+  }
+
+  // The DenseActiveSet backend on the plain condensed QP, or on the pre-stabilised one when
+  // asked or (Auto) when the plain Hessian's estimated condition number exceeds kAutoCondition.
+  void setup_dense(qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
+                   qp::DenseQp& dense, const qp::QpSettings& settings, Index n_p,
+                   const std::function<void(const Vector&)>& fill) {
+    if (condensing == qp::Condensing::Auto) {
+      plain_condition_ = qp::condition_estimate(dense.H);
+      condensing =
+          plain_condition_ > kAutoCondition ? qp::Condensing::Prestabilised : qp::Condensing::Plain;
+    }
+    prestabilised_ = condensing == qp::Condensing::Prestabilised;
+    info_.condensing = condensing;
+    if (!prestabilised_) {
+      dense_map_.build(ocp, condenser, dense, n_p, fill);
+      active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense, settings);
+      return;
+    }
+    pre_ = qp::Prestabiliser(ocp, ocp_v_);
+    condenser_v_ = qp::Condenser(ocp_v_, dense_v_);
+    dense_map_.build(ocp_v_, condenser_v_, dense_v_, n_p, [&](const Vector& p) {
+      fill(p);
+      pre_.update(ocp, ocp_v_);
+    });
+    active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense_v_, settings);
+    ocp_map_.build(ocp, n_p, fill);
+  }
+
+  Status note(Status st, const qp::QpInfo& solver_info) noexcept {
+    const qp::Condensing c = info_.condensing;
+    info_ = solver_info;
+    info_.condensing = c;
+    return st;
+  }
+
+  // Auto's threshold: plain condensing at or below it. On the shared benchmark QPs the dense
+  // solver's inputs are within 1e-9 of a 1e-12 interior-point solution up to 2.3e7
+  // (quad_hover_N30), 2.5e-6 off at 1.3e11 (quad_hover_N100); docs/qp.md "Condensing".
+  static constexpr double kAutoCondition = 1e8;
+
   qp::Backend kind_ = qp::Backend::DenseActiveSet;
+  bool prestabilised_ = false;
+  double plain_condition_ = 0.0;
+  qp::Prestabiliser pre_;
+  qp::OcpQp ocp_v_;
+  qp::Condenser condenser_v_;
+  qp::DenseQp dense_v_;
+  qp::QpInfo info_;
   ParametricUpdate dense_map_;
   OcpParametricUpdate ocp_map_;
   std::unique_ptr<qp::DenseActiveSetSolver> active_set_;
@@ -180,7 +255,6 @@ class QpBackend {
   std::vector<Index> u_offset_;
   Vector z_;
   qp::QpInfo ipm_info_;
-  qp::QpInfo none_;
 };
 
 }  // namespace trackmpc::mpc::detail

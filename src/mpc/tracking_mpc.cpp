@@ -44,8 +44,8 @@ struct TrackingMpc::Impl {
     const Index n = model.n(), m = model.m(), nt = target.parametrisation().n_theta();
     n_window = settings.preview > 0 ? model.p() * (settings.horizon + 1) : 0;
     pvec = Vector::Zero(2 * n + m + nt + dist.nd() + n_window);
-    solver.setup(settings.backend, ocp, condenser, dense, settings.qp, pvec.size(),
-                 [&](const Vector& p) { fill_ocp(p); });
+    solver.setup(settings.backend, settings.condensing, ocp, condenser, dense, settings.qp,
+                 pvec.size(), [&](const Vector& p) { fill_ocp(p); });
     allocate_workspaces();
   }
 

@@ -31,6 +31,26 @@ bool from_string(std::string_view name, Backend& out) noexcept {
   return false;
 }
 
+const char* to_string(Condensing condensing) noexcept {
+  switch (condensing) {
+    case Condensing::Auto: return "auto";
+    case Condensing::Plain: return "plain";
+    case Condensing::Prestabilised: return "prestabilised";
+    case Condensing::None: return "none";
+  }
+  return "unknown";
+}
+
+bool from_string(std::string_view name, Condensing& out) noexcept {
+  for (Condensing c : {Condensing::Auto, Condensing::Plain, Condensing::Prestabilised}) {
+    if (name == to_string(c)) {
+      out = c;
+      return true;
+    }
+  }
+  return false;
+}
+
 OcpQp::OcpQp(const std::vector<StageDims>& d) : dims(d) {
   if (dims.size() < 2) {
     throw InvalidArgument(

@@ -64,6 +64,9 @@ struct MpcForTrackingSettings {
   TargetSettings target;  ///< the calculator that provides x_t (its lambda is overridden)
   qp::QpSettings qp;
   qp::Backend backend = qp::Backend::DenseActiveSet;  ///< QP solver (set-up), docs/qp.md
+  /// Condensing for DenseActiveSet (set-up): Auto pre-stabilises long, ill-conditioned horizons
+  /// (docs/qp.md "Condensing"); result().qp.condensing says which was used.
+  qp::Condensing condensing = qp::Condensing::Auto;
   /// Previewed references (docs/mpc.md): 0 = set-point (r(k) only, the cost above); N = the
   /// horizon: control() reads r(k..k+N) and the cost gains
   ///   Σ_{j<N} ‖C x(j) + D u(j) + D_d d̂ − r(k+j)‖²_{Q_preview}

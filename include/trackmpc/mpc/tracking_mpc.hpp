@@ -43,6 +43,9 @@ struct TrackingMpcSettings {
   TargetSettings target;  ///< target calculator; its lambda/use_custom_set are overridden
   qp::QpSettings qp;      ///< settings of the chosen QP backend (and of the target QP)
   qp::Backend backend{};  ///< QP solver (set-up), default DenseActiveSet; docs/qp.md
+  /// Condensing for DenseActiveSet (set-up): Auto pre-stabilises long, ill-conditioned horizons
+  /// (docs/qp.md "Condensing"); result().qp.condensing says which was used.
+  qp::Condensing condensing = qp::Condensing::Auto;
   /// Previewed references (docs/mpc.md): 0 = set-point (r(k) only); N = the horizon: control()
   /// reads r(k..k+N), the target (x_r, u_r) and X_f are computed for r(k+N) and the cost gains
   ///   Σ_{j<N} ‖C x(j) + D u(j) + D_d d̂ − r(k+j)‖²_{Q_preview}

@@ -73,3 +73,62 @@ class Condenser {
 };
 
 }  // namespace trackmpc::qp
+
+namespace trackmpc::qp {
+
+/// Pre-stabilised condensing (Rossiter, Kouvaritakis and Rice, "A numerically robust
+/// state-space approach to stable-predictive control strategies", Automatica 34(1), 1998):
+/// the inputs are written u_k = K_k x_k + v_k and the QP is condensed in v. Plain condensing
+/// predicts with powers of A, so at long horizons of a marginally stable or unstable model the
+/// condensed Hessian's condition number grows without bound (1.3e11 on the shared quad_hover_N100,
+/// where the dense solver's answers then carry 2.5e-6 of rounding error in u); with the gains of
+/// the OcpQp's own unconstrained Riccati recursion,
+///
+///   P_N = Q_N,  Λ_k = R_k + B_kᵀP_{k+1}B_k,  K_k = −Λ_k⁻¹(S_k + B_kᵀP_{k+1}A_k),
+///   P_k = Q_k + A_kᵀP_{k+1}A_k + (S_k + B_kᵀP_{k+1}A_k)ᵀK_k,
+///
+/// the condensed Hessian is block diagonal, diag(Λ_0, ..., Λ_{N−1}) (completion of squares),
+/// and the predictions run on the stable A_k + B_kK_k. The transformed OcpQp is equivalent:
+///
+///   A'_k = A_k + B_kK_k,  Q'_k = Q_k + K_kᵀS_k + S_kᵀK_k + K_kᵀR_kK_k,  S'_k = S_k + R_kK_k,
+///   q'_k = q_k + K_kᵀr_k,  D'_k = D_k + E_kK_k,
+///
+/// and each input bound becomes a general row K_k(i,:) x_k + v_k(i) ∈ [u_lb_k(i), u_ub_k(i)]
+/// (appended after stage k's own rows; v itself is unbounded). Free initial decision variables
+/// carried as stage-0 inputs (θ of the MPC for tracking) are transformed like any input.
+class Prestabiliser {
+ public:
+  Prestabiliser() = default;
+  /// Set-up (allocates): the gains of `ocp`'s matrices and the transformed OcpQp `out` (its
+  /// per-sample data filled from `ocp` too). Throws InvalidArgument("ocp", ...) when a Λ_k is
+  /// not positive definite (then the condensed Hessian of `ocp` is not either).
+  Prestabiliser(const OcpQp& ocp, OcpQp& out);
+
+  /// Real-time safe: the per-sample data of `out` (x0, b, q, r, the bounds) from `ocp`, which
+  /// must have the matrices given at set-up.
+  void update(const OcpQp& ocp, OcpQp& out) const noexcept;
+
+  /// Real-time safe: the inputs u in the condensed layout of `layout` (a Condenser of `ocp` or of
+  /// the transformed QP: both have the same input offsets) from a solution v of the transformed
+  /// QP in the same layout, by the forward recursion u_k = K_k x_k + v_k,
+  /// x_{k+1} = A_k x_k + B_k u_k + b_k from x_0 = ocp.x0. `u` must have v's size.
+  void recover(const OcpQp& ocp, const Condenser& layout, const VectorCRef& v,
+               VectorRef u) const noexcept;
+
+  /// K_k (nu_k x nx_k), k = 0..N−1.
+  const Matrix& gain(Index k) const { return K_[static_cast<std::size_t>(k)]; }
+
+ private:
+  std::vector<Matrix> K_;
+  std::vector<std::vector<Index>> bounded_;  // stage k's inputs with a finite bound
+  mutable std::vector<Vector> x_;            // recover()'s states
+};
+
+/// Set-up: an estimate of the 2-norm condition number λ_max/λ_min of a symmetric positive
+/// definite H, by `iterations` steps each of the power method on H and on H⁻¹ (a Cholesky
+/// factorisation; O(iterations·n²) after it). Both iterations approach their eigenvalue from
+/// inside, so the estimate is a lower bound (within a small factor of the true value on the
+/// shared benchmark QPs). +inf if H is not positive definite.
+double condition_estimate(const Matrix& H, int iterations = 30);
+
+}  // namespace trackmpc::qp

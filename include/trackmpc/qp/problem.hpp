@@ -107,6 +107,20 @@ const char* to_string(Backend backend) noexcept;
 /// The inverse of to_string(Backend); false (and `out` unchanged) for any other name.
 bool from_string(std::string_view name, Backend& out) noexcept;
 
+/// How a controller's QP is condensed for the DenseActiveSet backend (settings.condensing,
+/// set-up only; docs/qp.md "Condensing"). The controller's result reports what was used.
+enum class Condensing : std::uint8_t {
+  Auto,           ///< Prestabilised if the plain condensed Hessian's condition number exceeds 1e8
+  Plain,          ///< x_k = x̄_k + Γ_k z with the powers of A (Condenser)
+  Prestabilised,  ///< u_k = K_k x_k + v_k with the OcpQp's Riccati gains (Prestabiliser)
+  None,           ///< reported by the backends that solve the OcpQp itself (not a setting)
+};
+/// "auto", "plain", "prestabilised", "none".
+const char* to_string(Condensing condensing) noexcept;
+/// The inverse of to_string(Condensing) for the settings (auto, plain, prestabilised); false (and
+/// `out` unchanged) for any other name, "none" included.
+bool from_string(std::string_view name, Condensing& out) noexcept;
+
 /// Outcome of one solve. Solutions are sized at set-up; solve() writes into them.
 struct QpInfo {
   Status status = Status::NotSetUp;
@@ -115,6 +129,8 @@ struct QpInfo {
   double primal_residual = 0.0;  ///< inf-norm of constraint violation
   double dual_residual = 0.0;    ///< inf-norm of the Lagrangian gradient
   double solve_time_us = 0.0;
+  /// The controllers' QPs: how the solved QP was condensed (the solvers leave it Plain).
+  Condensing condensing = Condensing::Plain;
 };
 
 /// Primal-dual solution of an OcpQp. Inequality multipliers are signed, one per constraint:
