@@ -1,5 +1,5 @@
 #pragma once
-// Private helpers for reading YAML with located errors (used by scenario.cpp and plan.cpp).
+// Private helpers for reading YAML with located errors (used by scenario*.cpp and plan.cpp).
 // Every read names the key path and, on failure, throws ParseError at the node's line/column.
 #include <yaml-cpp/yaml.h>
 
