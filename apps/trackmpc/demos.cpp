@@ -34,6 +34,12 @@ std::vector<Demo> file_demos() {
        41,
        {"offset_free.yaml"},
        {}},
+      {"offset_free",
+       "offset-free control of the nonlinear CSTR of Pannocchia & Rawlings (2003) with and "
+       "without an adequate disturbance model",
+       40,
+       {"cstr_offset_free.yaml"},
+       {}},
       {"waypoints",
        "minimum-snap trajectory through 8 waypoints, time allocation and scaling to "
        "thrust/body-rate limits",

@@ -92,6 +92,8 @@ void bind_scenario_run(py::module_& m) {
       .def_readonly("failed_steps", &io::TraceStatistics::failed_steps)
       .def_readonly("max_constraint_violation", &io::TraceStatistics::max_constraint_violation)
       .def_readonly("final_tracking_error", &io::TraceStatistics::final_tracking_error)
+      .def_readonly("final_tracking_errors", &io::TraceStatistics::final_tracking_errors,
+                    "abs(y_i - r_i) at the last sample, one per controlled output")
       .def_readonly("solve_time_median_us", &io::TraceStatistics::solve_time_median_us)
       .def_readonly("solve_time_max_us", &io::TraceStatistics::solve_time_max_us);
   py::class_<io::RunResult>(m, "RunResult", "What run_scenario returns.")

@@ -62,6 +62,15 @@ def _finite(v):
     return v is not None and math.isfinite(v)
 
 
+def _reference_columns(scenario, ys):
+    """y column name -> index i of its reference column r{i} (None when the output is not
+    controlled): controller.outputs (1-based) lists the controlled outputs, all by default."""
+    outputs = scenario.get("controller", {}).get("outputs")
+    if not outputs:
+        return {y: i for i, y in enumerate(ys, 1)}
+    return {y: (outputs.index(i) + 1 if i in outputs else None) for i, y in enumerate(ys, 1)}
+
+
 def plot_closed_loop(result_dir, summary):
     """Outputs vs reference and artificial reference, inputs vs limits, phase plane if n = 2."""
     result_dir = pathlib.Path(result_dir)
@@ -72,12 +81,14 @@ def plot_closed_loop(result_dir, summary):
     written = []
 
     ys = _columns(trace, "y")
+    refs = _reference_columns(scenario, ys)
     fig, axes = plt.subplots(len(ys), 1, figsize=(7, 2.6 * len(ys)), sharex=True, squeeze=False)
     for i, y in enumerate(ys, 1):
         ax = axes[i - 1][0]
-        ax.step(t, trace[f"r{i}"], where="post", color="k", ls="--", lw=1, label="r")
-        ax.step(t, trace[f"ra{i}"], where="post", color="tab:orange", lw=1.2,
-                label="r_a (artificial reference)")
+        if refs[y] is not None:
+            ax.step(t, trace[f"r{refs[y]}"], where="post", color="k", ls="--", lw=1, label="r")
+            ax.step(t, trace[f"ra{refs[y]}"], where="post", color="tab:orange", lw=1.2,
+                    label="r_a (artificial reference)")
         ax.plot(t, trace[y], color="tab:blue", marker=".", ms=3, lw=1.2, label="y")
         ax.set_ylabel(f"y{i}")
         ax.grid(alpha=0.3)
@@ -219,12 +230,14 @@ def plot_comparison(result_dir, summary):
     written = []
 
     ys = _columns(traces[0], "y")
+    refs = _reference_columns(scenario, ys)
     fig, axes = plt.subplots(len(ys), 1, figsize=(8, 2.8 * len(ys)), sharex=True, squeeze=False)
     for i in range(1, len(ys) + 1):
         ax = axes[i - 1][0]
         for k, (run, tr) in enumerate(zip(runs, traces)):
             c = colors[k % len(colors)]
-            ax.step(tr["t"], tr[f"r{i}"], where="post", color=c, ls="--", lw=0.9)
+            if refs[f"y{i}"] is not None:
+                ax.step(tr["t"], tr[f"r{refs[f'y{i}']}"], where="post", color=c, ls="--", lw=0.9)
             ax.plot(tr["t"], tr[f"y{i}"], color=c, marker=".", ms=3, lw=1.2,
                     label=f"{run['name']}: y (dashed: r)")
         ax.set_ylabel(f"y{i}")

@@ -104,6 +104,30 @@ void describe_controller(std::ostringstream& os, const Scenario& s) {
   os << ", tolerance = " << qp->tol_primal << "\n";
 }
 
+void describe_plant(std::ostream& os, const PlantSpec& p) {
+  if (p.cstr) {
+    os << "plant        the nonlinear CSTR (sim::CstrPlant), deviation variables around its "
+          "steady state x_s = "
+       << vec(p.cstr->steady.x) << ", u_s = " << vec(p.cstr->steady.u)
+       << "; x0 - x_s = " << vec(p.x0);
+    if (p.cstr->inlet_flow_step != 0.0) {
+      os << ", inlet flow x" << 1.0 + p.cstr->inlet_flow_step << " from t = " << p.disturbance_start
+         << " s";
+    }
+  } else {
+    os << "plant        " << (p.model ? "its own model" : "the prediction model")
+       << ", x0 = " << vec(p.x0);
+    if (!p.input_disturbance.isZero(0.0) || !p.state_disturbance.isZero(0.0) ||
+        !p.output_disturbance.isZero(0.0)) {
+      os << ", constant disturbance from t = " << p.disturbance_start << " s";
+    }
+  }
+  if (!p.process_noise.isZero(0.0) || !p.measurement_noise.isZero(0.0)) {
+    os << ", noise (seed " << p.seed << ")";
+  }
+  os << "\n";
+}
+
 }  // namespace
 
 std::string describe(const Scenario& s) {
@@ -113,7 +137,7 @@ std::string describe(const Scenario& s) {
   os << "model        nx = " << m.n() << ", nu = " << m.m() << ", ny = " << m.p()
      << (s.continuous ? ", continuous-time, discretised (zero-order hold)" : ", discrete-time")
      << ", sample time " << m.sample_time() << " s" << (m.D().isZero(0.0) ? "" : ", with D")
-     << "\n";
+     << (s.linearised_plant ? ", linearised from the plant at its steady state" : "") << "\n";
   os << "constraints  x: " << box(s.constraints.x_min, s.constraints.x_max) << "\n";
   os << "             u: " << box(s.constraints.u_min, s.constraints.u_max) << "\n";
   if (s.constraints.n_general() > 0) {
@@ -127,17 +151,7 @@ std::string describe(const Scenario& s) {
   } else {
     os << "estimator    none (state feedback)\n";
   }
-  const PlantSpec& p = s.plant;
-  os << "plant        " << (p.model ? "its own model" : "the prediction model")
-     << ", x0 = " << vec(p.x0);
-  if (!p.input_disturbance.isZero(0.0) || !p.state_disturbance.isZero(0.0) ||
-      !p.output_disturbance.isZero(0.0)) {
-    os << ", constant disturbance from t = " << p.disturbance_start << " s";
-  }
-  if (!p.process_noise.isZero(0.0) || !p.measurement_noise.isZero(0.0)) {
-    os << ", noise (seed " << p.seed << ")";
-  }
-  os << "\n";
+  describe_plant(os, s.plant);
   os << "reference    " << s.reference_kind();
   if (s.reference.kind() == mpc::Reference::Kind::Piecewise) {
     os << ", " << s.reference.times().size() << " value(s)";

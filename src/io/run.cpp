@@ -151,8 +151,30 @@ auto located(const Scenario& s, Part part, F&& f) -> decltype(f()) {
 
 // The scenario's disturbance model (empty when the estimator is off); the estimator ignores
 // d_max, the MPC controllers need it for their terminal set.
+// With controller.outputs, its rows of D_d (the controller tracks those outputs only).
 estimation::DisturbanceModel disturbance_of(const Scenario& s) {
-  return s.estimator.enabled ? s.estimator.disturbance : estimation::DisturbanceModel{};
+  if (!s.estimator.enabled) return {};
+  estimation::DisturbanceModel d = s.estimator.disturbance;
+  if (!s.controlled_outputs.empty()) {
+    Matrix Dd(Index(s.controlled_outputs.size()), d.nd());
+    for (Index i = 0; i < Dd.rows(); ++i)
+      Dd.row(i) = d.Dd.row(s.controlled_outputs[std::size_t(i)]);
+    d.Dd = Dd;
+  }
+  return d;
+}
+
+// The controller's model: the prediction model, with only the rows of C and D of
+// controller.outputs when the file lists them.
+model::LinearModel controller_model(const Scenario& s) {
+  if (s.controlled_outputs.empty()) return s.model;
+  const Index q = Index(s.controlled_outputs.size());
+  Matrix C(q, s.model.n()), D(q, s.model.m());
+  for (Index i = 0; i < q; ++i) {
+    C.row(i) = s.model.C().row(s.controlled_outputs[std::size_t(i)]);
+    D.row(i) = s.model.D().row(s.controlled_outputs[std::size_t(i)]);
+  }
+  return model::LinearModel(s.model.A(), s.model.B(), C, D, s.model.sample_time());
 }
 
 // offset_cost.T_scale: T = T_scale·P with P the LQR Riccati solution of (Q, R), the
@@ -172,7 +194,7 @@ void check_target(const Scenario& s, const Settings& c) {
   mpc::TargetSettings t = c.target;
   t.lambda = c.lambda;
   located(s, Part::Target, [&] {
-    mpc::SteadyStateTarget target(s.model, s.constraints, t, disturbance_of(s));
+    mpc::SteadyStateTarget target(controller_model(s), s.constraints, t, disturbance_of(s));
     (void)target;
   });
 }
@@ -188,12 +210,12 @@ void add_invariant_set_facts(const C& ctl, json& facts) {
 // The scenario's controller through the mpc::Controller interface, and its set-up facts.
 std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts) {
   const estimation::DisturbanceModel dm = disturbance_of(s);
+  const model::LinearModel cm = controller_model(s);
   facts["kind"] = to_string(s.controller_kind());
   std::visit([&](const auto& c) { check_target(s, c); }, s.controller);
   if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
-    auto ctl = located(s, Part::Controller, [&] {
-      return std::make_unique<mpc::TargetLqr>(s.model, s.constraints, *t, dm);
-    });
+    auto ctl = located(s, Part::Controller,
+                       [&] { return std::make_unique<mpc::TargetLqr>(cm, s.constraints, *t, dm); });
     facts["K"] = detail::mat_json(ctl->K());
     facts["P"] = detail::mat_json(ctl->P());
     facts["n_theta"] = ctl->target().parametrisation().n_theta();
@@ -201,7 +223,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   }
   if (const auto* t = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
     auto ctl = located(s, Part::Controller, [&] {
-      return std::make_unique<mpc::TrackingMpc>(s.model, s.constraints, *t, dm);
+      return std::make_unique<mpc::TrackingMpc>(cm, s.constraints, *t, dm);
     });
     facts["K"] = detail::mat_json(ctl->K());
     facts["P"] = detail::mat_json(ctl->P());
@@ -211,7 +233,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   }
   const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
   auto ctl = located(s, Part::Controller, [&] {
-    return std::make_unique<mpc::MpcForTracking>(s.model, s.constraints, resolve_T_scale(s, m), dm);
+    return std::make_unique<mpc::MpcForTracking>(cm, s.constraints, resolve_T_scale(s, m), dm);
   });
   facts["K"] = detail::mat_json(ctl->K());
   facts["P"] = detail::mat_json(ctl->P());
@@ -241,10 +263,32 @@ std::unique_ptr<estimation::OffsetFreeEstimator> make_estimator(const Scenario& 
 // The scenario's plant as a sim::LtiPlant: x⁺ = A x + B (u + d_u) + d_x + w,
 // y = C x + D u⁻ + d_y + v, the constant disturbances acting from the first sample at
 // or after disturbance_start, w and v seeded Gaussian noise.
-std::unique_ptr<sim::LtiPlant> make_plant(const Scenario& s) {
+// plant.kind: cstr: sim::CstrPlant started at its steady state plus plant.x0, the inlet flow
+// stepping by inlet_flow_step·F0 from the first sample at or after disturbance.start.
+std::unique_ptr<sim::Plant> make_cstr_plant(const Scenario& s) {
+  const PlantSpec& p = s.plant;
+  const CstrPlantSpec& c = *p.cstr;
+  return located(s, Part::Plant, [&]() -> std::unique_ptr<sim::Plant> {
+    auto plant = std::make_unique<sim::CstrPlant>(c.parameters, Vector(c.steady.x + p.x0),
+                                                  s.model.sample_time());
+    const auto start = static_cast<Index>(
+        std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / s.model.sample_time()));
+    if (c.inlet_flow_step != 0.0) {
+      plant->add_inlet_flow_disturbance(sim::DisturbanceSignal::step(
+          Vector::Constant(1, c.inlet_flow_step * c.parameters.F0), start));
+    }
+    if (!p.measurement_noise.isZero(0.0)) {
+      plant->set_measurement_noise(p.measurement_noise, p.seed);
+    }
+    return plant;
+  });
+}
+
+std::unique_ptr<sim::Plant> make_plant(const Scenario& s) {
+  if (s.plant.cstr) return make_cstr_plant(s);
   const PlantSpec& p = s.plant;
   const model::LinearModel& lm = p.model ? *p.model : s.model;
-  return located(s, Part::Plant, [&] {
+  return located(s, Part::Plant, [&]() -> std::unique_ptr<sim::Plant> {
     auto plant = std::make_unique<sim::LtiPlant>(lm, p.x0);
     const Index n = lm.n(), q = lm.p();
     const auto start = static_cast<Index>(
@@ -297,6 +341,11 @@ SetUp set_up(const Scenario& s) {
   sim::ClosedLoopSettings cl;
   cl.steps = s.steps();
   cl.sample_time = s.model.sample_time();
+  if (s.plant.cstr) {  // deviation variables around the reactor's steady state; y = x
+    cl.x_op = s.plant.cstr->steady.x;
+    cl.u_op = s.plant.cstr->steady.u;
+    cl.y_op = s.plant.cstr->steady.x;
+  }
   out.loop = located(s, Part::Loop, [&] {
     return std::make_unique<sim::ClosedLoop>(*out.plant, *out.controller, s.reference, cl,
                                              out.estimator.get());
@@ -309,7 +358,7 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   setup.loop->run(progress);
   RunResult out;
   out.trace = setup.loop->take_trace();
-  out.statistics = trace_statistics(out.trace, s.constraints);
+  out.statistics = trace_statistics(out.trace, s.constraints, s.controlled_outputs);
   out.unmet = unmet_expectations(s.expect, out.statistics);
   out.controller_json = setup.controller_json;
   // The settings as the library resolved them (empty weights filled in: Q, R, K, P, T, ...).
@@ -394,8 +443,9 @@ std::string compute_sets_json(const Scenario& s) {
   bool terminal_done = false;
   for (const int N : s.sets.horizons) {
     tracking.horizon = N;
-    const mpc::TrackingMpc ctl = located(
-        s, Part::Controller, [&] { return mpc::TrackingMpc(s.model, s.constraints, tracking); });
+    const mpc::TrackingMpc ctl = located(s, Part::Controller, [&] {
+      return mpc::TrackingMpc(controller_model(s), s.constraints, tracking);
+    });
     tracking.invariant_set = ctl.shared_invariant_set();  // Γ once for every horizon
     located(s, Part::Controller, [&] {
       for (const Vector& r : s.sets.references) {

@@ -39,6 +39,22 @@ void forbid_others(const YamlReader& in, const YAML::Node& node, const std::stri
   }
 }
 
+std::vector<Index> index_list(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                              Index size) {
+  const std::string expected = "a non-empty list of distinct indices in 1.." + std::to_string(size);
+  if (!node.IsSequence() || node.size() == 0) in.fail(node, path, "expected " + expected);
+  std::vector<Index> out;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const int v = in.integer(node[i], path + "[" + std::to_string(i) + "]");
+    const Index k = Index(v) - 1;
+    if (v < 1 || Index(v) > size || std::find(out.begin(), out.end(), k) != out.end()) {
+      in.fail(node[i], path, "expected " + expected + ", got " + std::to_string(v));
+    }
+    out.push_back(k);
+  }
+  return out;
+}
+
 }  // namespace detail
 
 Index Scenario::steps() const {
@@ -73,8 +89,15 @@ Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::str
                 {"name", "description", "model", "constraints", "controller", "estimator", "plant",
                  "reference", "duration", "sets", "expect", "variants"});
   locations[""] = {root.Mark().line + 1, root.Mark().column + 1};
-  ParsedModel pm = parse_model(in, in.required(root, "", "model"), "model");
+  // A nonlinear plant first: a linearised_plant model is computed from it.
+  std::optional<CstrPlantSpec> cstr;
+  if (plant_is_cstr(in, root["plant"], "plant"))
+    cstr = parse_cstr_plant(in, root["plant"], "plant");
+  const YAML::Node mn = in.required(root, "", "model");
+  ParsedModel pm = parse_model(in, mn, "model", cstr ? &*cstr : nullptr);
   Scenario s(std::move(pm.model));
+  s.linearised_plant =
+      mn.IsMap() && mn["kind"].IsDefined() && mn["kind"].Scalar() == "linearised_plant";
   s.continuous = std::move(pm.continuous);
   s.file = file;
   s.name = root["name"].IsDefined() ? in.output_name(root["name"], "name")
@@ -84,9 +107,9 @@ Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::str
   s.constraints = parse_constraints(in, root["constraints"], "constraints", d.nx, d.nu);
   parse_controller(in, in.required(root, "", "controller"), "controller", d, s);
   s.estimator = parse_estimator(in, root["estimator"], "estimator", s.model);
-  s.plant = parse_plant(in, root["plant"], "plant", s.model);
-  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference", d.ny, file,
-                                s.reference_file);
+  s.plant = parse_plant(in, root["plant"], "plant", s.model, cstr ? &*cstr : nullptr);
+  s.reference = parse_reference(in, in.required(root, "", "reference"), "reference",
+                                s.controlled_size(), file, s.reference_file);
   const YAML::Node dn = in.required(root, "", "duration");
   s.duration = in.number(dn, "duration");
   if (!(s.duration > 0)) in.fail(dn, "duration", "expected a positive duration in seconds");
@@ -97,7 +120,7 @@ Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::str
   }
   // Default references of the sets: the values of a piecewise-constant schedule (not a CSV's).
   s.sets =
-      parse_sets(in, root["sets"], "sets", d.ny, static_cast<int>(s.horizon()),
+      parse_sets(in, root["sets"], "sets", s.controlled_size(), static_cast<int>(s.horizon()),
                  s.reference_file.empty() ? s.reference.distinct_values() : std::vector<Vector>());
   s.expect = parse_expect(in, root["expect"], "expect");
   return s;

@@ -169,24 +169,32 @@ void parse_mpc(const YamlReader& in, const YAML::Node& node, const std::string& 
 }  // namespace
 
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                      const Dims& d, Scenario& sc) {
+                      const Dims& model_dims, Scenario& sc) {
   in.expect_map(node, path,
                 {"kind", "N", "Q", "R", "terminal", "lambda", "offset_cost", "target", "solver",
-                 "preview", "Q_preview"});
+                 "preview", "Q_preview", "outputs"});
+  // controller.outputs: the controlled outputs; the weights on outputs (Qs, Q_preview) and the
+  // reference have their size.
+  if (node["outputs"].IsDefined()) {
+    sc.controlled_outputs =
+        index_list(in, node["outputs"], YamlReader::join(path, "outputs"), model_dims.ny);
+  }
+  const Dims d{model_dims.nx, model_dims.nu, sc.controlled_size()};
   const std::string kind =
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
                 {"target", "tracking_mpc", "mpc_for_tracking"});
   const std::string what = "a '" + kind + "' controller";
   if (kind == "target") {
-    forbid_others(in, node, path, what, {"kind", "Q", "R", "lambda", "target", "solver"});
+    forbid_others(in, node, path, what,
+                  {"kind", "Q", "R", "lambda", "target", "solver", "outputs"});
     mpc::TargetLqrSettings s;
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, nullptr, sc.solver);
     set_backend(in, node, path, sc.solver, nullptr);
     sc.controller = s;
   } else if (kind == "tracking_mpc") {
-    forbid_others(
-        in, node, path, what,
-        {"kind", "N", "Q", "R", "terminal", "lambda", "target", "solver", "preview", "Q_preview"});
+    forbid_others(in, node, path, what,
+                  {"kind", "N", "Q", "R", "terminal", "lambda", "target", "solver", "preview",
+                   "Q_preview", "outputs"});
     mpc::TrackingMpcSettings s;
     parse_mpc(in, node, path, d, s, sc.solver);
     sc.controller = s;

@@ -46,6 +46,10 @@ void forbid_others(const YamlReader& in, const YAML::Node& node, const std::stri
                    const std::string& what, std::initializer_list<const char*> mine);
 
 // An enum read by its file name: the names are file_name(value) for every value of `values`.
+/// A non-empty list of distinct 1-based indices in [1, size], returned 0-based.
+std::vector<Index> index_list(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                              Index size);
+
 template <typename E>
 E enum_choice(const YamlReader& in, const YAML::Node& node, const std::string& path,
               std::initializer_list<E> values) {
@@ -72,13 +76,25 @@ struct ParsedModel {
 
 // ---- the sections, one function each (their files say what they read) ----
 
-ParsedModel parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path);
+/// model: kind linear (A, B, ... or Ac, Bc) or linearised_plant (needs `cstr`, the plant's
+/// spec; null when the plant is linear).
+ParsedModel parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                        const CstrPlantSpec* cstr = nullptr);
+/// True when plant.kind is cstr (the kind checked against linear, cstr).
+bool plant_is_cstr(const YamlReader& in, const YAML::Node& plant, const std::string& path);
+/// plant.parameters and plant.disturbance.inlet_flow of a cstr plant, its steady state.
+CstrPlantSpec parse_cstr_plant(const YamlReader& in, const YAML::Node& node,
+                               const std::string& path);
+/// model.kind: linearised_plant (sim::cstr_linearise of `cstr`; fails when it is null).
+ParsedModel linearised_model(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                             const CstrPlantSpec* cstr);
 mpc::Constraints parse_constraints(const YamlReader& in, const YAML::Node& node,
                                    const std::string& path, Index nx, Index nu);
 EstimatorConfig parse_estimator(const YamlReader& in, const YAML::Node& node,
                                 const std::string& path, const model::LinearModel& model);
+/// The plant; `cstr` is the already parsed spec of a cstr plant (null: linear).
 PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                      const model::LinearModel& model);
+                      const model::LinearModel& model, const CstrPlantSpec* cstr = nullptr);
 /// Fills sc.controller, sc.solver and sc.T_scale.
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
                       const Dims& d, Scenario& sc);

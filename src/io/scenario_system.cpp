@@ -30,12 +30,41 @@ void parse_box(const YamlReader& in, const YAML::Node& node, const std::string& 
   }
 }
 
+// estimator.disturbance as a map {outputs: [i, ...], inputs: [j, ...]} (1-based): one
+// disturbance on each listed output (a column e_i of D_d, as output_disturbance), then one
+// entering like each listed input (a column B[:, j] of B_d, as input_disturbance), in that order.
+estimation::DisturbanceModel selected_disturbance(const YamlReader& in, const YAML::Node& node,
+                                                  const std::string& path,
+                                                  const model::LinearModel& model) {
+  in.expect_map(node, path, {"outputs", "inputs"});
+  std::vector<Index> outputs, inputs;
+  if (node["outputs"].IsDefined()) {
+    outputs = index_list(in, node["outputs"], YamlReader::join(path, "outputs"), model.p());
+  }
+  if (node["inputs"].IsDefined()) {
+    inputs = index_list(in, node["inputs"], YamlReader::join(path, "inputs"), model.m());
+  }
+  if (outputs.empty() && inputs.empty()) in.fail(node, path, "missing key 'outputs' or 'inputs'");
+  const Index no = Index(outputs.size()), nd = no + Index(inputs.size());
+  estimation::DisturbanceModel d;
+  d.Bd = Matrix::Zero(model.n(), nd);
+  d.Dd = Matrix::Zero(model.p(), nd);
+  for (Index k = 0; k < no; ++k) d.Dd(outputs[std::size_t(k)], k) = 1.0;
+  for (Index k = no; k < nd; ++k) d.Bd.col(k) = model.B().col(inputs[std::size_t(k - no)]);
+  return d;
+}
+
 }  // namespace
 
 // The model block: A, B (or Ac, Bc with sample_time, discretised by the library's
 // zero-order hold), C (default I), D (default 0), all validated by model::LinearModel.
-ParsedModel parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path) {
-  in.expect_map(node, path, {"A", "B", "C", "D", "Ac", "Bc", "sample_time"});
+ParsedModel parse_model(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                        const CstrPlantSpec* cstr) {
+  in.expect_map(node, path, {"kind", "A", "B", "C", "D", "Ac", "Bc", "sample_time"});
+  if (node["kind"].IsDefined() && in.choice(node["kind"], YamlReader::join(path, "kind"),
+                                            {"linear", "linearised_plant"}) == "linearised_plant") {
+    return linearised_model(in, node, path, cstr);
+  }
   const bool discrete = node["A"].IsDefined() || node["B"].IsDefined();
   const bool continuous = node["Ac"].IsDefined() || node["Bc"].IsDefined();
   if (discrete && continuous) {
@@ -134,7 +163,9 @@ EstimatorConfig parse_estimator(const YamlReader& in, const YAML::Node& node,
   }
   e.enabled = true;
   const std::string dp = YamlReader::join(path, "disturbance");
-  if (node["disturbance"].IsDefined()) {
+  if (node["disturbance"].IsDefined() && node["disturbance"].IsMap()) {
+    e.disturbance_kind = "selected";
+  } else if (node["disturbance"].IsDefined()) {
     e.disturbance_kind = in.choice(node["disturbance"], dp, {"input", "output", "custom"});
   } else {
     e.disturbance_kind = node["Bd"].IsDefined() || node["Cd"].IsDefined() ? "custom" : "output";
@@ -150,6 +181,8 @@ EstimatorConfig parse_estimator(const YamlReader& in, const YAML::Node& node,
     e.disturbance = estimation::input_disturbance(model, all);
   } else if (e.disturbance_kind == "output") {
     e.disturbance = estimation::output_disturbance(model);
+  } else if (e.disturbance_kind == "selected") {
+    e.disturbance = selected_disturbance(in, node["disturbance"], dp, model);
   } else {
     const std::string bp = YamlReader::join(path, "Bd");
     const std::string cp = YamlReader::join(path, "Cd");
@@ -180,10 +213,18 @@ EstimatorConfig parse_estimator(const YamlReader& in, const YAML::Node& node,
 }
 
 PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                      const model::LinearModel& model) {
+                      const model::LinearModel& model, const CstrPlantSpec* cstr) {
   PlantSpec p;
   if (node.IsDefined()) {
-    in.expect_map(node, path, {"model", "x0", "disturbance", "noise"});
+    in.expect_map(node, path, {"kind", "parameters", "model", "x0", "disturbance", "noise"});
+    if (cstr != nullptr) {
+      forbid_others(in, node, path, "a 'cstr' plant",
+                    {"kind", "parameters", "x0", "disturbance", "noise"});
+      p.cstr = *cstr;
+    } else {
+      forbid_others(in, node, path, "a 'linear' plant",
+                    {"kind", "model", "x0", "disturbance", "noise"});
+    }
     if (node["model"].IsDefined()) {
       const std::string mp = YamlReader::join(path, "model");
       ParsedModel pm = parse_model(in, node["model"], mp);
@@ -216,7 +257,11 @@ PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::s
   if (node["disturbance"].IsDefined()) {
     const std::string dp = YamlReader::join(path, "disturbance");
     const YAML::Node d = node["disturbance"];
-    in.expect_map(d, dp, {"input", "state", "output", "start"});
+    if (cstr != nullptr) {
+      in.expect_map(d, dp, {"inlet_flow", "start"});  // inlet_flow: parse_cstr_plant
+    } else {
+      in.expect_map(d, dp, {"input", "state", "output", "start"});
+    }
     if (d["input"].IsDefined()) {
       p.input_disturbance = in.vector(d["input"], YamlReader::join(dp, "input"), nu);
     }
@@ -233,7 +278,11 @@ PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::s
   if (node["noise"].IsDefined()) {
     const std::string np = YamlReader::join(path, "noise");
     const YAML::Node n = node["noise"];
-    in.expect_map(n, np, {"process", "measurement", "seed"});
+    if (cstr != nullptr) {
+      in.expect_map(n, np, {"measurement", "seed"});  // sim::CstrPlant: measurement noise only
+    } else {
+      in.expect_map(n, np, {"process", "measurement", "seed"});
+    }
     auto stddev = [&](const char* key, Index size, Vector& out) {
       if (!n[key].IsDefined()) return;
       const std::string kp = YamlReader::join(np, key);

@@ -100,8 +100,8 @@ std::string trace_csv(const sim::Trace& trace) {
   header(out, "x", trace.nx());
   header(out, "u", trace.nu());
   header(out, "y", trace.ny());
-  header(out, "r", trace.ny());
-  header(out, "ra", trace.ny());
+  header(out, "r", trace.r.cols());  // the controlled outputs (controller.outputs)
+  header(out, "ra", trace.r_a.cols());
   header(out, "xhat", trace.nx_hat());
   header(out, "dhat", trace.nd());
   out += ",status,cost,solve_time_us\n";
@@ -139,7 +139,8 @@ double constraint_violation(const mpc::Constraints& z, VectorCRef x, VectorCRef 
   return v;
 }
 
-TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints) {
+TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints,
+                                 const std::vector<Index>& outputs) {
   TraceStatistics s;
   s.steps = trace.size();
   s.failed_steps = trace.failed_steps();
@@ -155,7 +156,13 @@ TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints
   }
   if (trace.size() > 0) {
     const Index k = trace.size() - 1;
-    s.final_tracking_error = (trace.y.row(k) - trace.r.row(k)).cwiseAbs().maxCoeff();
+    s.final_tracking_errors = Vector::Zero(trace.r.cols());
+    for (Index i = 0; i < trace.r.cols(); ++i) {
+      const Index yi = outputs.empty() ? i : outputs[static_cast<std::size_t>(i)];
+      s.final_tracking_errors(i) = std::abs(trace.y(k, yi) - trace.r(k, i));
+    }
+    s.final_tracking_error =
+        s.final_tracking_errors.size() ? s.final_tracking_errors.maxCoeff() : 0;
   }
   s.solve_time_median_us = trace.solve_time_median_us();
   s.solve_time_max_us = trace.solve_time_max_us();
@@ -293,6 +300,12 @@ json scenario_object(const Scenario& s) {
   }
   j["constraints"] = c;
   j["controller"] = controller_json(s);
+  if (!s.controlled_outputs.empty()) {
+    json outputs = json::array();
+    for (const Index i : s.controlled_outputs) outputs.push_back(i + 1);
+    j["controller"]["outputs"] = outputs;  // 1-based, as in the file
+  }
+  j["model"]["kind"] = s.linearised_plant ? "linearised_plant" : "linear";
   const EstimatorConfig& e = s.estimator;
   if (e.enabled) {
     j["estimator"] = {{"kind", "offset_free"},
@@ -310,6 +323,23 @@ json scenario_object(const Scenario& s) {
   }
   const PlantSpec& p = s.plant;
   json plant;
+  plant["kind"] = p.cstr ? "cstr" : "linear";
+  if (p.cstr) {
+    const sim::CstrParameters& c = p.cstr->parameters;
+    plant["parameters"] = {{"F0", c.F0},
+                           {"T0", c.T0},
+                           {"c0", c.c0},
+                           {"r", c.r},
+                           {"k0", c.k0},
+                           {"U", c.U},
+                           {"E_over_R", c.E_over_R},
+                           {"rho", c.rho},
+                           {"Cp", c.Cp},
+                           {"dH", c.dH}};
+    plant["steady_state"] = {{"x", detail::vec_json(p.cstr->steady.x)},
+                             {"u", detail::vec_json(p.cstr->steady.u)}};
+    plant["inlet_flow_step"] = p.cstr->inlet_flow_step;
+  }
   plant["own_model"] = p.model.has_value();
   if (p.model) plant["model"] = model_json(*p.model, p.continuous);
   plant["x0"] = detail::vec_json(p.x0);
@@ -352,6 +382,7 @@ void write_summary_json(const std::filesystem::path& path, const Scenario& scena
                      {"failed_steps", st.failed_steps},
                      {"max_constraint_violation", st.max_constraint_violation},
                      {"final_tracking_error", st.final_tracking_error},
+                     {"final_tracking_errors", detail::vec_json(st.final_tracking_errors)},
                      {"solve_time_median_us", st.solve_time_median_us},
                      {"solve_time_max_us", st.solve_time_max_us}};
   j["trace"] = "trace.csv";

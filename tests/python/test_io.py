@@ -103,3 +103,20 @@ def test_run_scenario_from_python(tmp_path):
     assert np.all(np.abs(r.trace.u) <= 0.3 + 1e-7)
     summary = json.loads((tmp_path / "fig2" / "summary.json").read_text())
     assert summary["statistics"]["steps"] == 60
+
+
+def test_cstr_plant_kind_from_python(tmp_path):
+    """plant.kind cstr, model.kind linearised_plant, controller.outputs through run_scenario:
+    the file's own run is the paper's disturbance model (n_d = 3), offset-free in c and h."""
+    s = trackmpc.load_scenario(str(SOURCE / "examples" / "cstr_offset_free.yaml"))
+    r = trackmpc.run_scenario(s, str(tmp_path / "cstr"))
+    assert r.statistics.failed_steps == 0
+    assert r.trace.y.shape == (61, 3) and r.trace.r.shape == (61, 2)
+    errors = np.asarray(r.statistics.final_tracking_errors)
+    assert errors.shape == (2,) and np.all(errors < 1e-9)
+    assert abs(r.trace.d_hat[-1, 2]) > 1e-3  # the inlet-flow step was seen
+    header = (tmp_path / "cstr" / "trace.csv").read_text().splitlines()[0].split(",")
+    assert "r2" in header and "r3" not in header and "y3" in header
+    summary = json.loads((tmp_path / "cstr" / "summary.json").read_text())
+    assert summary["scenario"]["plant"]["kind"] == "cstr"
+    assert summary["scenario"]["controller"]["outputs"] == [1, 3]

@@ -25,7 +25,7 @@ namespace trackmpc::io {
 struct SetUp {
   std::unique_ptr<mpc::Controller> controller;
   std::unique_ptr<estimation::OffsetFreeEstimator> estimator;
-  std::unique_ptr<sim::LtiPlant> plant;
+  std::unique_ptr<sim::Plant> plant;  ///< sim::LtiPlant, or sim::CstrPlant (plant.kind: cstr)
   std::unique_ptr<sim::ClosedLoop> loop;
   /// Set-up facts of the controller as a JSON object text (kind, K, P, n_θ, QP size, ...).
   std::string controller_json;

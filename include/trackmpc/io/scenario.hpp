@@ -34,6 +34,7 @@
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
+#include "trackmpc/sim/plant.hpp"
 
 namespace trackmpc::io {
 
@@ -97,8 +98,19 @@ struct EstimatorConfig {
   Vector x0, d0;  ///< initial estimate (OffsetFreeEstimator::reset); empty: not given (0)
 };
 
-/// io-only: the simulated plant. Its own model (default: the prediction model), initial state,
-/// constant disturbances switched on at `disturbance_start` and Gaussian noise.
+/// plant.kind: cstr, the nonlinear reactor of Pannocchia & Rawlings (sim::CstrPlant, RK4) run
+/// in deviation variables around its steady state: the loop's operating point is
+/// (steady.x, steady.u, steady.x), plant.x0 is a deviation from steady.x, and the unmeasured
+/// inlet flow steps from F0 to (1 + inlet_flow_step)·F0 at disturbance.start.
+struct CstrPlantSpec {
+  sim::CstrParameters parameters;  ///< plant.parameters (the library's defaults)
+  sim::CstrSteadyState steady;     ///< sim::cstr_steady_state(parameters)
+  double inlet_flow_step = 0.0;    ///< plant.disturbance.inlet_flow, a fraction of F0
+};
+
+/// io-only: the simulated plant (kind linear, the default). Its own model (default: the prediction
+/// model), initial state, constant disturbances switched on at `disturbance_start` and Gaussian
+/// noise.
 struct PlantSpec {
   std::optional<model::LinearModel> model;    ///< empty: the prediction model
   std::optional<ContinuousModel> continuous;  ///< when plant.model gave Ac, Bc
@@ -110,6 +122,8 @@ struct PlantSpec {
   Vector process_noise;                       ///< size nx, standard deviations (default 0)
   Vector measurement_noise;                   ///< size ny, standard deviations (default 0)
   unsigned seed = 1;                          ///< noise generator seed
+  std::optional<CstrPlantSpec> cstr;          ///< plant.kind: cstr (then model, the linear
+                                              ///< disturbances and process noise are unused)
 };
 
 /// io-only: the optional `sets:` section, read by `trackmpc sets` (and by `trackmpc run`, which
@@ -144,9 +158,15 @@ struct Scenario {
   std::string description;
   model::LinearModel model;                   ///< the prediction model (1)
   std::optional<ContinuousModel> continuous;  ///< when the file gave Ac, Bc
-  mpc::Constraints constraints;               ///< Z of (2); an omitted bound is ±inf
-  ControllerSettings controller;              ///< the controller's own settings
-  std::string solver = "auto";                ///< controller.solver.kind (one of solver_names())
+  /// model.kind: linearised_plant, the plant's linearisation at its steady state
+  bool linearised_plant = false;
+  mpc::Constraints constraints;   ///< Z of (2); an omitted bound is ±inf
+  ControllerSettings controller;  ///< the controller's own settings
+  /// io-only: controller.outputs, the model's outputs the controller tracks (0-based; empty:
+  /// all). The controller is set up on (A, B, C and D of these rows) with these rows of D_d;
+  /// the reference has one entry per controlled output.
+  std::vector<Index> controlled_outputs;
+  std::string solver = "auto";  ///< controller.solver.kind (one of solver_names())
   /// io-only: offset_cost.T_scale, T = T_scale·P with P the controller's terminal cost
   /// (resolved at set-up); empty: T as the file gave it or the library default.
   std::optional<double> T_scale;
@@ -169,6 +189,10 @@ struct Scenario {
 
   ControllerKind controller_kind() const noexcept {
     return static_cast<ControllerKind>(controller.index());
+  }
+  /// Number of outputs the controller tracks (the reference's size).
+  Index controlled_size() const noexcept {
+    return controlled_outputs.empty() ? model.p() : Index(controlled_outputs.size());
   }
   /// The controller's horizon N (0 for the target controller).
   Index horizon() const noexcept;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "trackmpc/io/scenario.hpp"
 #include "trackmpc/sim/trace.hpp"
@@ -31,10 +32,13 @@ struct TraceStatistics {
   Index failed_steps = 0;               ///< samples whose controller status is not a success
   double max_constraint_violation = 0;  ///< max over samples of constraint_violation(Z, x, u)
   double final_tracking_error = 0;      ///< ‖y(K) − r(K)‖_∞ at the last sample
+  Vector final_tracking_errors;         ///< |y_i(K) − r_i(K)| of each controlled output
   double solve_time_median_us = 0;
   double solve_time_max_us = 0;
 };
-TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints);
+/// `outputs`: the controlled outputs (0-based columns of y compared with r); empty: all.
+TraceStatistics trace_statistics(const sim::Trace& trace, const mpc::Constraints& constraints,
+                                 const std::vector<Index>& outputs = {});
 
 /// max(0, max_i (H_z (x,u) − h_z)_i): how far (x, u) lies outside Z (0 inside).
 double constraint_violation(const mpc::Constraints& constraints, VectorCRef x, VectorCRef u);
