@@ -8,70 +8,9 @@
 namespace trackmpc::apps {
 namespace {
 
-std::vector<Demo>& registry() {
-  static std::vector<Demo> demos;
-  return demos;
-}
-
-// The demos that are example files, run as `trackmpc run` runs them.
-std::vector<Demo> file_demos() {
-  return {
-      {"fig1",
-       "seed Fig. 1: feasible sets of the tracking MPC (6), N = 3 and 10, and the loss of "
-       "feasibility when the setpoint changes",
-       10,
-       {"fig1_tracking_mpc.yaml"},
-       {}},
-      {"fig2",
-       "seed Fig. 2: MPC for tracking (8), its feasible set X_3^t and the closed loop with "
-       "r = 4.5 then -2, with the artificial reference",
-       11,
-       {"fig2_mpc_for_tracking.yaml"},
-       {}},
-      {"offset_free_mpc",
-       "offset-free MPC for tracking under plant mismatch and a constant unmeasured "
-       "disturbance, with and without a disturbance model",
-       41,
-       {"offset_free.yaml"},
-       {}},
-      {"offset_free",
-       "offset-free control of the nonlinear CSTR of Pannocchia & Rawlings (2003) with and "
-       "without an adequate disturbance model",
-       40,
-       {"cstr_offset_free.yaml"},
-       {}},
-      {"waypoints",
-       "minimum-snap trajectory through 8 waypoints, time allocation and scaling to "
-       "thrust/body-rate limits",
-       60,
-       {"plan_courtyard.yaml"},
-       {}},
-      {"replanning",
-       "multicopter chasing a moving goal, then an emergency stop, replanning motion "
-       "primitives at 100 Hz",
-       61,
-       {"plan_chase.yaml"},
-       {}},
-      {"quadrotor",
-       "MPC for tracking flying a nonlinear quadrotor: hover in wind, figure-eight vs a "
-       "PX4-style PID, a too-fast plan, replanning",
-       70,
-       {"quadrotor_flights.yaml"},
-       {}},
-  };
-}
-
-// One demo into OUT/<name>/: its files (each as `trackmpc run` runs it) or its C++ function.
+// One demo into OUT/<name>/: its files, each run as `trackmpc run` runs it.
 int run_demo(const Demo& d, const std::filesystem::path& dir,
              const std::filesystem::path& examples_dir) {
-  if (d.files.empty()) {
-    try {
-      return d.run(dir, std::cout);
-    } catch (const std::exception& e) {
-      std::cerr << "demo " << d.name << " failed: " << e.what() << "\n";
-      return kExitFailed;
-    }
-  }
   int worst = kExitOk;
   for (const std::string& f : d.files) {
     const std::filesystem::path file = examples_dir / f;
@@ -87,14 +26,49 @@ int run_demo(const Demo& d, const std::filesystem::path& dir,
 
 }  // namespace
 
-bool register_demo(Demo demo) {
-  registry().push_back(std::move(demo));
-  return true;
-}
-
 std::vector<Demo> registered_demos() {
-  std::vector<Demo> demos = file_demos();
-  demos.insert(demos.end(), registry().begin(), registry().end());
+  std::vector<Demo> demos = {
+      {"fig1",
+       "seed Fig. 1: feasible sets of the tracking MPC (6), N = 3 and 10, and the loss of "
+       "feasibility when the setpoint changes",
+       10,
+       {"fig1_tracking_mpc.yaml"}},
+      {"fig2",
+       "seed Fig. 2: MPC for tracking (8), its feasible set X_3^t and the closed loop with "
+       "r = 4.5 then -2, with the artificial reference",
+       11,
+       {"fig2_mpc_for_tracking.yaml"}},
+      {"periodic",
+       "MPC for tracking periodic references (Limon 2016) and harmonic MPC: square wave and an "
+       "unreachable sinusoid on the seed's double integrator",
+       25,
+       {"periodic_tracking.yaml"}},
+      {"offset_free_mpc",
+       "offset-free MPC for tracking under plant mismatch and a constant unmeasured "
+       "disturbance, with and without a disturbance model",
+       41,
+       {"offset_free.yaml"}},
+      {"offset_free",
+       "offset-free control of the nonlinear CSTR of Pannocchia & Rawlings (2003) with and "
+       "without an adequate disturbance model",
+       40,
+       {"cstr_offset_free.yaml"}},
+      {"waypoints",
+       "minimum-snap trajectory through 8 waypoints, time allocation and scaling to "
+       "thrust/body-rate limits",
+       60,
+       {"plan_courtyard.yaml"}},
+      {"replanning",
+       "multicopter chasing a moving goal, then an emergency stop, replanning motion "
+       "primitives at 100 Hz",
+       61,
+       {"plan_chase.yaml"}},
+      {"quadrotor",
+       "MPC for tracking flying a nonlinear quadrotor: hover in wind, figure-eight vs a "
+       "PX4-style PID, a too-fast plan, replanning",
+       70,
+       {"quadrotor_flights.yaml"}},
+  };
   std::sort(demos.begin(), demos.end(), [](const Demo& a, const Demo& b) {
     return a.order != b.order ? a.order < b.order : a.name < b.name;
   });

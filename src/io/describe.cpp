@@ -83,6 +83,16 @@ void describe_controller(std::ostringstream& os, const Scenario& s) {
     describe_preview(os, c->preview, c->Q_preview);
     target = &c->target;
     qp = &c->qp;
+  } else if (const auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) {
+    os << ", N = " << p->horizon << ", period T = " << p->period << ", Q = " << weight(p->Q)
+       << ", R = " << weight(p->R) << ", S = " << weight(p->S) << ", lambda = " << p->lambda
+       << ", terminal x(N) = x_r(N)\n";
+    qp = &p->qp;
+  } else if (const auto* h = std::get_if<mpc::HarmonicMpcSettings>(&s.controller)) {
+    os << ", N = " << h->horizon << ", period T = " << h->period << ", Q = " << weight(h->Q)
+       << ", R = " << weight(h->R) << ", S = " << weight(h->S) << ", lambda = " << h->lambda
+       << ", facets " << (h->facets ? std::to_string(h->facets) : std::string("auto")) << "\n";
+    qp = &h->qp;
   } else {
     const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
     os << ", N = " << m.horizon << ", Q = " << weight(m.Q) << ", R = " << weight(m.R)

@@ -1,10 +1,20 @@
 #pragma once
 // Private: Eigen <-> nlohmann::json (nlohmann is a private dependency of the library).
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "trackmpc/core/types.hpp"
 
+namespace trackmpc::io {
+struct PeriodicStatistics;
+}
+
 namespace trackmpc::io::detail {
+
+/// The limit cycle of a periodic or harmonic run as JSON (summary.json's "periodic"; run.cpp).
+nlohmann::json periodic_json(const PeriodicStatistics& p);
+/// One line about it for `trackmpc run` ("  limit cycle V_p = ..."; run.cpp).
+std::string periodic_line(const PeriodicStatistics& p, bool harmonic);
 
 /// A vector as a JSON list (non-finite entries become null).
 inline nlohmann::json vec_json(const Vector& v) {

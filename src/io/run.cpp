@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 #include <variant>
 
 #include "io/json_util.hpp"
@@ -16,7 +17,9 @@
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/model/riccati.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/harmonic_mpc.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
+#include "trackmpc/mpc/periodic_mpc.hpp"
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
@@ -85,6 +88,11 @@ std::string file_key(const Scenario& s, Part part, const std::string& arg) {
       {"settings.terminal", "controller.terminal"},
       {"settings.preview", "controller.preview"},
       {"settings.Q_preview", "controller.Q_preview"},
+      {"settings.S", "controller.S"},
+      {"settings.period", "controller.period"},
+      {"settings.facets", "controller.facets"},
+      {"settings.regularisation", "controller.regularisation"},
+      {"settings.tol_state", "controller.tol_state"},
   };
   static const std::map<std::string, std::string> target = {
       {"settings.Q_s", "controller.target.Qs"},
@@ -207,12 +215,74 @@ void add_invariant_set_facts(const C& ctl, json& facts) {
   }
 }
 
+// The periodic or harmonic MPC and its set-up facts (QP size, the regularisation added).
+template <class Ctrl, class Settings>
+std::unique_ptr<mpc::Controller> periodic_controller(const Scenario& s,
+                                                     const model::LinearModel& cm,
+                                                     const Settings& settings,
+                                                     const estimation::DisturbanceModel& dm,
+                                                     json& facts) {
+  auto ctl = located(s, Part::Controller,
+                     [&] { return std::make_unique<Ctrl>(cm, s.constraints, settings, dm); });
+  facts["period"] = ctl->period();
+  facts["qp_variables"] = ctl->qp_variables();
+  facts["qp_constraints"] = ctl->qp_constraints();
+  facts["regularisation"] = ctl->regularisation();
+  return ctl;
+}
+
+// The limit cycle of a periodic or harmonic run (PeriodicStatistics), from the trace and the
+// controller's last result.
+template <class Ctrl>
+std::optional<PeriodicStatistics> periodic_statistics(const Scenario& s, const sim::Trace& t,
+                                                      const mpc::Controller* controller) {
+  const auto* c = dynamic_cast<const Ctrl*>(controller);
+  if (c == nullptr) return std::nullopt;
+  PeriodicStatistics p;
+  p.period = c->period();
+  p.offset_cost = c->result().offset_cost;
+  if constexpr (std::is_same_v<Ctrl, mpc::PeriodicMpcForTracking>) {
+    p.y_r_last = c->result().y_r;
+  } else {
+    p.y_r_last = c->result().y_h;
+  }
+  p.qp_variables = c->qp_variables();
+  p.qp_constraints = c->qp_constraints();
+  const Index T = p.period, K = t.size();
+  for (Index k = std::max<Index>(0, K - T); k < K; ++k) {
+    for (Index i = 0; i < t.r.cols(); ++i) {
+      const Index yi = s.controlled_outputs.empty() ? i : s.controlled_outputs[std::size_t(i)];
+      p.max_abs_y_minus_y_r = std::max(p.max_abs_y_minus_y_r, std::abs(t.y(k, yi) - t.r_a(k, i)));
+      p.max_abs_y_minus_r = std::max(p.max_abs_y_minus_r, std::abs(t.y(k, yi) - t.r(k, i)));
+    }
+    if (k >= T) {
+      p.max_abs_x_k_plus_T_minus_x_k = std::max(
+          p.max_abs_x_k_plus_T_minus_x_k, (t.x.row(k) - t.x.row(k - T)).cwiseAbs().maxCoeff());
+    }
+  }
+  return p;
+}
+
 // The scenario's controller through the mpc::Controller interface, and its set-up facts.
 std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts) {
   const estimation::DisturbanceModel dm = disturbance_of(s);
   const model::LinearModel cm = controller_model(s);
   facts["kind"] = to_string(s.controller_kind());
-  std::visit([&](const auto& c) { check_target(s, c); }, s.controller);
+  std::visit(
+      [&](const auto& c) {
+        using Settings = std::decay_t<decltype(c)>;
+        if constexpr (!std::is_same_v<Settings, mpc::PeriodicMpcSettings> &&
+                      !std::is_same_v<Settings, mpc::HarmonicMpcSettings>) {
+          check_target(s, c);
+        }
+      },
+      s.controller);
+  if (const auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) {
+    return periodic_controller<mpc::PeriodicMpcForTracking>(s, cm, *p, dm, facts);
+  }
+  if (const auto* h = std::get_if<mpc::HarmonicMpcSettings>(&s.controller)) {
+    return periodic_controller<mpc::HarmonicMpcForTracking>(s, cm, *h, dm, facts);
+  }
   if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
     auto ctl = located(s, Part::Controller,
                        [&] { return std::make_unique<mpc::TargetLqr>(cm, s.constraints, *t, dm); });
@@ -329,6 +399,31 @@ std::string r_text(const Vector& r) {
 
 }  // namespace
 
+namespace detail {
+
+json periodic_json(const PeriodicStatistics& p) {
+  return {{"period", p.period},
+          {"limit_cycle_offset_cost", p.offset_cost},
+          {"last_period_max_abs_y_minus_y_r", p.max_abs_y_minus_y_r},
+          {"last_period_max_abs_y_minus_r", p.max_abs_y_minus_r},
+          {"last_period_max_abs_x_k_plus_T_minus_x_k", p.max_abs_x_k_plus_T_minus_x_k},
+          {"y_r_last", mat_json(p.y_r_last)},
+          {"qp_variables", p.qp_variables},
+          {"qp_constraints", p.qp_constraints}};
+}
+
+std::string periodic_line(const PeriodicStatistics& p, bool harmonic) {
+  std::ostringstream os;
+  os << "  limit cycle " << (harmonic ? "V_h" : "V_p") << " = " << p.offset_cost
+     << ", last period max |y - y_r| = " << p.max_abs_y_minus_y_r
+     << ", max |y - r| = " << p.max_abs_y_minus_r
+     << ", |x(k+T) - x(k)| <= " << p.max_abs_x_k_plus_T_minus_x_k << "; QP " << p.qp_variables
+     << " variables, " << p.qp_constraints << " rows\n";
+  return os.str();
+}
+
+}  // namespace detail
+
 SetUp set_up(const Scenario& s) {
   SetUp out;
   json facts;
@@ -361,6 +456,12 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   out.statistics = trace_statistics(out.trace, s.constraints, s.controlled_outputs);
   out.unmet = unmet_expectations(s.expect, out.statistics);
   out.controller_json = setup.controller_json;
+  out.periodic =
+      periodic_statistics<mpc::PeriodicMpcForTracking>(s, out.trace, setup.controller.get());
+  if (!out.periodic) {
+    out.periodic =
+        periodic_statistics<mpc::HarmonicMpcForTracking>(s, out.trace, setup.controller.get());
+  }
   // The settings as the library resolved them (empty weights filled in: Q, R, K, P, T, ...).
   out.resolved = s;
   if (auto* c = dynamic_cast<mpc::TrackingMpc*>(setup.controller.get())) {
@@ -371,6 +472,10 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
     mpc::MpcForTrackingSettings t = m->settings();
     t.target = m->target().settings();
     out.resolved->controller = t;
+  } else if (auto* p = dynamic_cast<mpc::PeriodicMpcForTracking*>(setup.controller.get())) {
+    out.resolved->controller = p->settings();
+  } else if (auto* h = dynamic_cast<mpc::HarmonicMpcForTracking*>(setup.controller.get())) {
+    out.resolved->controller = h->settings();
   } else if (auto* l = dynamic_cast<mpc::TargetLqr*>(setup.controller.get())) {
     mpc::TargetLqrSettings t = l->settings();
     t.target = l->target().settings();
@@ -387,6 +492,7 @@ void write_run(const std::filesystem::path& dir, const Scenario& s, const RunRes
   json extra = {{"controller", json::parse(run.controller_json)},
                 {"expectations_met", run.unmet.empty()},
                 {"unmet_expectations", run.unmet}};
+  if (run.periodic) extra["periodic"] = detail::periodic_json(*run.periodic);
   if (!s.variant.empty()) {
     extra["name"] = s.name + "/" + s.variant;
     extra["variant"] = {{"name", s.variant}, {"description", s.variant_description}};
@@ -405,9 +511,11 @@ std::string compute_sets_json(const Scenario& s) {
     refuse("model", "the sets are drawn in the (x1, x2) plane: expected nx >= 2, got " +
                         std::to_string(s.model.n()));
   }
-  if (s.controller_kind() == ControllerKind::Target) {
-    refuse("controller.kind",
-           "sets are computed for tracking_mpc and mpc_for_tracking, not target");
+  if (s.controller_kind() != ControllerKind::TrackingMpc &&
+      s.controller_kind() != ControllerKind::MpcForTracking) {
+    refuse("controller.kind", std::string("sets are computed for tracking_mpc and "
+                                          "mpc_for_tracking, not ") +
+                                  to_string(s.controller_kind()));
   }
   // The same set-up as run (every error located at its key); the sets are those of the
   // nominal controller (d̂ = 0).

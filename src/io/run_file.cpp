@@ -10,6 +10,9 @@
 namespace trackmpc::io {
 namespace {
 
+using detail::periodic_json;
+using detail::periodic_line;
+using detail::vec_json;
 using nlohmann::json;
 
 // Runs a variant's set-up step; its SetUpError says which variant it concerns.
@@ -47,6 +50,7 @@ json statistics_json(const TraceStatistics& st) {
           {"failed_steps", st.failed_steps},
           {"max_constraint_violation", st.max_constraint_violation},
           {"final_tracking_error", st.final_tracking_error},
+          {"final_tracking_errors", vec_json(st.final_tracking_errors)},
           {"solve_time_median_us", st.solve_time_median_us},
           {"solve_time_max_us", st.solve_time_max_us}};
 }
@@ -75,6 +79,7 @@ void write_comparison(const std::filesystem::path& dir, const Scenario& s,
                          {"dir", v.variant},
                          {"trace", v.variant + "/trace.csv"},
                          {"statistics", statistics_json(r.statistics)},
+                         {"periodic", r.periodic ? periodic_json(*r.periodic) : json(nullptr)},
                          {"expectations_met", r.unmet.empty()},
                          {"unmet_expectations", r.unmet}});
   }
@@ -154,6 +159,11 @@ std::string scenario_runs_lines(const Scenario& s, const ScenarioRuns& runs) {
        << st.max_constraint_violation << ", final |y - r| " << st.final_tracking_error
        << ", solve time median " << st.solve_time_median_us << " us, max " << st.solve_time_max_us
        << " us\n";
+    if (r.periodic) {
+      const Scenario& run = s.variants.empty() ? s : s.variants[i];
+      os << periodic_line(*r.periodic,
+                          run.controller_kind() == ControllerKind::HarmonicMpcForTracking);
+    }
     for (const std::string& u : r.unmet) os << "  NOT as expected: " << u << "\n";
   }
   return os.str();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <variant>
 
 #include "io/scenario_detail.hpp"
 #include "io/yaml_reader.hpp"
@@ -81,6 +82,29 @@ namespace {
 
 using namespace detail;
 
+// The periodic and harmonic MPC's period T: controller.period, or (omitted) the number of
+// samples of a periodic reference; both given, they must agree.
+void resolve_period(const YamlReader& in, const YAML::Node& controller, Scenario& s) {
+  Index* period = nullptr;
+  if (auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) period = &p->period;
+  if (auto* h = std::get_if<mpc::HarmonicMpcSettings>(&s.controller)) period = &h->period;
+  if (period == nullptr) return;
+  const bool periodic =
+      s.reference.kind() == mpc::Reference::Kind::Sampled && s.reference.periodic();
+  const Index samples = periodic ? s.reference.samples().cols() : 0;
+  if (!controller["period"].IsDefined()) {
+    if (!periodic) {
+      in.fail(controller, "controller",
+              "missing key 'period' (the period T in samples; or give a periodic reference)");
+    }
+    *period = samples;
+  } else if (periodic && *period != samples) {
+    in.fail(controller["period"], "controller.period",
+            "expected the periodic reference's period, " + std::to_string(samples) +
+                " samples, got " + std::to_string(*period));
+  }
+}
+
 // One run's scenario from its root map: the file itself, or a variant completed with the file's
 // sections (complete_with).
 Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::string& file,
@@ -109,7 +133,8 @@ Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::str
   s.estimator = parse_estimator(in, root["estimator"], "estimator", s.model);
   s.plant = parse_plant(in, root["plant"], "plant", s.model, cstr ? &*cstr : nullptr);
   s.reference = parse_reference(in, in.required(root, "", "reference"), "reference",
-                                s.controlled_size(), file, s.reference_file);
+                                s.controlled_size(), s.model.sample_time(), file, s.reference_file);
+  resolve_period(in, root["controller"], s);
   const YAML::Node dn = in.required(root, "", "duration");
   s.duration = in.number(dn, "duration");
   if (!(s.duration > 0)) in.fail(dn, "duration", "expected a positive duration in seconds");

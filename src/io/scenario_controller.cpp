@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "io/scenario_detail.hpp"
 
@@ -166,13 +168,83 @@ void parse_mpc(const YamlReader& in, const YAML::Node& node, const std::string& 
   parse_preview(node, path, in, d, s);
 }
 
+// The periodic and harmonic MPC (mpc/periodic_mpc.hpp, mpc/harmonic_mpc.hpp): horizon, the
+// period T in samples (omitted: the periodic reference's, set in parse_root), the weights Q, R,
+// S (offset cost V_p / V_h) and K (fallback gain), λ, the QP settings, and for the harmonic MPC
+// the facets M of each cone's inner polygon. Their QP is solved by the dense active set.
+template <class Settings>
+Settings parse_periodic_controller(const YamlReader& in, const YAML::Node& node,
+                                   const std::string& path, const Dims& d, Scenario& sc) {
+  constexpr bool harmonic = std::is_same_v<Settings, mpc::HarmonicMpcSettings>;
+  const std::string what =
+      std::string("a '") + (harmonic ? "harmonic" : "periodic") + "_mpc_for_tracking' controller";
+  std::vector<const char*> keys = {"kind",
+                                   "N",
+                                   "period",
+                                   "Q",
+                                   "R",
+                                   "S",
+                                   "K",
+                                   "lambda",
+                                   "solver",
+                                   "outputs",
+                                   "shift_warm_start",
+                                   "regularisation",
+                                   "tol_state"};
+  if (harmonic) keys.push_back("facets");
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string k = it->first.Scalar();
+    if (std::none_of(keys.begin(), keys.end(), [&](const char* m) { return k == m; })) {
+      in.fail(it->first, YamlReader::join(path, k), "not a key of " + what);
+    }
+  }
+  Settings s;
+  parse_horizon(in, node, path, s);
+  mpc::TargetSettings unused;  // these controllers have no target problem (5)
+  parse_common(in, node, path, d, s.Q, s.R, s.lambda, unused, &s.qp, sc.solver);
+  if (sc.solver != "auto" && sc.solver != "dense_active_set") {
+    in.fail(node["solver"]["kind"], YamlReader::join(YamlReader::join(path, "solver"), "kind"),
+            "the periodic and harmonic MPC solve their QP with the dense active set: expected "
+            "auto or dense_active_set, got '" +
+                sc.solver + "'");
+  }
+  weight_at(in, node, path, "S", d.ny, s.S);
+  if (node["K"].IsDefined()) {
+    s.K = in.matrix(node["K"], YamlReader::join(path, "K"), d.nu, d.nx);
+  }
+  if (node["period"].IsDefined()) {
+    const std::string pp = YamlReader::join(path, "period");
+    const int T = in.integer(node["period"], pp);
+    if (T < 1) in.fail(node["period"], pp, "expected a period T >= 1 (samples)");
+    s.period = T;
+  }
+  if constexpr (harmonic) {
+    if (node["facets"].IsDefined()) {
+      const std::string fp = YamlReader::join(path, "facets");
+      const int M = in.integer(node["facets"], fp);
+      if (M < 0) in.fail(node["facets"], fp, "expected facets M >= 0 (0: the library's choice)");
+      s.facets = M;
+    }
+  }
+  if (node["shift_warm_start"].IsDefined()) {
+    s.shift_warm_start =
+        in.boolean(node["shift_warm_start"], YamlReader::join(path, "shift_warm_start"));
+  }
+  if (node["regularisation"].IsDefined()) {
+    s.regularisation = positive_at(in, node, path, "regularisation");
+  }
+  if (node["tol_state"].IsDefined()) s.tol_state = positive_at(in, node, path, "tol_state");
+  return s;
+}
+
 }  // namespace
 
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
                       const Dims& model_dims, Scenario& sc) {
   in.expect_map(node, path,
                 {"kind", "N", "Q", "R", "terminal", "lambda", "offset_cost", "target", "solver",
-                 "preview", "Q_preview", "outputs"});
+                 "preview", "Q_preview", "outputs", "period", "S", "K", "facets",
+                 "shift_warm_start", "regularisation", "tol_state"});
   // controller.outputs: the controlled outputs; the weights on outputs (Qs, Q_preview) and the
   // reference have their size.
   if (node["outputs"].IsDefined()) {
@@ -182,7 +254,8 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
   const Dims d{model_dims.nx, model_dims.nu, sc.controlled_size()};
   const std::string kind =
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
-                {"target", "tracking_mpc", "mpc_for_tracking"});
+                {"target", "tracking_mpc", "mpc_for_tracking", "periodic_mpc_for_tracking",
+                 "harmonic_mpc_for_tracking"});
   const std::string what = "a '" + kind + "' controller";
   if (kind == "target") {
     forbid_others(in, node, path, what,
@@ -198,7 +271,14 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     mpc::TrackingMpcSettings s;
     parse_mpc(in, node, path, d, s, sc.solver);
     sc.controller = s;
+  } else if (kind == "periodic_mpc_for_tracking") {
+    sc.controller = parse_periodic_controller<mpc::PeriodicMpcSettings>(in, node, path, d, sc);
+  } else if (kind == "harmonic_mpc_for_tracking") {
+    sc.controller = parse_periodic_controller<mpc::HarmonicMpcSettings>(in, node, path, d, sc);
   } else {
+    forbid_others(in, node, path, what,
+                  {"kind", "N", "Q", "R", "terminal", "lambda", "offset_cost", "target", "solver",
+                   "preview", "Q_preview", "outputs"});
     mpc::MpcForTrackingSettings s;
     parse_mpc(in, node, path, d, s, sc.solver);
     parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), d, s,
@@ -214,6 +294,8 @@ const char* to_string(ControllerKind kind) noexcept {
     case ControllerKind::Target: return "target";
     case ControllerKind::TrackingMpc: return "tracking_mpc";
     case ControllerKind::MpcForTracking: return "mpc_for_tracking";
+    case ControllerKind::PeriodicMpcForTracking: return "periodic_mpc_for_tracking";
+    case ControllerKind::HarmonicMpcForTracking: return "harmonic_mpc_for_tracking";
   }
   return "unknown";
 }
@@ -248,6 +330,10 @@ Index Scenario::horizon() const noexcept {
     case ControllerKind::TrackingMpc: return std::get<mpc::TrackingMpcSettings>(controller).horizon;
     case ControllerKind::MpcForTracking:
       return std::get<mpc::MpcForTrackingSettings>(controller).horizon;
+    case ControllerKind::PeriodicMpcForTracking:
+      return std::get<mpc::PeriodicMpcSettings>(controller).horizon;
+    case ControllerKind::HarmonicMpcForTracking:
+      return std::get<mpc::HarmonicMpcSettings>(controller).horizon;
     case ControllerKind::Target: break;
   }
   return 0;

@@ -99,8 +99,8 @@ PlantSpec parse_plant(const YamlReader& in, const YAML::Node& node, const std::s
 void parse_controller(const YamlReader& in, const YAML::Node& node, const std::string& path,
                       const Dims& d, Scenario& sc);
 mpc::Reference parse_reference(const YamlReader& in, const YAML::Node& node,
-                               const std::string& path, Index ny, const std::string& file,
-                               std::string& csv_file);
+                               const std::string& path, Index ny, double sample_time,
+                               const std::string& file, std::string& csv_file);
 SetsSpec parse_sets(const YamlReader& in, const YAML::Node& node, const std::string& path, Index ny,
                     int N, std::vector<Vector> default_references);
 Expectations parse_expect(const YamlReader& in, const YAML::Node& node, const std::string& path);

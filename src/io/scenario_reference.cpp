@@ -1,6 +1,8 @@
 // Scenario files, the reference r(t), the sets section and the expect section. See
 // scenario_detail.hpp and docs/scenarios.md.
+#include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -9,21 +11,122 @@
 
 namespace trackmpc::io {
 namespace detail {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// reference.file: the CSV "t, r_1, ..., r_ny" (relative to the scenario's folder) into times and
+// values; `csv_file` gets its path. Its errors are reported at the key, with the CSV's own place.
+void read_csv_at(const YamlReader& in, const YAML::Node& fnode, const std::string& fp,
+                 const std::string& file, Index ny, std::string& csv_file,
+                 std::vector<double>& times, std::vector<Vector>& values) {
+  std::filesystem::path csv = in.text(fnode, fp);
+  if (csv.is_relative()) csv = std::filesystem::path(file).parent_path() / csv;
+  csv_file = csv.lexically_normal().string();
+  try {
+    detail::read_reference_csv(csv_file, ny, times, values);
+  } catch (const ParseError& e) {
+    in.fail(fnode, fp, std::string("cannot use the reference file: ") + e.what());
+  }
+}
+
+// reference.shape: one period of T = reference.period samples, r(j), j = 0..T-1:
+// square: high for j < T/2 (integer division), low after; sine: offset + amplitude sin(2πj/T +
+// phase).
+Matrix wave_samples(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                    Index ny) {
+  const std::string shape =
+      in.choice(node["shape"], YamlReader::join(path, "shape"), {"square", "sine"});
+  forbid_others(in, node, path, "a '" + shape + "' periodic reference",
+                shape == "square"
+                    ? std::initializer_list<const char*>{"kind", "shape", "period", "high", "low"}
+                    : std::initializer_list<const char*>{"kind", "shape", "period", "amplitude",
+                                                         "offset", "phase"});
+  const std::string pp = YamlReader::join(path, "period");
+  const int T = in.integer(in.required(node, path, "period"), pp);
+  if (T < 2) in.fail(node["period"], pp, "expected a period of at least 2 samples");
+  auto vec = [&](const char* key) {
+    return in.vector(in.required(node, path, key), YamlReader::join(path, key), ny, true);
+  };
+  Matrix r(ny, T);
+  if (shape == "square") {
+    const Vector high = vec("high"), low = vec("low");
+    for (Index j = 0; j < T; ++j) r.col(j) = j < T / 2 ? high : low;
+    return r;
+  }
+  const Vector amplitude = vec("amplitude");
+  const Vector offset = node["offset"].IsDefined() ? vec("offset") : Vector(Vector::Zero(ny));
+  const double phase =
+      node["phase"].IsDefined() ? in.number(node["phase"], YamlReader::join(path, "phase")) : 0.0;
+  for (Index j = 0; j < T; ++j) {
+    for (Index i = 0; i < ny; ++i) {
+      r(i, j) = offset(i) + amplitude(i) * std::sin(2.0 * kPi * double(j) / double(T) + phase);
+    }
+  }
+  return r;
+}
+
+// kind periodic: one period of samples r(0..T-1), repeated (mpc::Reference::sampled, periodic,
+// every sample_time): `samples` (p x T, a flat list when p = 1), `shape` (wave_samples) or
+// `file` (a CSV at t = 0, T_s, 2 T_s, ...).
+mpc::Reference periodic_reference(const YamlReader& in, const YAML::Node& node,
+                                  const std::string& path, Index ny, double sample_time,
+                                  const std::string& file, std::string& csv_file) {
+  const int given = int(node["samples"].IsDefined()) + int(node["shape"].IsDefined()) +
+                    int(node["file"].IsDefined());
+  if (given != 1) {
+    in.fail(node, path,
+            "a 'periodic' reference needs exactly one of samples, shape (square or sine) or file");
+  }
+  Matrix samples;
+  YAML::Node at = node;
+  if (node["samples"].IsDefined()) {
+    forbid_others(in, node, path, "a 'periodic' reference given by samples", {"kind", "samples"});
+    at = node["samples"];
+    samples = in.matrix(at, YamlReader::join(path, "samples"), ny, -1);
+  } else if (node["shape"].IsDefined()) {
+    samples = wave_samples(in, node, path, ny);
+  } else {
+    forbid_others(in, node, path, "a 'periodic' reference read from a file", {"kind", "file"});
+    at = node["file"];
+    const std::string fp = YamlReader::join(path, "file");
+    std::vector<double> times;
+    std::vector<Vector> values;
+    read_csv_at(in, at, fp, file, ny, csv_file, times, values);
+    samples.resize(ny, Index(values.size()));
+    for (std::size_t j = 0; j < values.size(); ++j) {
+      if (std::abs(times[j] - double(j) * sample_time) > 1e-9 * (1.0 + std::abs(times[j]))) {
+        in.fail(at, fp,
+                "expected one period sampled at t = j * sample_time, j = 0, 1, ...; row " +
+                    std::to_string(j + 1) + " is at t = " + std::to_string(times[j]));
+      }
+      samples.col(Index(j)) = values[j];
+    }
+  }
+  if (samples.cols() < 2) in.fail(at, path, "expected a period of at least 2 samples");
+  mpc::Reference r;
+  checked(in, at, path, [&] { r = mpc::Reference::sampled(samples, sample_time, 0.0, true); });
+  return r;
+}
+
+}  // namespace
 
 // r(t) as an mpc::Reference (validated by its factories); `csv_file` gets the CSV's path.
 mpc::Reference parse_reference(const YamlReader& in, const YAML::Node& node,
-                               const std::string& path, Index ny, const std::string& file,
-                               std::string& csv_file) {
+                               const std::string& path, Index ny, double sample_time,
+                               const std::string& file, std::string& csv_file) {
   in.expect_map(node, path,
                 {"kind", "steps", "initial", "slope", "start", "offset", "amplitude", "period",
-                 "phase", "file"});
+                 "phase", "file", "samples", "shape", "high", "low"});
   mpc::Reference r;
   std::vector<double> times;
   std::vector<Vector> values;
   const std::string kind =
       in.choice(in.required(node, path, "kind"), YamlReader::join(path, "kind"),
-                {"piecewise_constant", "ramp", "sine", "csv"});
+                {"piecewise_constant", "ramp", "sine", "csv", "periodic"});
   const std::string what = "a '" + kind + "' reference";
+  if (kind == "periodic")
+    return periodic_reference(in, node, path, ny, sample_time, file, csv_file);
 
   if (kind == "piecewise_constant") {
     forbid_others(in, node, path, what, {"kind", "steps"});
@@ -69,16 +172,9 @@ mpc::Reference parse_reference(const YamlReader& in, const YAML::Node& node,
     checked(in, node, path, [&] { r = mpc::Reference::sine(offset, amplitude, period, phase); });
   } else {
     forbid_others(in, node, path, what, {"kind", "file"});
-    const std::string fp = YamlReader::join(path, "file");
     const YAML::Node fnode = in.required(node, path, "file");
-    std::filesystem::path csv = in.text(fnode, fp);
-    if (csv.is_relative()) csv = std::filesystem::path(file).parent_path() / csv;
-    csv_file = csv.lexically_normal().string();
-    try {
-      detail::read_reference_csv(csv_file, ny, times, values);
-    } catch (const ParseError& e) {
-      in.fail(fnode, fp, std::string("cannot use the reference file: ") + e.what());
-    }
+    const std::string fp = YamlReader::join(path, "file");
+    read_csv_at(in, fnode, fp, file, ny, csv_file, times, values);
     checked(in, fnode, fp, [&] { r = mpc::Reference::piecewise(times, values); });
   }
   return r;
@@ -142,7 +238,7 @@ const char* Scenario::reference_kind() const noexcept {
       return reference_file.empty() ? "piecewise_constant" : "csv";
     case mpc::Reference::Kind::Ramp: return "ramp";
     case mpc::Reference::Kind::Sine: return "sine";
-    case mpc::Reference::Kind::Sampled: break;
+    case mpc::Reference::Kind::Sampled: return reference.periodic() ? "periodic" : "sampled";
   }
   return "sampled";
 }

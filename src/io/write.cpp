@@ -201,6 +201,21 @@ json target_json(const mpc::TargetSettings& t) {
   return {{"Qs", mat_or_default(t.Q_s)}, {"Rs", mat_or_default(t.R_s)}};
 }
 
+// What the periodic and harmonic MPC settings share.
+template <class Settings>
+void periodic_json(const Settings& p, json& c) {
+  c["N"] = p.horizon;
+  c["period"] = p.period;
+  c["Q"] = mat_or_default(p.Q);
+  c["R"] = mat_or_default(p.R);
+  c["S"] = mat_or_default(p.S);
+  c["K"] = mat_or_default(p.K);
+  c["lambda"] = p.lambda;
+  c["shift_warm_start"] = p.shift_warm_start;
+  c["regularisation"] = p.regularisation;
+  c["tol_state"] = p.tol_state;
+}
+
 json controller_json(const Scenario& s) {
   json c;
   c["kind"] = to_string(s.controller_kind());
@@ -220,6 +235,13 @@ json controller_json(const Scenario& s) {
     c["lambda"] = k->lambda;
     c["target"] = target_json(k->target);
     c["solver"] = qp_json(s.solver, k->qp);
+  } else if (const auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) {
+    periodic_json(*p, c);
+    c["solver"] = qp_json(s.solver, p->qp);
+  } else if (const auto* h = std::get_if<mpc::HarmonicMpcSettings>(&s.controller)) {
+    periodic_json(*h, c);
+    c["facets"] = h->facets;
+    c["solver"] = qp_json(s.solver, h->qp);
   } else {
     const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
     c["N"] = m.horizon;

@@ -244,7 +244,9 @@ def _trace_without_timing(path):
 
 @pytest.mark.parametrize("demo,example", [("fig1", "fig1_tracking_mpc.yaml"),
                                           ("fig2", "fig2_mpc_for_tracking.yaml"),
-                                          ("offset_free_mpc", "offset_free.yaml")])
+                                          ("offset_free_mpc", "offset_free.yaml"),
+                                          ("offset_free", "cstr_offset_free.yaml"),
+                                          ("periodic", "periodic_tracking.yaml")])
 def test_demo_output_is_what_run_writes_for_its_file(demo, example, tmp_path):
     res = trackmpc("demo", "--only", demo, "--out", tmp_path / "demo")
     assert res.returncode == 0, res.stdout + res.stderr
@@ -437,33 +439,40 @@ def test_demo_out_an_existing_file_exits_5_without_aborting(tmp_path):
 
 
 def test_periodic_demo_and_figures(tmp_path):
-    """`trackmpc demo --only periodic`: every QP optimal, the loops settle on their limit cycles
-    (x(k+T) = x(k), y = y_r over the last period) within the constraints; then its figures."""
+    """`trackmpc demo --only periodic` (examples/periodic_tracking.yaml): every QP optimal, the
+    loops settle on their limit cycles (x(k+T) = x(k), y = y_r over the last period) within the
+    constraints; then the generic figures of its output kinds."""
+    import sys
     res = trackmpc("demo", "--only", "periodic", "--out", tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "limit cycle V_p" in res.stdout and "limit cycle V_h" in res.stdout
     out = tmp_path / "periodic"
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["kind"] == "periodic"
-    assert [c["name"] for c in summary["cases"]] == [
+    assert summary["kind"] == "comparison"
+    assert [r["name"] for r in summary["runs"]] == [
         "periodic_square", "periodic_sine", "harmonic_sine"]
-    T = summary["period"]
-    for case in summary["cases"]:
-        assert case["failed_steps"] == 0
-        assert case["max_abs_x"] <= 5 + 1e-9 and case["max_abs_u"] <= 0.3 + 1e-9
-        assert case["last_period_max_abs_x_k_plus_T_minus_x_k"] < 1e-4
-        assert case["last_period_max_abs_y_minus_y_r"] < 1e-3
+    by = {}
+    for run in summary["runs"]:
+        p = run["periodic"]
+        by[run["name"]] = p
+        T = p["period"]
+        assert T == 20
+        assert run["statistics"]["failed_steps"] == 0
+        assert run["statistics"]["max_constraint_violation"] <= 1e-9
+        assert p["last_period_max_abs_x_k_plus_T_minus_x_k"] < 1e-4
+        assert p["last_period_max_abs_y_minus_y_r"] < 1e-3
         # Neither reference is reachable: a positive offset and a visible tracking error.
-        assert case["limit_cycle_offset_cost"] > 1.0
-        assert case["last_period_max_abs_y_minus_r"] > 0.5
-        assert len(case["y_r_last"]) == T
-        rows = (out / case["file"]).read_text().splitlines()
-        assert len(rows) == 1 + 10 * T and rows[0].startswith("k,r,y,y_r,")
+        assert p["limit_cycle_offset_cost"] > 1.0
+        assert p["last_period_max_abs_y_minus_r"] > 0.5
+        assert len(p["y_r_last"][0]) == T
+        rows = (out / run["trace"]).read_text().splitlines()
+        assert len(rows) == 1 + 10 * T
     # A harmonic is one periodic trajectory among all: V_h >= V_p on the same sinusoid.
-    by = {c["name"]: c for c in summary["cases"]}
     assert (by["harmonic_sine"]["limit_cycle_offset_cost"]
             >= by["periodic_sine"]["limit_cycle_offset_cost"] - 1e-6)
-    from trackmpc.figures import periodic
-
-    written = periodic.KINDS["periodic"](str(out), summary)
-    assert len(written) == 4 and all(os.path.getsize(p) > 1000 for p in written)
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(out)],
+                         capture_output=True, text=True,
+                         env=dict(os.environ, MPLBACKEND="Agg"), timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    for d in (out, out / "harmonic_sine"):
+        assert (d / "outputs.png").stat().st_size > 1000

@@ -120,3 +120,22 @@ def test_cstr_plant_kind_from_python(tmp_path):
     summary = json.loads((tmp_path / "cstr" / "summary.json").read_text())
     assert summary["scenario"]["plant"]["kind"] == "cstr"
     assert summary["scenario"]["controller"]["outputs"] == [1, 3]
+
+
+def test_periodic_and_harmonic_kinds_from_python():
+    """controller kinds periodic_mpc_for_tracking / harmonic_mpc_for_tracking and the periodic
+    reference through run_scenario: the loop settles on its limit cycle (x(k+T) = x(k), y = y_r)."""
+    text = (SOURCE / "examples" / "periodic_tracking.yaml").read_text()
+    base = text.split("variants:")[0]
+    for kind in ("periodic_mpc_for_tracking", "harmonic_mpc_for_tracking"):
+        s = trackmpc.parse_scenario(base.replace("kind: periodic_mpc_for_tracking", "kind: " + kind))
+        assert s.controller_kind == kind
+        r = trackmpc.run_scenario(s)
+        assert r.statistics.failed_steps == 0
+        facts = json.loads(r.controller_json)
+        assert facts["kind"] == kind and facts["period"] == 20
+        x, y, ra = r.trace.x, r.trace.y, r.trace.r_a
+        assert np.max(np.abs(x[-20:] - x[-40:-20])) < 1e-4
+        assert np.max(np.abs(y[-20:, 0] - ra[-20:, 0])) < 1e-3
+    with pytest.raises(trackmpc.ParseError, match="controller.period"):
+        trackmpc.parse_scenario(base.replace("  N: 5", "  N: 5\n  period: 0"))

@@ -43,6 +43,19 @@ SetUp set_up(const Scenario& scenario);
 /// then every variant's (a variant's SetUpError names it).
 void check_scenario(const Scenario& scenario);
 
+/// The limit cycle of a periodic or harmonic MPC run (mpc::PeriodicMpcForTracking,
+/// mpc::HarmonicMpcForTracking), over the run's last period T (k = K−T..K−1) of the controlled
+/// outputs; y_r is the artificial trajectory's output at the sample (the trace's r_a).
+struct PeriodicStatistics {
+  Index period = 0;          ///< T (samples)
+  double offset_cost = 0.0;  ///< V_p (V_h) of the last solve
+  double max_abs_y_minus_y_r = 0.0;
+  double max_abs_y_minus_r = 0.0;
+  double max_abs_x_k_plus_T_minus_x_k = 0.0;  ///< 0 when the run is shorter than 2T
+  Matrix y_r_last;                            ///< the last solve's y_r(0..T−1) (p x T)
+  Index qp_variables = 0, qp_constraints = 0;
+};
+
 struct RunResult {
   sim::Trace trace;
   TraceStatistics statistics;
@@ -51,6 +64,8 @@ struct RunResult {
   /// The scenario with the controller's settings as the library resolved them (empty weights
   /// filled in); written as summary.json's "scenario".
   std::optional<Scenario> resolved;
+  /// Set for the periodic and harmonic MPC.
+  std::optional<PeriodicStatistics> periodic;
   /// The scenario's `expect:` ranges this run misses (unmet_expectations); empty: all met.
   std::vector<std::string> unmet;
 };

@@ -29,7 +29,9 @@
 #include "trackmpc/estimation/offset_free_estimator.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/harmonic_mpc.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
+#include "trackmpc/mpc/periodic_mpc.hpp"
 #include "trackmpc/mpc/reference.hpp"
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/target_lqr.hpp"
@@ -66,17 +68,21 @@ struct ContinuousModel {
 };
 
 enum class ControllerKind {
-  Target,          ///< steady-state target (5) with the LQR gain around it
-  TrackingMpc,     ///< tracking MPC with the target's setpoint (6)
-  MpcForTracking,  ///< MPC for tracking with an artificial steady state (8)
+  Target,                  ///< steady-state target (5) with the LQR gain around it
+  TrackingMpc,             ///< tracking MPC with the target's setpoint (6)
+  MpcForTracking,          ///< MPC for tracking with an artificial steady state (8)
+  PeriodicMpcForTracking,  ///< MPC for tracking periodic references (Limon et al. 2016)
+  HarmonicMpcForTracking,  ///< harmonic MPC for tracking (Krupa et al.)
 };
-/// The file's names: "target", "tracking_mpc", "mpc_for_tracking".
+/// The file's names: "target", "tracking_mpc", "mpc_for_tracking", "periodic_mpc_for_tracking",
+/// "harmonic_mpc_for_tracking" (the controllers' own name()).
 const char* to_string(ControllerKind kind) noexcept;
 
 /// The settings of the controller the file asks for; the alternative's index is its
 /// ControllerKind.
 using ControllerSettings =
-    std::variant<mpc::TargetLqrSettings, mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings>;
+    std::variant<mpc::TargetLqrSettings, mpc::TrackingMpcSettings, mpc::MpcForTrackingSettings,
+                 mpc::PeriodicMpcSettings, mpc::HarmonicMpcSettings>;
 
 /// File names of the offset costs, one per mpc::OffsetCost value: state_quadratic,
 /// output_quadratic, state_one_norm, state_inf_norm.
@@ -196,7 +202,7 @@ struct Scenario {
   }
   /// The controller's horizon N (0 for the target controller).
   Index horizon() const noexcept;
-  /// The file's name of the reference kind: piecewise_constant, ramp, sine or csv.
+  /// The file's name of the reference kind: piecewise_constant, ramp, sine, csv or periodic.
   const char* reference_kind() const noexcept;
   /// Number of closed-loop samples: round(duration / sample_time).
   Index steps() const;
