@@ -35,7 +35,7 @@ void bind_scenario(py::module_& m) {
       .def(
           "reference_at",
           [](const Scenario& s, double t) {
-            Vector r(s.model.p());
+            Vector r(s.reference.size());  // the controlled outputs (controller.outputs)
             s.reference.value(t, r);
             return r;
           },

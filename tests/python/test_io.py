@@ -112,6 +112,7 @@ def test_cstr_plant_kind_from_python(tmp_path):
     r = trackmpc.run_scenario(s, str(tmp_path / "cstr"))
     assert r.statistics.failed_steps == 0
     assert r.trace.y.shape == (61, 3) and r.trace.r.shape == (61, 2)
+    np.testing.assert_array_equal(s.reference_at(30.0), [0.0, 0.0])
     errors = np.asarray(r.statistics.final_tracking_errors)
     assert errors.shape == (2,) and np.all(errors < 1e-9)
     assert abs(r.trace.d_hat[-1, 2]) > 1e-3  # the inlet-flow step was seen
