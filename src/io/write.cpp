@@ -297,6 +297,7 @@ json reference_json(const Scenario& s) {
     case mpc::Reference::Kind::Sampled:
       ref["samples"] = detail::mat_json(r.samples());
       ref["dt"] = r.sample_time();
+      if (!s.reference_file.empty()) ref["file"] = s.reference_file;  // a periodic CSV
       break;
   }
   return ref;

@@ -216,6 +216,7 @@ TEST(Periodic, SamplesAndCsvReferences) {
   const io::Scenario c = io::parse_scenario(csv, (dir / "a.yaml").string());
   EXPECT_TRUE(c.reference.samples() == s.reference.samples());
   EXPECT_EQ(std::get<mpc::PeriodicMpcSettings>(c.controller).period, 4);
+  EXPECT_NE(io::scenario_json(c).find("one_period.csv"), std::string::npos);
   expect_parse_error(replace(csv, "one_period.csv", "uneven.csv"), 14, "reference.file",
                      "j * sample_time", (dir / "a.yaml").string());
   fs::remove_all(dir);
