@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 #include <variant>
 
 #include "io/json_util.hpp"
@@ -16,7 +17,9 @@
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/model/riccati.hpp"
 #include "trackmpc/mpc/constraints.hpp"
+#include "trackmpc/mpc/harmonic_mpc.hpp"
 #include "trackmpc/mpc/mpc_for_tracking.hpp"
+#include "trackmpc/mpc/periodic_mpc.hpp"
 #include "trackmpc/mpc/target.hpp"
 #include "trackmpc/mpc/target_lqr.hpp"
 #include "trackmpc/mpc/tracking_mpc.hpp"
@@ -85,6 +88,11 @@ std::string file_key(const Scenario& s, Part part, const std::string& arg) {
       {"settings.terminal", "controller.terminal"},
       {"settings.preview", "controller.preview"},
       {"settings.Q_preview", "controller.Q_preview"},
+      {"settings.S", "controller.S"},
+      {"settings.period", "controller.period"},
+      {"settings.facets", "controller.facets"},
+      {"settings.regularisation", "controller.regularisation"},
+      {"settings.tol_state", "controller.tol_state"},
   };
   static const std::map<std::string, std::string> target = {
       {"settings.Q_s", "controller.target.Qs"},
@@ -151,8 +159,30 @@ auto located(const Scenario& s, Part part, F&& f) -> decltype(f()) {
 
 // The scenario's disturbance model (empty when the estimator is off); the estimator ignores
 // d_max, the MPC controllers need it for their terminal set.
+// With controller.outputs, its rows of D_d (the controller tracks those outputs only).
 estimation::DisturbanceModel disturbance_of(const Scenario& s) {
-  return s.estimator.enabled ? s.estimator.disturbance : estimation::DisturbanceModel{};
+  if (!s.estimator.enabled) return {};
+  estimation::DisturbanceModel d = s.estimator.disturbance;
+  if (!s.controlled_outputs.empty()) {
+    Matrix Dd(Index(s.controlled_outputs.size()), d.nd());
+    for (Index i = 0; i < Dd.rows(); ++i)
+      Dd.row(i) = d.Dd.row(s.controlled_outputs[std::size_t(i)]);
+    d.Dd = Dd;
+  }
+  return d;
+}
+
+// The controller's model: the prediction model, with only the rows of C and D of
+// controller.outputs when the file lists them.
+model::LinearModel controller_model(const Scenario& s) {
+  if (s.controlled_outputs.empty()) return s.model;
+  const Index q = Index(s.controlled_outputs.size());
+  Matrix C(q, s.model.n()), D(q, s.model.m());
+  for (Index i = 0; i < q; ++i) {
+    C.row(i) = s.model.C().row(s.controlled_outputs[std::size_t(i)]);
+    D.row(i) = s.model.D().row(s.controlled_outputs[std::size_t(i)]);
+  }
+  return model::LinearModel(s.model.A(), s.model.B(), C, D, s.model.sample_time());
 }
 
 // offset_cost.T_scale: T = T_scale·P with P the LQR Riccati solution of (Q, R), the
@@ -172,7 +202,7 @@ void check_target(const Scenario& s, const Settings& c) {
   mpc::TargetSettings t = c.target;
   t.lambda = c.lambda;
   located(s, Part::Target, [&] {
-    mpc::SteadyStateTarget target(s.model, s.constraints, t, disturbance_of(s));
+    mpc::SteadyStateTarget target(controller_model(s), s.constraints, t, disturbance_of(s));
     (void)target;
   });
 }
@@ -185,15 +215,77 @@ void add_invariant_set_facts(const C& ctl, json& facts) {
   }
 }
 
+// The periodic or harmonic MPC and its set-up facts (QP size, the regularisation added).
+template <class Ctrl, class Settings>
+std::unique_ptr<mpc::Controller> periodic_controller(const Scenario& s,
+                                                     const model::LinearModel& cm,
+                                                     const Settings& settings,
+                                                     const estimation::DisturbanceModel& dm,
+                                                     json& facts) {
+  auto ctl = located(s, Part::Controller,
+                     [&] { return std::make_unique<Ctrl>(cm, s.constraints, settings, dm); });
+  facts["period"] = ctl->period();
+  facts["qp_variables"] = ctl->qp_variables();
+  facts["qp_constraints"] = ctl->qp_constraints();
+  facts["regularisation"] = ctl->regularisation();
+  return ctl;
+}
+
+// The limit cycle of a periodic or harmonic run (PeriodicStatistics), from the trace and the
+// controller's last result.
+template <class Ctrl>
+std::optional<PeriodicStatistics> periodic_statistics(const Scenario& s, const sim::Trace& t,
+                                                      const mpc::Controller* controller) {
+  const auto* c = dynamic_cast<const Ctrl*>(controller);
+  if (c == nullptr) return std::nullopt;
+  PeriodicStatistics p;
+  p.period = c->period();
+  p.offset_cost = c->result().offset_cost;
+  if constexpr (std::is_same_v<Ctrl, mpc::PeriodicMpcForTracking>) {
+    p.y_r_last = c->result().y_r;
+  } else {
+    p.y_r_last = c->result().y_h;
+  }
+  p.qp_variables = c->qp_variables();
+  p.qp_constraints = c->qp_constraints();
+  const Index T = p.period, K = t.size();
+  for (Index k = std::max<Index>(0, K - T); k < K; ++k) {
+    for (Index i = 0; i < t.r.cols(); ++i) {
+      const Index yi = s.controlled_outputs.empty() ? i : s.controlled_outputs[std::size_t(i)];
+      p.max_abs_y_minus_y_r = std::max(p.max_abs_y_minus_y_r, std::abs(t.y(k, yi) - t.r_a(k, i)));
+      p.max_abs_y_minus_r = std::max(p.max_abs_y_minus_r, std::abs(t.y(k, yi) - t.r(k, i)));
+    }
+    if (k >= T) {
+      p.max_abs_x_k_plus_T_minus_x_k = std::max(
+          p.max_abs_x_k_plus_T_minus_x_k, (t.x.row(k) - t.x.row(k - T)).cwiseAbs().maxCoeff());
+    }
+  }
+  return p;
+}
+
 // The scenario's controller through the mpc::Controller interface, and its set-up facts.
 std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts) {
   const estimation::DisturbanceModel dm = disturbance_of(s);
+  const model::LinearModel cm = controller_model(s);
   facts["kind"] = to_string(s.controller_kind());
-  std::visit([&](const auto& c) { check_target(s, c); }, s.controller);
+  std::visit(
+      [&](const auto& c) {
+        using Settings = std::decay_t<decltype(c)>;
+        if constexpr (!std::is_same_v<Settings, mpc::PeriodicMpcSettings> &&
+                      !std::is_same_v<Settings, mpc::HarmonicMpcSettings>) {
+          check_target(s, c);
+        }
+      },
+      s.controller);
+  if (const auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) {
+    return periodic_controller<mpc::PeriodicMpcForTracking>(s, cm, *p, dm, facts);
+  }
+  if (const auto* h = std::get_if<mpc::HarmonicMpcSettings>(&s.controller)) {
+    return periodic_controller<mpc::HarmonicMpcForTracking>(s, cm, *h, dm, facts);
+  }
   if (const auto* t = std::get_if<mpc::TargetLqrSettings>(&s.controller)) {
-    auto ctl = located(s, Part::Controller, [&] {
-      return std::make_unique<mpc::TargetLqr>(s.model, s.constraints, *t, dm);
-    });
+    auto ctl = located(s, Part::Controller,
+                       [&] { return std::make_unique<mpc::TargetLqr>(cm, s.constraints, *t, dm); });
     facts["K"] = detail::mat_json(ctl->K());
     facts["P"] = detail::mat_json(ctl->P());
     facts["n_theta"] = ctl->target().parametrisation().n_theta();
@@ -201,7 +293,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   }
   if (const auto* t = std::get_if<mpc::TrackingMpcSettings>(&s.controller)) {
     auto ctl = located(s, Part::Controller, [&] {
-      return std::make_unique<mpc::TrackingMpc>(s.model, s.constraints, *t, dm);
+      return std::make_unique<mpc::TrackingMpc>(cm, s.constraints, *t, dm);
     });
     facts["K"] = detail::mat_json(ctl->K());
     facts["P"] = detail::mat_json(ctl->P());
@@ -211,7 +303,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   }
   const auto& m = std::get<mpc::MpcForTrackingSettings>(s.controller);
   auto ctl = located(s, Part::Controller, [&] {
-    return std::make_unique<mpc::MpcForTracking>(s.model, s.constraints, resolve_T_scale(s, m), dm);
+    return std::make_unique<mpc::MpcForTracking>(cm, s.constraints, resolve_T_scale(s, m), dm);
   });
   facts["K"] = detail::mat_json(ctl->K());
   facts["P"] = detail::mat_json(ctl->P());
@@ -241,10 +333,32 @@ std::unique_ptr<estimation::OffsetFreeEstimator> make_estimator(const Scenario& 
 // The scenario's plant as a sim::LtiPlant: x⁺ = A x + B (u + d_u) + d_x + w,
 // y = C x + D u⁻ + d_y + v, the constant disturbances acting from the first sample at
 // or after disturbance_start, w and v seeded Gaussian noise.
-std::unique_ptr<sim::LtiPlant> make_plant(const Scenario& s) {
+// plant.kind: cstr: sim::CstrPlant started at its steady state plus plant.x0, the inlet flow
+// stepping by inlet_flow_step·F0 from the first sample at or after disturbance.start.
+std::unique_ptr<sim::Plant> make_cstr_plant(const Scenario& s) {
+  const PlantSpec& p = s.plant;
+  const CstrPlantSpec& c = *p.cstr;
+  return located(s, Part::Plant, [&]() -> std::unique_ptr<sim::Plant> {
+    auto plant = std::make_unique<sim::CstrPlant>(c.parameters, Vector(c.steady.x + p.x0),
+                                                  s.model.sample_time());
+    const auto start = static_cast<Index>(
+        std::ceil(std::max(0.0, p.disturbance_start - 1e-12) / s.model.sample_time()));
+    if (c.inlet_flow_step != 0.0) {
+      plant->add_inlet_flow_disturbance(sim::DisturbanceSignal::step(
+          Vector::Constant(1, c.inlet_flow_step * c.parameters.F0), start));
+    }
+    if (!p.measurement_noise.isZero(0.0)) {
+      plant->set_measurement_noise(p.measurement_noise, p.seed);
+    }
+    return plant;
+  });
+}
+
+std::unique_ptr<sim::Plant> make_plant(const Scenario& s) {
+  if (s.plant.cstr) return make_cstr_plant(s);
   const PlantSpec& p = s.plant;
   const model::LinearModel& lm = p.model ? *p.model : s.model;
-  return located(s, Part::Plant, [&] {
+  return located(s, Part::Plant, [&]() -> std::unique_ptr<sim::Plant> {
     auto plant = std::make_unique<sim::LtiPlant>(lm, p.x0);
     const Index n = lm.n(), q = lm.p();
     const auto start = static_cast<Index>(
@@ -285,6 +399,31 @@ std::string r_text(const Vector& r) {
 
 }  // namespace
 
+namespace detail {
+
+json periodic_json(const PeriodicStatistics& p) {
+  return {{"period", p.period},
+          {"limit_cycle_offset_cost", p.offset_cost},
+          {"last_period_max_abs_y_minus_y_r", p.max_abs_y_minus_y_r},
+          {"last_period_max_abs_y_minus_r", p.max_abs_y_minus_r},
+          {"last_period_max_abs_x_k_plus_T_minus_x_k", p.max_abs_x_k_plus_T_minus_x_k},
+          {"y_r_last", mat_json(p.y_r_last)},
+          {"qp_variables", p.qp_variables},
+          {"qp_constraints", p.qp_constraints}};
+}
+
+std::string periodic_line(const PeriodicStatistics& p, bool harmonic) {
+  std::ostringstream os;
+  os << "  limit cycle " << (harmonic ? "V_h" : "V_p") << " = " << p.offset_cost
+     << ", last period max |y - y_r| = " << p.max_abs_y_minus_y_r
+     << ", max |y - r| = " << p.max_abs_y_minus_r
+     << ", |x(k+T) - x(k)| <= " << p.max_abs_x_k_plus_T_minus_x_k << "; QP " << p.qp_variables
+     << " variables, " << p.qp_constraints << " rows\n";
+  return os.str();
+}
+
+}  // namespace detail
+
 SetUp set_up(const Scenario& s) {
   SetUp out;
   json facts;
@@ -297,6 +436,11 @@ SetUp set_up(const Scenario& s) {
   sim::ClosedLoopSettings cl;
   cl.steps = s.steps();
   cl.sample_time = s.model.sample_time();
+  if (s.plant.cstr) {  // deviation variables around the reactor's steady state; y = x
+    cl.x_op = s.plant.cstr->steady.x;
+    cl.u_op = s.plant.cstr->steady.u;
+    cl.y_op = s.plant.cstr->steady.x;
+  }
   out.loop = located(s, Part::Loop, [&] {
     return std::make_unique<sim::ClosedLoop>(*out.plant, *out.controller, s.reference, cl,
                                              out.estimator.get());
@@ -309,9 +453,15 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
   setup.loop->run(progress);
   RunResult out;
   out.trace = setup.loop->take_trace();
-  out.statistics = trace_statistics(out.trace, s.constraints);
+  out.statistics = trace_statistics(out.trace, s.constraints, s.controlled_outputs);
   out.unmet = unmet_expectations(s.expect, out.statistics);
   out.controller_json = setup.controller_json;
+  out.periodic =
+      periodic_statistics<mpc::PeriodicMpcForTracking>(s, out.trace, setup.controller.get());
+  if (!out.periodic) {
+    out.periodic =
+        periodic_statistics<mpc::HarmonicMpcForTracking>(s, out.trace, setup.controller.get());
+  }
   // The settings as the library resolved them (empty weights filled in: Q, R, K, P, T, ...).
   out.resolved = s;
   if (auto* c = dynamic_cast<mpc::TrackingMpc*>(setup.controller.get())) {
@@ -322,6 +472,10 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
     mpc::MpcForTrackingSettings t = m->settings();
     t.target = m->target().settings();
     out.resolved->controller = t;
+  } else if (auto* p = dynamic_cast<mpc::PeriodicMpcForTracking*>(setup.controller.get())) {
+    out.resolved->controller = p->settings();
+  } else if (auto* h = dynamic_cast<mpc::HarmonicMpcForTracking*>(setup.controller.get())) {
+    out.resolved->controller = h->settings();
   } else if (auto* l = dynamic_cast<mpc::TargetLqr*>(setup.controller.get())) {
     mpc::TargetLqrSettings t = l->settings();
     t.target = l->target().settings();
@@ -338,6 +492,7 @@ void write_run(const std::filesystem::path& dir, const Scenario& s, const RunRes
   json extra = {{"controller", json::parse(run.controller_json)},
                 {"expectations_met", run.unmet.empty()},
                 {"unmet_expectations", run.unmet}};
+  if (run.periodic) extra["periodic"] = detail::periodic_json(*run.periodic);
   if (!s.variant.empty()) {
     extra["name"] = s.name + "/" + s.variant;
     extra["variant"] = {{"name", s.variant}, {"description", s.variant_description}};
@@ -356,9 +511,11 @@ std::string compute_sets_json(const Scenario& s) {
     refuse("model", "the sets are drawn in the (x1, x2) plane: expected nx >= 2, got " +
                         std::to_string(s.model.n()));
   }
-  if (s.controller_kind() == ControllerKind::Target) {
-    refuse("controller.kind",
-           "sets are computed for tracking_mpc and mpc_for_tracking, not target");
+  if (s.controller_kind() != ControllerKind::TrackingMpc &&
+      s.controller_kind() != ControllerKind::MpcForTracking) {
+    refuse("controller.kind", std::string("sets are computed for tracking_mpc and "
+                                          "mpc_for_tracking, not ") +
+                                  to_string(s.controller_kind()));
   }
   // The same set-up as run (every error located at its key); the sets are those of the
   // nominal controller (d̂ = 0).
@@ -394,8 +551,9 @@ std::string compute_sets_json(const Scenario& s) {
   bool terminal_done = false;
   for (const int N : s.sets.horizons) {
     tracking.horizon = N;
-    const mpc::TrackingMpc ctl = located(
-        s, Part::Controller, [&] { return mpc::TrackingMpc(s.model, s.constraints, tracking); });
+    const mpc::TrackingMpc ctl = located(s, Part::Controller, [&] {
+      return mpc::TrackingMpc(controller_model(s), s.constraints, tracking);
+    });
     tracking.invariant_set = ctl.shared_invariant_set();  // Γ once for every horizon
     located(s, Part::Controller, [&] {
       for (const Vector& r : s.sets.references) {

@@ -103,3 +103,40 @@ def test_run_scenario_from_python(tmp_path):
     assert np.all(np.abs(r.trace.u) <= 0.3 + 1e-7)
     summary = json.loads((tmp_path / "fig2" / "summary.json").read_text())
     assert summary["statistics"]["steps"] == 60
+
+
+def test_cstr_plant_kind_from_python(tmp_path):
+    """plant.kind cstr, model.kind linearised_plant, controller.outputs through run_scenario:
+    the file's own run is the paper's disturbance model (n_d = 3), offset-free in c and h."""
+    s = trackmpc.load_scenario(str(SOURCE / "examples" / "cstr_offset_free.yaml"))
+    r = trackmpc.run_scenario(s, str(tmp_path / "cstr"))
+    assert r.statistics.failed_steps == 0
+    assert r.trace.y.shape == (61, 3) and r.trace.r.shape == (61, 2)
+    np.testing.assert_array_equal(s.reference_at(30.0), [0.0, 0.0])
+    errors = np.asarray(r.statistics.final_tracking_errors)
+    assert errors.shape == (2,) and np.all(errors < 1e-9)
+    assert abs(r.trace.d_hat[-1, 2]) > 1e-3  # the inlet-flow step was seen
+    header = (tmp_path / "cstr" / "trace.csv").read_text().splitlines()[0].split(",")
+    assert "r2" in header and "r3" not in header and "y3" in header
+    summary = json.loads((tmp_path / "cstr" / "summary.json").read_text())
+    assert summary["scenario"]["plant"]["kind"] == "cstr"
+    assert summary["scenario"]["controller"]["outputs"] == [1, 3]
+
+
+def test_periodic_and_harmonic_kinds_from_python():
+    """controller kinds periodic_mpc_for_tracking / harmonic_mpc_for_tracking and the periodic
+    reference through run_scenario: the loop settles on its limit cycle (x(k+T) = x(k), y = y_r)."""
+    text = (SOURCE / "examples" / "periodic_tracking.yaml").read_text()
+    base = text.split("variants:")[0]
+    for kind in ("periodic_mpc_for_tracking", "harmonic_mpc_for_tracking"):
+        s = trackmpc.parse_scenario(base.replace("kind: periodic_mpc_for_tracking", "kind: " + kind))
+        assert s.controller_kind == kind
+        r = trackmpc.run_scenario(s)
+        assert r.statistics.failed_steps == 0
+        facts = json.loads(r.controller_json)
+        assert facts["kind"] == kind and facts["period"] == 20
+        x, y, ra = r.trace.x, r.trace.y, r.trace.r_a
+        assert np.max(np.abs(x[-20:] - x[-40:-20])) < 1e-4
+        assert np.max(np.abs(y[-20:, 0] - ra[-20:, 0])) < 1e-3
+    with pytest.raises(trackmpc.ParseError, match="controller.period"):
+        trackmpc.parse_scenario(base.replace("  N: 5", "  N: 5\n  period: 0"))
