@@ -261,6 +261,7 @@ void bind_tracking_mpc(py::module_& m) {
       .def_readwrite("target", &TrackingMpcSettings::target)
       .def_readwrite("qp", &TrackingMpcSettings::qp)
       .def_readwrite("backend", &TrackingMpcSettings::backend)
+      .def_readwrite("condensing", &TrackingMpcSettings::condensing)
       .def_readwrite("preview", &TrackingMpcSettings::preview,
                      "0 (set-point) or the horizon N: control() reads r(k..k+N), the target is "
                      "computed for r(k+N) and the cost gains the preview terms (docs/mpc.md)")
@@ -300,6 +301,7 @@ void bind_tracking_mpc(py::module_& m) {
           [](const TrackingMpc& c, const Vector& r) { return c.terminal_set(r).num_constraints(); },
           py::arg("r"))
       .def_property_readonly("horizon", &TrackingMpc::horizon)
+      .def_property_readonly("condensing", &TrackingMpc::condensing)
       .def_property_readonly("K", &TrackingMpc::K)
       .def_property_readonly("P", &TrackingMpc::P)
       .def_property_readonly(
@@ -333,6 +335,7 @@ void bind_mpc_for_tracking(py::module_& m) {
       .def_readwrite("target", &MpcForTrackingSettings::target)
       .def_readwrite("qp", &MpcForTrackingSettings::qp)
       .def_readwrite("backend", &MpcForTrackingSettings::backend)
+      .def_readwrite("condensing", &MpcForTrackingSettings::condensing)
       .def_readwrite("preview", &MpcForTrackingSettings::preview,
                      "0 (set-point) or the horizon N: control() reads r(k..k+N), V_O and x_t use "
                      "r(k+N) and the cost gains the preview terms (docs/mpc.md)")
@@ -382,6 +385,7 @@ void bind_mpc_for_tracking(py::module_& m) {
                              py::return_value_policy::reference_internal)
       .def_property_readonly("qp_variables", &MpcForTracking::qp_variables)
       .def_property_readonly("qp_constraints", &MpcForTracking::qp_constraints)
+      .def_property_readonly("condensing", &MpcForTracking::condensing)
       .def_property_readonly("gamma_iterations",
                              [](const MpcForTracking& c) { return c.invariant_set().iterations; })
       .def_property_readonly("gamma_facets", [](const MpcForTracking& c) {

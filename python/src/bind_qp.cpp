@@ -93,6 +93,16 @@ void bind_qp_solutions(py::module_& m) {
           },
           py::arg("name"));
 
+  py::enum_<Condensing>(m, "QpCondensing",
+                        "How a controller's QP is condensed for the dense active set "
+                        "(TrackingMpcSettings/MpcForTrackingSettings.condensing; docs/qp.md "
+                        "'Condensing'); None is reported by the OcpQp backends, not a setting.")
+      .value("Auto", Condensing::Auto)
+      .value("Plain", Condensing::Plain)
+      .value("Prestabilised", Condensing::Prestabilised)
+      .value("None", Condensing::None)
+      .def_property_readonly("key", [](Condensing c) { return std::string(to_string(c)); });
+
   py::class_<QpSettings>(m, "QpSettings")
       .def(py::init<>())
       .def_readwrite("max_iterations", &QpSettings::max_iterations)
@@ -108,7 +118,8 @@ void bind_qp_solutions(py::module_& m) {
       .def_readonly("objective", &QpInfo::objective)
       .def_readonly("primal_residual", &QpInfo::primal_residual)
       .def_readonly("dual_residual", &QpInfo::dual_residual)
-      .def_readonly("solve_time_us", &QpInfo::solve_time_us);
+      .def_readonly("solve_time_us", &QpInfo::solve_time_us)
+      .def_readonly("condensing", &QpInfo::condensing);
 
   py::class_<DenseQpSolution>(m, "DenseQpSolution")
       .def(py::init<>())

@@ -298,6 +298,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
     facts["K"] = detail::mat_json(ctl->K());
     facts["P"] = detail::mat_json(ctl->P());
     facts["n_theta"] = ctl->target().parametrisation().n_theta();
+    facts["condensing"] = qp::to_string(ctl->condensing());
     add_invariant_set_facts(*ctl, facts);
     return ctl;
   }
@@ -310,6 +311,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   facts["n_theta"] = ctl->parametrisation().n_theta();
   facts["qp_variables"] = ctl->qp_variables();
   facts["qp_constraints"] = ctl->qp_constraints();
+  facts["condensing"] = qp::to_string(ctl->condensing());
   add_invariant_set_facts(*ctl, facts);
   return ctl;
 }

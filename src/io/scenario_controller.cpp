@@ -35,7 +35,7 @@ void parse_common(const YamlReader& in, const YAML::Node& node, const std::strin
   if (!node["solver"].IsDefined()) return;
   const std::string sp = YamlReader::join(path, "solver");
   const YAML::Node s = node["solver"];
-  in.expect_map(s, sp, {"kind", "max_iterations", "tolerance"});
+  in.expect_map(s, sp, {"kind", "max_iterations", "tolerance", "condensing"});
   if (s["kind"].IsDefined()) {
     const std::string kp = YamlReader::join(sp, "kind");
     solver = in.text(s["kind"], kp);
@@ -123,6 +123,29 @@ void set_backend(const YamlReader& in, const YAML::Node& node, const std::string
   if (!qp::from_string(solver, *backend)) in.fail(kind, kp, "unknown solver '" + solver + "'");
 }
 
+// controller.solver.condensing into settings.condensing (the two MPC controllers; `condensing`
+// = nullptr: the other kinds, which have no condensed QP to choose for).
+void set_condensing(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                    qp::Backend backend, qp::Condensing* condensing) {
+  const YAML::Node c = node["solver"]["condensing"];
+  if (!c.IsDefined()) return;
+  const std::string cp = YamlReader::join(YamlReader::join(path, "solver"), "condensing");
+  if (condensing == nullptr) {
+    in.fail(c, cp,
+            "condensing is a setting of the tracking_mpc and mpc_for_tracking controllers only");
+  }
+  const std::string given = in.text(c, cp);
+  if (!qp::from_string(given, *condensing)) {
+    in.fail(c, cp, "expected one of auto, plain, prestabilised, got '" + given + "'");
+  }
+  if (*condensing == qp::Condensing::Prestabilised && backend != qp::Backend::DenseActiveSet) {
+    in.fail(c, cp,
+            std::string("prestabilised condensing is for the dense_active_set solver, but "
+                        "solver.kind is ") +
+                qp::to_string(backend));
+  }
+}
+
 // controller.preview: true (the horizon N), false (none) or the integer N itself (0: none);
 // controller.Q_preview: the preview weight (p x p; the library checks it at set-up, the error
 // located at this key). Read after N, so that `true` means this file's horizon.
@@ -160,6 +183,7 @@ void parse_mpc(const YamlReader& in, const YAML::Node& node, const std::string& 
   parse_horizon(in, node, path, s);
   parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, &s.qp, solver);
   set_backend(in, node, path, solver, &s.backend);
+  set_condensing(in, node, path, s.backend, &s.condensing);
   if (node["terminal"].IsDefined()) {
     s.terminal = enum_choice(
         in, node["terminal"], YamlReader::join(path, "terminal"),
@@ -208,6 +232,7 @@ Settings parse_periodic_controller(const YamlReader& in, const YAML::Node& node,
             "auto or dense_active_set, got '" +
                 sc.solver + "'");
   }
+  set_condensing(in, node, path, qp::Backend::DenseActiveSet, nullptr);
   weight_at(in, node, path, "S", d.ny, s.S);
   if (node["K"].IsDefined()) {
     s.K = in.matrix(node["K"], YamlReader::join(path, "K"), d.nu, d.nx);
@@ -263,6 +288,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     mpc::TargetLqrSettings s;
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, nullptr, sc.solver);
     set_backend(in, node, path, sc.solver, nullptr);
+    set_condensing(in, node, path, qp::Backend::DenseActiveSet, nullptr);
     sc.controller = s;
   } else if (kind == "tracking_mpc") {
     forbid_others(in, node, path, what,

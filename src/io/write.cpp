@@ -235,6 +235,7 @@ json controller_json(const Scenario& s) {
     c["lambda"] = k->lambda;
     c["target"] = target_json(k->target);
     c["solver"] = qp_json(s.solver, k->qp);
+    c["solver"]["condensing"] = qp::to_string(k->condensing);
   } else if (const auto* p = std::get_if<mpc::PeriodicMpcSettings>(&s.controller)) {
     periodic_json(*p, c);
     c["solver"] = qp_json(s.solver, p->qp);
@@ -261,6 +262,7 @@ json controller_json(const Scenario& s) {
     c["offset_cost"] = oc;
     c["target"] = target_json(m.target);
     c["solver"] = qp_json(s.solver, m.qp);
+    c["solver"]["condensing"] = qp::to_string(m.condensing);
   }
   return c;
 }

@@ -743,6 +743,9 @@ const InvariantSetForTracking& MpcForTracking::invariant_set() const {
 Index MpcForTracking::qp_variables() const noexcept {
   return impl_->dense.nz();
 }
+qp::Condensing MpcForTracking::condensing() const noexcept {
+  return impl_->solver.condensing();
+}
 Index MpcForTracking::qp_constraints() const noexcept {
   return impl_->dense.n_ineq();
 }

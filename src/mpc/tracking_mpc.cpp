@@ -393,6 +393,9 @@ const Matrix& TrackingMpc::K() const noexcept {
 const Matrix& TrackingMpc::P() const noexcept {
   return impl_->settings.P;
 }
+qp::Condensing TrackingMpc::condensing() const noexcept {
+  return impl_->solver.condensing();
+}
 const TrackingMpcSettings& TrackingMpc::settings() const noexcept {
   return impl_->settings;
 }

@@ -280,3 +280,34 @@ TEST(Check, PreviewKeys) {
   expect_parse_error(replace(target, "  N: 3\n", "  preview: true\n"), "preview",
                      "controller.preview", "not a key of a 'target'");
 }
+
+// controller.solver.condensing: parsed into settings.condensing, the choice set-up made in the
+// controller facts of summary.json, and the bad values rejected at their key.
+TEST(Check, SolverCondensing) {
+  const std::string text = kBase;
+  for (const char* c : {"auto", "plain", "prestabilised"}) {
+    SCOPED_TRACE(c);
+    const std::string with =
+        replace(text, "  N: 3\n", std::string("  N: 3\n  solver: {condensing: ") + c + "}\n");
+    const io::Scenario s = io::parse_scenario(with, "condensing.yaml");
+    qp::Condensing expected{};
+    ASSERT_TRUE(qp::from_string(c, expected));
+    EXPECT_EQ(std::get<mpc::MpcForTrackingSettings>(s.controller).condensing, expected);
+    const io::RunResult r = io::run_scenario(s);
+    EXPECT_EQ(r.trace.failed_steps(), 0);
+    // N = 3 is well conditioned: auto keeps the plain condensed QP.
+    const std::string used = std::string(c) == "prestabilised" ? "prestabilised" : "plain";
+    EXPECT_NE(r.controller_json.find("\"condensing\":\"" + used + "\""), std::string::npos)
+        << r.controller_json;
+  }
+  expect_parse_error(replace(text, "  N: 3\n", "  N: 3\n  solver: {condensing: banana}\n"),
+                     "banana", "controller.solver.condensing", "expected one of auto, plain");
+  expect_parse_error(replace(text, "  N: 3\n", "  N: 3\n  solver: {condensing: none}\n"), "none}",
+                     "controller.solver.condensing", "expected one of auto, plain");
+  expect_parse_error(replace(text, "  N: 3\n",
+                             "  N: 3\n  solver: {kind: riccati_ipm, condensing: prestabilised}\n"),
+                     "prestabilised", "controller.solver.condensing", "dense_active_set");
+  expect_parse_error(replace(text, "kind: mpc_for_tracking\n  N: 3\n",
+                             "kind: target\n  solver: {condensing: plain}\n"),
+                     "plain", "controller.solver.condensing", "tracking_mpc and mpc_for_tracking");
+}

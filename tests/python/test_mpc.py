@@ -378,6 +378,32 @@ def test_bad_inputs_raise():
     assert np.all(np.isfinite(res.u))
 
 
+def test_condensing_setting_and_report():
+    """settings.condensing: Auto keeps N = 3 plain, Prestabilised gives the same inputs and says so."""
+    assert t.MpcForTrackingSettings().condensing == t.QpCondensing.Auto
+    assert t.TrackingMpcSettings().condensing == t.QpCondensing.Auto
+    assert t.QpCondensing.Prestabilised.key == "prestabilised"
+    ref = t.Reference.piecewise([0, 31], [np.array([4.5]), np.array([-2.0])])
+    traces = {}
+    for c in (t.QpCondensing.Auto, t.QpCondensing.Prestabilised):
+        s = t.MpcForTrackingSettings()
+        s.condensing = c
+        mft = t.MpcForTracking(di(), Z(), s)
+        want = t.QpCondensing.Plain if c == t.QpCondensing.Auto else c
+        assert mft.condensing == want
+        traces[c] = t.ClosedLoop(t.LtiPlant(di(), X0), mft, ref,
+                                 t.ClosedLoopSettings(steps=60)).run()
+        assert traces[c].failed_steps() == 0
+        assert mft.result().qp.condensing == want
+    np.testing.assert_allclose(traces[t.QpCondensing.Prestabilised].u,
+                               traces[t.QpCondensing.Auto].u, rtol=0, atol=1e-7)
+    s = t.MpcForTrackingSettings()
+    s.condensing = t.QpCondensing.Prestabilised
+    s.backend = t.QpBackend.RiccatiIpm
+    with pytest.raises(t.InvalidArgument, match="settings.condensing"):
+        t.MpcForTracking(di(), Z(), s)
+
+
 def test_qp_backends_agree():
     """Each QP backend through both controllers: the seed's loops give the dense inputs (1e-6)."""
     assert t.TrackingMpcSettings().backend == t.QpBackend.DenseActiveSet

@@ -149,6 +149,9 @@ class MpcForTracking final : public Controller {
   /// Dimensions of the condensed QP (variables, inequality rows).
   Index qp_variables() const noexcept;
   Index qp_constraints() const noexcept;
+  /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
+  /// (the OcpQp backends); also in every result's qp.condensing.
+  qp::Condensing condensing() const noexcept;
   /// The condensed QP as a parametric QP over the parameter control() builds, p = (x, r, d̂)
   /// (OutputQuadratic offset cost, no preview), over the box [p_min, p_max]: for explicit MPC
   /// (mpc::ExplicitMpcForTracking, qp::ExplicitQp). Its variables start with u(0), then θ.

@@ -113,6 +113,9 @@ class TrackingMpc final : public Controller {
   const Matrix& K() const noexcept;
   const Matrix& P() const noexcept;
   const TrackingMpcSettings& settings() const noexcept;
+  /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
+  /// (the OcpQp backends); also in every result's qp.condensing.
+  qp::Condensing condensing() const noexcept;
   SteadyStateTarget& target() noexcept;
   /// Γ (InvariantSet only; throws InvalidArgument otherwise).
   const InvariantSetForTracking& invariant_set() const;
