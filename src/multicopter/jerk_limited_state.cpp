@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <limits>
 
+#include "multicopter/bernstein_roots.hpp"
 #include "multicopter/jerk_limited_detail.hpp"
 
 namespace trackmpc::multicopter {
@@ -227,33 +228,36 @@ const ChebyshevTable<N>& chebyshev_table() noexcept {
 
 // The roots of the position residual r of a family in which w(y) r(y) is a polynomial of degree
 // < N in the parameter y (w ≠ 0 on the range): on each piece the polynomial is interpolated
-// through N Chebyshev points (exact up to rounding), its roots are bracketed on n samples of
-// the interpolant (spaced quadratically towards the piece's lower end if dense_low) and each
-// is polished on the exact residual. Ten residuals per piece instead of one per sample.
+// through N Chebyshev points (exact up to rounding), its roots are isolated in the Bernstein
+// basis (bernstein_roots.hpp) and each is polished on the exact residual. N residuals per piece.
 template <int N, class MakeShape, class Weight>
-void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Range r, int n,
-                    bool dense_low, std::initializer_list<Range> ex) noexcept {
+void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Range r,
+                    std::initializer_list<Range> ex) noexcept {
   auto exact = [&](double y) { return end_state(f.s0, make(y)).p - f.sf.p; };
   const auto& tab = chebyshev_table<N>();
+  const auto& to_bernstein = detail::bernstein_from_chebyshev_values<N>();
   std::array<Range, 4> piece{};
   const int count = split(r, ex, piece);
   for (int i = 0; i < count; ++i) {
     const double a = piece[static_cast<std::size_t>(i)].lo,
                  b = piece[static_cast<std::size_t>(i)].hi;
     const double mid = (a + b) / 2.0, half = (b - a) / 2.0;
-    std::array<double, N> val{}, coef{};
+    std::array<double, N> val{}, coef{}, bern{};
     for (std::size_t k = 0; k < N; ++k) {
       const double y = mid + half * tab.node[k];
       val[k] = w(y) * exact(y);
     }
     for (std::size_t j = 0; j < N; ++j) {
-      double sum = 0.0;
-      for (std::size_t k = 0; k < N; ++k) sum += val[k] * tab.cosine[j][k];
+      double sum = 0.0, sb = 0.0;
+      for (std::size_t k = 0; k < N; ++k) {
+        sum += val[k] * tab.cosine[j][k];
+        sb += to_bernstein[j][k] * val[k];
+      }
       coef[j] = (j == 0 ? 1.0 : 2.0) * sum / N;
+      bern[j] = sb;
     }
-    auto to_y = [&](double x) { return a + (b - a) * (dense_low ? x * x : x); };
-    auto poly = [&](double x) {  // Clenshaw
-      const double t = half > 0.0 ? (to_y(x) - mid) / half : 0.0;
+    auto poly = [&](double s) {  // Clenshaw in t = 2s − 1
+      const double t = 2.0 * s - 1.0;
       double b1 = 0.0, b2 = 0.0;
       for (std::size_t j = N - 1; j >= 1; --j) {
         const double b0 = 2.0 * t * b1 - b2 + coef[j];
@@ -263,9 +267,9 @@ void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Rang
       return t * b1 - b2 + coef[0];
     };
     double roots[8];
-    const int m = detail::find_roots(poly, 0.0, 1.0, n, roots, 8);
+    const int m = detail::bernstein_roots<N>(poly, bern, roots, 8);
     for (int q = 0; q < m; ++q) {
-      const double y0 = to_y(roots[q]);
+      const double y0 = a + (b - a) * roots[q];
       if (!c.plausible(f, make(y0))) continue;
       double best = y0, fbest = exact(y0);
       for (double h = 1e-9 * (b - a) + 1e-300; h < 1e-3 * (b - a) + 1e-290; h *= 100.0) {
@@ -310,8 +314,7 @@ void add_none(const Frame& f, Collector& c) noexcept {
   const double d1 = a0 * a0 - K, d2 = af * af + K;
   const Range e1 = d1 > 0.0 ? Range{a0 - std::sqrt(d1), a0 + std::sqrt(d1)} : Range{1, 0};
   const Range e2 = d2 > 0.0 ? Range{-af - std::sqrt(d2), -af + std::sqrt(d2)} : Range{1, 0};
-  add_poly_roots<9>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, 32, true,
-                    {e1, e2});
+  add_poly_roots<9>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, {e1, e2});
 }
 
 void add_plateaus(const Frame& f, Collector& c) noexcept {
@@ -326,8 +329,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const Range e0 = m0 > 0.0 ? Range{-std::sqrt(m0), std::sqrt(m0)} : Range{1, 0};
   const double A1 = peak_bound(a0, f), A3 = peak_bound(af, f);
   if (A1 >= A) {
-    add_poly_roots<7>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, 48, false,
-                      {e0});
+    add_poly_roots<7>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, {e0});
   }
   // ACC1 (a3 = −A, t2 = 0): t6 from the velocity equation, unknown a1 ∈ [max(a0, −A), A].
   auto acc1 = [&](double a1) {
@@ -338,8 +340,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double m1 = (a0 * a0 + 2.0 * A * A - af * af + 2.0 * J * dv) / 2.0;
   const Range e1 = m1 > 0.0 ? Range{-std::sqrt(m1), std::sqrt(m1)} : Range{1, 0};
   if (A3 >= A) {
-    add_poly_roots<7>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, 48, false,
-                      {e1});
+    add_poly_roots<7>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, {e1});
   }
   // ACC0_ACC1 (a1 = A, a3 = −A): t6 = t2 + c from the velocity equation, the position is
   // quadratic in t2: fitted through three points, its roots refined by the secant method.

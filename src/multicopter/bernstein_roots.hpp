@@ -1,0 +1,147 @@
+#pragma once
+// Real roots of a polynomial given by its values at Chebyshev points on [0, 1], isolated in the
+// Bernstein basis (a private helper of jerk_limited_state.cpp). The number of sign changes of
+// the Bernstein coefficients on an interval bounds the number of roots there and has the same
+// parity (Descartes' rule in the Bernstein form, the variation-diminishing property: Farouki &
+// Rajan, "On the numerical condition of polynomials in Bernstein form", CAGD 4, 1987; Lane &
+// Riesenfeld, "Bounds on a polynomial", BIT 21, 1981): no change, no root; one change, exactly
+// one root, refined by the Illinois method; more, the interval is halved by de Casteljau's
+// algorithm. Most families of a random instance have no root on their range, and that costs one
+// matrix-vector product and one sign count, instead of sampling. No allocation.
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+#include "multicopter/jerk_limited_detail.hpp"
+
+namespace trackmpc::multicopter::detail {
+
+/// The matrix from the values at the Chebyshev points s_k = (1 + cos(π (k + ½) / N)) / 2 to the
+/// Bernstein coefficients of the interpolating polynomial of degree N − 1 on [0, 1] (the inverse
+/// of the collocation matrix, computed once by Gauss–Jordan elimination with partial pivoting).
+template <int N>
+const std::array<std::array<double, N>, N>& bernstein_from_chebyshev_values() noexcept {
+  static const std::array<std::array<double, N>, N> table = [] {
+    constexpr std::size_t n = N;
+    std::array<std::array<double, 2 * N>, N> m{};
+    const double pi = 3.14159265358979323846;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double s = (1.0 + std::cos(pi * (static_cast<double>(k) + 0.5) / N)) / 2.0;
+      double binom = 1.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        m[k][i] = binom * std::pow(s, static_cast<double>(i)) *
+                  std::pow(1.0 - s, static_cast<double>(n - 1 - i));
+        binom = binom * static_cast<double>(n - 1 - i) / static_cast<double>(i + 1);
+      }
+      m[k][n + k] = 1.0;
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+      std::size_t piv = c;
+      for (std::size_t r = c + 1; r < n; ++r)
+        if (std::abs(m[r][c]) > std::abs(m[piv][c])) piv = r;
+      std::swap(m[c], m[piv]);
+      const double d = m[c][c];
+      for (auto& x : m[c]) x /= d;
+      for (std::size_t r = 0; r < n; ++r) {
+        if (r == c) continue;
+        const double f = m[r][c];
+        for (std::size_t q = 0; q < 2 * n; ++q) m[r][q] -= f * m[c][q];
+      }
+    }
+    std::array<std::array<double, N>, N> out{};
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < n; ++k) out[i][k] = m[i][n + k];
+    return out;
+  }();
+  return table;
+}
+
+template <int N>
+int sign_changes(const std::array<double, N>& b) noexcept {
+  int changes = 0;
+  double last = 0.0;
+  for (double x : b) {
+    if (x == 0.0) continue;
+    if (last != 0.0 && (x < 0.0) != (last < 0.0)) ++changes;
+    last = x;
+  }
+  return changes;
+}
+
+/// Splits the Bernstein coefficients of [s0, s1] at the midpoint (de Casteljau).
+template <int N>
+void bernstein_halve(const std::array<double, N>& b, std::array<double, N>& left,
+                     std::array<double, N>& right) noexcept {
+  std::array<double, N> w = b;
+  for (std::size_t r = 0; r < static_cast<std::size_t>(N); ++r) {
+    left[r] = w[0];
+    right[static_cast<std::size_t>(N) - 1 - r] = w[static_cast<std::size_t>(N) - 1 - r];
+    for (std::size_t i = 0; i + 1 + r < static_cast<std::size_t>(N); ++i)
+      w[i] = 0.5 * (w[i] + w[i + 1]);
+  }
+}
+
+/// The roots of p (a callable on [0, 1]) whose Bernstein coefficients on [0, 1] are b, ascending;
+/// at most max_roots. Clusters of roots closer than 1e-9 are reported once (at their middle; a
+/// double root of a time-optimal profile at the border of a family); a dip of |p| to below
+/// 1e-6 of its neighbouring values (+1e-13) that does not cross zero is reported at its minimum
+/// (rounding may have lifted a double root), the caller checks every root.
+template <int N, class P>
+int bernstein_roots(P& p, const std::array<double, N>& b, double* roots, int max_roots) noexcept {
+  struct Node {
+    double s0, s1;
+    std::array<double, N> b;
+  };
+  std::array<Node, 64> stack;  // depth-first, right child pushed first: roots come ascending
+  int top = 0, count = 0;
+  stack[0] = {0.0, 1.0, b};
+  ++top;
+  auto add = [&](double s) {
+    if (count < max_roots) roots[count++] = s;
+  };
+  while (top > 0 && count < max_roots) {
+    const Node node = stack[static_cast<std::size_t>(--top)];
+    const int changes = sign_changes<N>(node.b);
+    const double f0 = node.b[0], f1 = node.b[static_cast<std::size_t>(N) - 1];
+    if (changes == 0) {
+      if (f0 == 0.0) add(node.s0);
+      continue;
+    }
+    if (f0 == 0.0) add(node.s0);
+    if (changes == 1 && f0 != 0.0 && f1 != 0.0) {
+      add(refine_root(p, node.s0, node.s1, f0, f1));
+      continue;
+    }
+    const double mid = 0.5 * (node.s0 + node.s1);
+    if (node.s1 - node.s0 <= 1e-9 || top + 2 > static_cast<int>(stack.size())) {
+      add(mid);
+      continue;
+    }
+    Node left{node.s0, mid, {}}, right{mid, node.s1, {}};
+    bernstein_halve<N>(node.b, left.b, right.b);
+    if (f0 != 0.0 && f1 != 0.0 && (f0 < 0.0) == (f1 < 0.0) && sign_changes<N>(left.b) == 0 &&
+        sign_changes<N>(right.b) == 0) {
+      // An even number of roots or none: a dip towards zero. Its minimum, found from the
+      // three values at s0, mid, s1 by successive parabolic interpolation.
+      const double fm = right.b[0], s = f0 > 0.0 ? 1.0 : -1.0;
+      if (s * fm < s * f0 && s * fm < s * f1) {
+        bool crossed = false;
+        const double xm =
+            parabolic_min(p, s, node.s0, s * f0, mid, s * fm, node.s1, s * f1, &crossed);
+        const double pm = p(xm);
+        if (crossed) {
+          add(refine_root(p, node.s0, xm, f0, pm));
+          add(refine_root(p, xm, node.s1, pm, f1));
+        } else if (std::abs(pm) < 1e-6 * std::min(std::abs(f0), std::abs(f1)) + 1e-13) {
+          add(xm);
+        }
+        continue;
+      }
+    }
+    stack[static_cast<std::size_t>(top++)] = right;
+    stack[static_cast<std::size_t>(top++)] = left;
+  }
+  return count;
+}
+
+}  // namespace trackmpc::multicopter::detail
