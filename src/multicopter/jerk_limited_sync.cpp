@@ -57,8 +57,10 @@ bool cruise_family(const Frame& f, const Target& g) noexcept {
     hold(s, 3, g.T - t1 - t2);  // NaN if a change does not exist: the residual is NaN too
     return s;
   };
-  // A coarse pass first (the residual is nearly linear in vc for long durations), then a fine one.
-  return first_root(f, g, make, f.v_min, f.v_max, 8) ||
+  // The whole range first (the residual is nearly linear in vc for long durations, so one sign
+  // change between the velocity limits is the common case), then a coarse and a fine pass.
+  return first_root(f, g, make, f.v_min, f.v_max, 1) ||
+         first_root(f, g, make, f.v_min, f.v_max, 8) ||
          first_root(f, g, make, f.v_min, f.v_max, 48);
 }
 
