@@ -16,6 +16,19 @@
 
 namespace trackmpc::multicopter::detail {
 
+/// The Chebyshev points cos(π (k + ½) / N) on [−1, 1], k = 0..N−1 (computed once).
+template <int N>
+const std::array<double, N>& chebyshev_nodes() noexcept {
+  static const std::array<double, N> node = [] {
+    std::array<double, N> x{};
+    const double pi = 3.14159265358979323846;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k)
+      x[k] = std::cos(pi * (static_cast<double>(k) + 0.5) / N);
+    return x;
+  }();
+  return node;
+}
+
 /// The matrix from the values at the Chebyshev points s_k = (1 + cos(π (k + ½) / N)) / 2 to the
 /// Bernstein coefficients of the interpolating polynomial of degree N − 1 on [0, 1] (the inverse
 /// of the collocation matrix, computed once by Gauss–Jordan elimination with partial pivoting).
@@ -24,9 +37,8 @@ const std::array<std::array<double, N>, N>& bernstein_from_chebyshev_values() no
   static const std::array<std::array<double, N>, N> table = [] {
     constexpr std::size_t n = N;
     std::array<std::array<double, 2 * N>, N> m{};
-    const double pi = 3.14159265358979323846;
     for (std::size_t k = 0; k < n; ++k) {
-      const double s = (1.0 + std::cos(pi * (static_cast<double>(k) + 0.5) / N)) / 2.0;
+      const double s = (1.0 + chebyshev_nodes<N>()[k]) / 2.0;
       double binom = 1.0;
       for (std::size_t i = 0; i < n; ++i) {
         m[k][i] = binom * std::pow(s, static_cast<double>(i)) *
@@ -81,13 +93,26 @@ void bernstein_halve(const std::array<double, N>& b, std::array<double, N>& left
   }
 }
 
-/// The roots of p (a callable on [0, 1]) whose Bernstein coefficients on [0, 1] are b, ascending;
+/// The value at s of the polynomial with Bernstein coefficients b on [0, 1] (de Casteljau: the
+/// error is relative to the coefficients near s, so values near a small end stay accurate where
+/// a Chebyshev or power series loses them to the polynomial's overall size).
+template <int N>
+double bernstein_value(const std::array<double, N>& b, double s) noexcept {
+  std::array<double, N> w = b;
+  const double r = 1.0 - s;
+  for (std::size_t n = static_cast<std::size_t>(N) - 1; n >= 1; --n)
+    for (std::size_t i = 0; i < n; ++i) w[i] = r * w[i] + s * w[i + 1];
+  return w[0];
+}
+
+/// The roots of the polynomial with Bernstein coefficients b on [0, 1], ascending;
 /// at most max_roots. Clusters of roots closer than 1e-9 are reported once (at their middle; a
 /// double root of a time-optimal profile at the border of a family); a dip of |p| to below
 /// 1e-6 of its neighbouring values (+1e-13) that does not cross zero is reported at its minimum
 /// (rounding may have lifted a double root), the caller checks every root.
-template <int N, class P>
-int bernstein_roots(P& p, const std::array<double, N>& b, double* roots, int max_roots) noexcept {
+template <int N>
+int bernstein_roots(const std::array<double, N>& b, double* roots, int max_roots) noexcept {
+  auto p = [&b](double s) { return bernstein_value<N>(b, s); };
   struct Node {
     double s0, s1;
     std::array<double, N> b;
@@ -109,7 +134,7 @@ int bernstein_roots(P& p, const std::array<double, N>& b, double* roots, int max
     }
     if (f0 == 0.0) add(node.s0);
     if (changes == 1 && f0 != 0.0 && f1 != 0.0) {
-      add(refine_root(p, node.s0, node.s1, f0, f1));
+      add(refine_root<true>(p, node.s0, node.s1, f0, f1));
       continue;
     }
     const double mid = 0.5 * (node.s0 + node.s1);
@@ -130,8 +155,8 @@ int bernstein_roots(P& p, const std::array<double, N>& b, double* roots, int max
             parabolic_min(p, s, node.s0, s * f0, mid, s * fm, node.s1, s * f1, &crossed);
         const double pm = p(xm);
         if (crossed) {
-          add(refine_root(p, node.s0, xm, f0, pm));
-          add(refine_root(p, xm, node.s1, pm, f1));
+          add(refine_root<true>(p, node.s0, xm, f0, pm));
+          add(refine_root<true>(p, xm, node.s1, pm, f1));
         } else if (std::abs(pm) < 1e-6 * std::min(std::abs(f0), std::abs(f1)) + 1e-13) {
           add(xm);
         }

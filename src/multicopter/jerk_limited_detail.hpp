@@ -100,12 +100,19 @@ inline double sum(const std::array<double, 7>& t) noexcept {
 double velocity_change(double va, double aa, double vb, double ab, double A, double J, Shape& s,
                        int k) noexcept;
 
-/// Illinois (modified regula falsi) refinement of a bracketed root of f on [x0, x1].
-template <class F>
+/// Illinois (modified regula falsi) refinement of a bracketed root of f on [x0, x1]. Safeguarded
+/// (for cheap f): a bisection whenever two steps have not halved the bracket, since values that
+/// differ by many orders of magnitude at the two ends stall regula falsi at the smaller one.
+template <bool Safeguarded = false, class F>
 double refine_root(F& f, double x0, double x1, double f0, double f1) noexcept {
   int side = 0;
+  double width_1 = std::abs(x1 - x0), width_2 = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 100; ++it) {
-    const double x = (x0 * f1 - x1 * f0) / (f1 - f0);
+    const double width = std::abs(x1 - x0);
+    const double x =
+        Safeguarded && width > 0.5 * width_2 ? 0.5 * (x0 + x1) : (x0 * f1 - x1 * f0) / (f1 - f0);
+    width_2 = width_1;
+    width_1 = width;
     const double fx = f(x);
     if (fx == 0.0 || !std::isfinite(fx)) return x;
     if ((fx < 0.0) == (f1 < 0.0)) {

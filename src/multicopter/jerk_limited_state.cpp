@@ -209,29 +209,6 @@ int split(Range r, std::initializer_list<Range> ex, std::array<Range, 4>& piece)
   return count;
 }
 
-// Chebyshev points and cosines for interpolation through N points (computed once).
-template <int N>
-struct ChebyshevTable {
-  std::array<double, N> node{};
-  std::array<std::array<double, N>, N> cosine{};  // cos(π j (k + ½) / N)
-};
-
-template <int N>
-const ChebyshevTable<N>& chebyshev_table() noexcept {
-  static const ChebyshevTable<N> table = [] {
-    ChebyshevTable<N> t;
-    const double pi = 3.14159265358979323846;
-    for (int k = 0; k < N; ++k) {
-      t.node[static_cast<std::size_t>(k)] = std::cos(pi * (k + 0.5) / N);
-      for (int j = 0; j < N; ++j)
-        t.cosine[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)] =
-            std::cos(pi * j * (k + 0.5) / N);
-    }
-    return t;
-  }();
-  return table;
-}
-
 // The roots of the position residual r of a family in which w(y) r(y) is a polynomial of degree
 // < N in the parameter y (w ≠ 0 on the range): on each piece the polynomial is interpolated
 // through N Chebyshev points (exact up to rounding), its roots are isolated in the Bernstein
@@ -240,7 +217,7 @@ template <int N, class MakeShape, class Weight>
 void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Range r,
                     std::initializer_list<Range> ex) noexcept {
   auto exact = [&](double y) { return end_state(f.s0, make(y)).p - f.sf.p; };
-  const auto& tab = chebyshev_table<N>();
+  const auto& node = detail::chebyshev_nodes<N>();
   const auto& to_bernstein = detail::bernstein_from_chebyshev_values<N>();
   std::array<Range, 4> piece{};
   const int count = split(r, ex, piece);
@@ -248,32 +225,18 @@ void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Rang
     const double a = piece[static_cast<std::size_t>(i)].lo,
                  b = piece[static_cast<std::size_t>(i)].hi;
     const double mid = (a + b) / 2.0, half = (b - a) / 2.0;
-    std::array<double, N> val{}, coef{}, bern{};
+    std::array<double, N> val{}, bern{};
     for (std::size_t k = 0; k < N; ++k) {
-      const double y = mid + half * tab.node[k];
+      const double y = mid + half * node[k];
       val[k] = w(y) * exact(y);
     }
     for (std::size_t j = 0; j < N; ++j) {
-      double sum = 0.0, sb = 0.0;
-      for (std::size_t k = 0; k < N; ++k) {
-        sum += val[k] * tab.cosine[j][k];
-        sb += to_bernstein[j][k] * val[k];
-      }
-      coef[j] = (j == 0 ? 1.0 : 2.0) * sum / N;
-      bern[j] = sb;
+      double sum = 0.0;
+      for (std::size_t k = 0; k < N; ++k) sum += to_bernstein[j][k] * val[k];
+      bern[j] = sum;
     }
-    auto poly = [&](double s) {  // Clenshaw in t = 2s − 1
-      const double t = 2.0 * s - 1.0;
-      double b1 = 0.0, b2 = 0.0;
-      for (std::size_t j = N - 1; j >= 1; --j) {
-        const double b0 = 2.0 * t * b1 - b2 + coef[j];
-        b2 = b1;
-        b1 = b0;
-      }
-      return t * b1 - b2 + coef[0];
-    };
     double roots[8];
-    const int m = detail::bernstein_roots<N>(poly, bern, roots, 8);
+    const int m = detail::bernstein_roots<N>(bern, roots, 8);
     for (int q = 0; q < m; ++q) {
       const double y0 = a + (b - a) * roots[q];
       if (!c.plausible(f, make(y0))) continue;
@@ -316,16 +279,21 @@ void add_none(const Frame& f, Collector& c) noexcept {
     return up_down_up(f, (u + K / u) / 2.0, 0.0, (K / u - u) / 2.0, 0.0);
   };
   // t1 ≥ 0 ⟺ u² − 2 a0 u + K ≥ 0 and t7 ≥ 0 ⟺ u² + 2 af u − K ≥ 0: their negative intervals
-  // are skipped. u³ times the residual is a polynomial of degree 6 in u.
+  // are skipped. Every duration is a Laurent polynomial of degrees −1..1 in u and the position
+  // is cubic in the durations and accelerations, so u³ times the residual is a polynomial of
+  // degree 6 in u (seven points).
   const double d1 = a0 * a0 - K, d2 = af * af + K;
   const Range e1 = d1 > 0.0 ? Range{a0 - std::sqrt(d1), a0 + std::sqrt(d1)} : Range{1, 0};
   const Range e2 = d2 > 0.0 ? Range{-af - std::sqrt(d2), -af + std::sqrt(d2)} : Range{1, 0};
-  add_poly_roots<9>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, {e1, e2});
+  add_poly_roots<7>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, {e1, e2});
 }
 
 void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double J = f.J, A = f.A, a0 = f.s0.a, af = f.sf.a, dv = f.sf.v - f.s0.v;
-  // ACC0 (a1 = A, t6 = 0): t2 from the velocity equation, unknown a3 ∈ [−A, min(A, af)].
+  // ACC0 (a1 = A, t6 = 0): t2 from the velocity equation, unknown a3 ∈ [−A, min(A, af)]. The
+  // durations are affine in a3 except t2 (quadratic); the position gains t2² A / 2 on the plateau
+  // and at most products of one t2 with one affine duration elsewhere (the jerk is zero on the
+  // plateau): a quartic in a3 (five points). ACC1 likewise in a1.
   auto acc0 = [&](double a3) {
     const double t2 = (dv - (2.0 * A * A - a0 * a0 - 2.0 * a3 * a3 + af * af) / (2.0 * J)) / A;
     return up_down_up(f, A, t2, a3, 0.0);
@@ -335,7 +303,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const Range e0 = m0 > 0.0 ? Range{-std::sqrt(m0), std::sqrt(m0)} : Range{1, 0};
   const double A1 = peak_bound(a0, f), A3 = peak_bound(af, f);
   if (A1 >= A) {
-    add_poly_roots<7>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, {e0});
+    add_poly_roots<5>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, {e0});
   }
   // ACC1 (a3 = −A, t2 = 0): t6 from the velocity equation, unknown a1 ∈ [max(a0, −A), A].
   auto acc1 = [&](double a1) {
@@ -346,7 +314,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double m1 = (a0 * a0 + 2.0 * A * A - af * af + 2.0 * J * dv) / 2.0;
   const Range e1 = m1 > 0.0 ? Range{-std::sqrt(m1), std::sqrt(m1)} : Range{1, 0};
   if (A3 >= A) {
-    add_poly_roots<7>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, {e1});
+    add_poly_roots<5>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, {e1});
   }
   // ACC0_ACC1 (a1 = A, a3 = −A): t6 = t2 + c from the velocity equation, the position is
   // quadratic in t2: fitted through three points, its roots refined by the secant method.
