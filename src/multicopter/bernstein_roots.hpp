@@ -1,13 +1,12 @@
 #pragma once
-// Real roots of a polynomial given by its values at Chebyshev points on [0, 1], isolated in the
-// Bernstein basis (a private helper of jerk_limited_state.cpp). The number of sign changes of
-// the Bernstein coefficients on an interval bounds the number of roots there and has the same
-// parity (Descartes' rule in the Bernstein form, the variation-diminishing property: Farouki &
-// Rajan, "On the numerical condition of polynomials in Bernstein form", CAGD 4, 1987; Lane &
-// Riesenfeld, "Bounds on a polynomial", BIT 21, 1981): no change, no root; one change, exactly
-// one root, refined by the Illinois method; more, the interval is halved by de Casteljau's
-// algorithm. Most families of a random instance have no root on their range, and that costs one
-// matrix-vector product and one sign count, instead of sampling. No allocation.
+// Real roots of a polynomial on an interval, isolated in the Bernstein basis (a private helper of
+// jerk_limited_state.cpp). The number of sign changes of the Bernstein coefficients on an interval
+// bounds the number of roots there and has the same parity (Descartes' rule in the Bernstein form,
+// the variation-diminishing property: Farouki & Rajan, "On the numerical condition of polynomials
+// in Bernstein form", CAGD 4, 1987; Lane & Riesenfeld, "Bounds on a polynomial", BIT 21, 1981): no
+// change, no root; one change, exactly one root, refined by the Illinois method; more, the interval
+// is halved by de Casteljau's algorithm. Most families of a random instance have no root on their
+// range, and that costs a change of basis and one sign count. No allocation.
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -16,56 +15,29 @@
 
 namespace trackmpc::multicopter::detail {
 
-/// The Chebyshev points cos(π (k + ½) / N) on [−1, 1], k = 0..N−1 (computed once).
+/// The Bernstein coefficients on [a, a + w] (in t ∈ [0, 1], y = a + w t) of the polynomial
+/// Σ_k c_k y^k of degree N − 1: the Taylor coefficients at a, scaled by w^k, then
+/// b_i = Σ_{k ≤ i} C(i, k) / C(N − 1, k) g_k (the power-to-Bernstein conversion, Farouki & Rajan
+/// 1987).
 template <int N>
-const std::array<double, N>& chebyshev_nodes() noexcept {
-  static const std::array<double, N> node = [] {
-    std::array<double, N> x{};
-    const double pi = 3.14159265358979323846;
-    for (std::size_t k = 0; k < static_cast<std::size_t>(N); ++k)
-      x[k] = std::cos(pi * (static_cast<double>(k) + 0.5) / N);
-    return x;
-  }();
-  return node;
-}
-
-/// The matrix from the values at the Chebyshev points s_k = (1 + cos(π (k + ½) / N)) / 2 to the
-/// Bernstein coefficients of the interpolating polynomial of degree N − 1 on [0, 1] (the inverse
-/// of the collocation matrix, computed once by Gauss–Jordan elimination with partial pivoting).
-template <int N>
-const std::array<std::array<double, N>, N>& bernstein_from_chebyshev_values() noexcept {
-  static const std::array<std::array<double, N>, N> table = [] {
-    constexpr std::size_t n = N;
-    std::array<std::array<double, 2 * N>, N> m{};
-    for (std::size_t k = 0; k < n; ++k) {
-      const double s = (1.0 + chebyshev_nodes<N>()[k]) / 2.0;
-      double binom = 1.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        m[k][i] = binom * std::pow(s, static_cast<double>(i)) *
-                  std::pow(1.0 - s, static_cast<double>(n - 1 - i));
-        binom = binom * static_cast<double>(n - 1 - i) / static_cast<double>(i + 1);
-      }
-      m[k][n + k] = 1.0;
+std::array<double, N> bernstein_on(const std::array<double, N>& c, double a, double w) noexcept {
+  constexpr std::size_t n = N;
+  std::array<double, N> g = c;
+  for (std::size_t k = 0; k + 1 < n; ++k)  // Taylor shift to a (repeated synthetic division)
+    for (std::size_t i = n - 1; i > k; --i) g[i - 1] += a * g[i];
+  double scale = 1.0;
+  for (std::size_t k = 0; k < n; ++k, scale *= w) g[k] *= scale;
+  std::array<double, N> b{};
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0.0, binom_ik = 1.0, binom_nk = 1.0;  // C(i, k), C(n − 1, k)
+    for (std::size_t k = 0; k <= i; ++k) {
+      sum += binom_ik / binom_nk * g[k];
+      binom_ik = binom_ik * static_cast<double>(i - k) / static_cast<double>(k + 1);
+      binom_nk = binom_nk * static_cast<double>(n - 1 - k) / static_cast<double>(k + 1);
     }
-    for (std::size_t c = 0; c < n; ++c) {
-      std::size_t piv = c;
-      for (std::size_t r = c + 1; r < n; ++r)
-        if (std::abs(m[r][c]) > std::abs(m[piv][c])) piv = r;
-      std::swap(m[c], m[piv]);
-      const double d = m[c][c];
-      for (auto& x : m[c]) x /= d;
-      for (std::size_t r = 0; r < n; ++r) {
-        if (r == c) continue;
-        const double f = m[r][c];
-        for (std::size_t q = 0; q < 2 * n; ++q) m[r][q] -= f * m[c][q];
-      }
-    }
-    std::array<std::array<double, N>, N> out{};
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t k = 0; k < n; ++k) out[i][k] = m[i][n + k];
-    return out;
-  }();
-  return table;
+    b[i] = sum;
+  }
+  return b;
 }
 
 template <int N>

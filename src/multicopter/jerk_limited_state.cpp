@@ -209,34 +209,22 @@ int split(Range r, std::initializer_list<Range> ex, std::array<Range, 4>& piece)
   return count;
 }
 
-// The roots of the position residual r of a family in which w(y) r(y) is a polynomial of degree
-// < N in the parameter y (w ≠ 0 on the range): on each piece the polynomial is interpolated
-// through N Chebyshev points (exact up to rounding), its roots are isolated in the Bernstein
-// basis (bernstein_roots.hpp) and each is polished on the exact residual. N residuals per piece.
-template <int N, class MakeShape, class Weight>
-void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Range r,
-                    std::initializer_list<Range> ex) noexcept {
+// The roots of the position residual r of a family in which w(y) r(y) = q(y), a quartic with
+// the power coefficients c (from the family's closed form; w > 0 on the range): on each piece
+// (the range without the intervals `ex`) q is converted to the Bernstein basis, its roots are
+// isolated there (bernstein_roots.hpp) and each is polished on the exact residual.
+template <class MakeShape>
+void add_quartic_roots(const Frame& f, Collector& c, MakeShape make,
+                       const std::array<double, 5>& coef, Range r,
+                       std::initializer_list<Range> ex) noexcept {
   auto exact = [&](double y) { return end_state(f.s0, make(y)).p - f.sf.p; };
-  const auto& node = detail::chebyshev_nodes<N>();
-  const auto& to_bernstein = detail::bernstein_from_chebyshev_values<N>();
   std::array<Range, 4> piece{};
   const int count = split(r, ex, piece);
   for (int i = 0; i < count; ++i) {
     const double a = piece[static_cast<std::size_t>(i)].lo,
                  b = piece[static_cast<std::size_t>(i)].hi;
-    const double mid = (a + b) / 2.0, half = (b - a) / 2.0;
-    std::array<double, N> val{}, bern{};
-    for (std::size_t k = 0; k < N; ++k) {
-      const double y = mid + half * node[k];
-      val[k] = w(y) * exact(y);
-    }
-    for (std::size_t j = 0; j < N; ++j) {
-      double sum = 0.0;
-      for (std::size_t k = 0; k < N; ++k) sum += to_bernstein[j][k] * val[k];
-      bern[j] = sum;
-    }
     double roots[8];
-    const int m = detail::bernstein_roots<N>(bern, roots, 8);
+    const int m = detail::bernstein_roots<5>(detail::bernstein_on<5>(coef, a, b - a), roots, 8);
     for (int q = 0; q < m; ++q) {
       const double y0 = a + (b - a) * roots[q];
       if (!c.plausible(f, make(y0))) continue;
@@ -255,6 +243,21 @@ void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Rang
   }
 }
 
+// The one coefficient of a family's polynomial that carries the positions (a sum of many terms,
+// see docs/multicopter_trajectories.md) from one exact residual q(y) at y instead of its long
+// closed form: coef[k] = (q(y) − Σ_{i≠k} coef[i] yⁱ) / yᵏ.
+void complete_coefficient(std::array<double, 5>& coef, std::size_t k, double y, double q) noexcept {
+  double rest = 0.0, yk = 1.0, yi = 1.0;
+  for (std::size_t i = 0; i < 5; ++i, yi *= y) {
+    if (i == k) {
+      yk = yi;
+      continue;
+    }
+    rest += coef[i] * yi;
+  }
+  coef[k] = (q - rest) / yk;
+}
+
 // The velocity changes by (b² − a²)/(±2J) on a ramp from a to b and stays within a range of
 // width W = v_max − v_min, so the first peak a1 ≤ √(a0² + 2JW) and the last a3 ≥ −√(af² + 2JW):
 // with a large a_max and a small j_max the admissible ranges shrink by orders of magnitude.
@@ -266,8 +269,7 @@ void add_none(const Frame& f, Collector& c) noexcept {
   const double J = f.J, A = f.A, a0 = f.s0.a, af = f.sf.a, dv = f.sf.v - f.s0.v;
   // NONE (t2 = t6 = 0): a1² − a3² = K; with u = a1 − a3 (the middle ramp is u / J long),
   // a1 = (u + K/u) / 2, a3 = (K/u − u) / 2 and |a1 + a3| ≤ 2A bounds u from below. The
-  // position is a polynomial in u and 1/u; u is sampled on a quadratic grid (small moves have
-  // small u).
+  // position is a polynomial in u and 1/u.
   // |a1| ≤ A and |a3| ≤ A confine u to [A − √(A² − K), min(A + √(A² − K), A + √(A² + K))].
   const double K = J * dv + (a0 * a0 - af * af) / 2.0;
   const double lo2 = A * A - K, hi2 = A * A + K;
@@ -279,21 +281,29 @@ void add_none(const Frame& f, Collector& c) noexcept {
     return up_down_up(f, (u + K / u) / 2.0, 0.0, (K / u - u) / 2.0, 0.0);
   };
   // t1 ≥ 0 ⟺ u² − 2 a0 u + K ≥ 0 and t7 ≥ 0 ⟺ u² + 2 af u − K ≥ 0: their negative intervals
-  // are skipped. Every duration is a Laurent polynomial of degrees −1..1 in u and the position
-  // is cubic in the durations and accelerations, so u³ times the residual is a polynomial of
-  // degree 6 in u (seven points).
+  // are skipped. u r(u) = c0 + c1 u + c2 u² + c4 u⁴ (no cubic term; derived symbolically, see
+  // docs/multicopter_trajectories.md) with c0 = −K²/(4J²), c2 = (2J(v0 + vf) − a0² − af²)/(2J²),
+  // c4 = 1/(4J²); c1 (it holds p0 − pf) from one exact residual.
   const double d1 = a0 * a0 - K, d2 = af * af + K;
   const Range e1 = d1 > 0.0 ? Range{a0 - std::sqrt(d1), a0 + std::sqrt(d1)} : Range{1, 0};
   const Range e2 = d2 > 0.0 ? Range{-af - std::sqrt(d2), -af + std::sqrt(d2)} : Range{1, 0};
-  add_poly_roots<7>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, {e1, e2});
+  if (!(u_hi >= u_lo)) return;
+  const double J2 = J * J, v_sum = f.s0.v + f.sf.v;
+  std::array<double, 5> coef{-K * K / (4.0 * J2), 0.0,
+                             (2.0 * J * v_sum - a0 * a0 - af * af) / (2.0 * J2), 0.0,
+                             1.0 / (4.0 * J2)};
+  const double u_mid = (u_lo + u_hi) / 2.0;
+  complete_coefficient(coef, 1, u_mid, u_mid * (end_state(f.s0, none(u_mid)).p - f.sf.p));
+  add_quartic_roots(f, c, none, coef, {u_lo, u_hi}, {e1, e2});
 }
 
 void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double J = f.J, A = f.A, a0 = f.s0.a, af = f.sf.a, dv = f.sf.v - f.s0.v;
   // ACC0 (a1 = A, t6 = 0): t2 from the velocity equation, unknown a3 ∈ [−A, min(A, af)]. The
-  // durations are affine in a3 except t2 (quadratic); the position gains t2² A / 2 on the plateau
-  // and at most products of one t2 with one affine duration elsewhere (the jerk is zero on the
-  // plateau): a quartic in a3 (five points). ACC1 likewise in a1.
+  // residual is a quartic in a3 (derived symbolically, docs/multicopter_trajectories.md):
+  // c4 = 1/(2AJ²), c3 = −1/J², c2 = (A² + 2J vf − af²)/(2AJ²), c1 = −(2J vf − af²)/J², c0 (it
+  // holds p0 − pf) from one exact residual. ACC1 likewise in a1 (v0, a0 for vf, af; c3 = 1/J²).
+  const double J2 = J * J, vf = f.sf.v, v0 = f.s0.v;
   auto acc0 = [&](double a3) {
     const double t2 = (dv - (2.0 * A * A - a0 * a0 - 2.0 * a3 * a3 + af * af) / (2.0 * J)) / A;
     return up_down_up(f, A, t2, a3, 0.0);
@@ -302,8 +312,13 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double m0 = (2.0 * A * A - a0 * a0 + af * af - 2.0 * J * dv) / 2.0;
   const Range e0 = m0 > 0.0 ? Range{-std::sqrt(m0), std::sqrt(m0)} : Range{1, 0};
   const double A1 = peak_bound(a0, f), A3 = peak_bound(af, f);
-  if (A1 >= A) {
-    add_poly_roots<5>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, {e0});
+  if (A1 >= A && -A3 <= std::min(A, af)) {
+    std::array<double, 5> coef{0.0, -(2.0 * J * vf - af * af) / J2,
+                               (A * A + 2.0 * J * vf - af * af) / (2.0 * A * J2), -1.0 / J2,
+                               1.0 / (2.0 * A * J2)};
+    const double y = (std::min(A, af) - A3) / 2.0;
+    complete_coefficient(coef, 0, y, end_state(f.s0, acc0(y)).p - f.sf.p);
+    add_quartic_roots(f, c, acc0, coef, {-A3, std::min(A, af)}, {e0});
   }
   // ACC1 (a3 = −A, t2 = 0): t6 from the velocity equation, unknown a1 ∈ [max(a0, −A), A].
   auto acc1 = [&](double a1) {
@@ -313,18 +328,23 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   // t6 ≥ 0 ⟺ 2 a1² ≥ a0² + 2A² − af² + 2J dv.
   const double m1 = (a0 * a0 + 2.0 * A * A - af * af + 2.0 * J * dv) / 2.0;
   const Range e1 = m1 > 0.0 ? Range{-std::sqrt(m1), std::sqrt(m1)} : Range{1, 0};
-  if (A3 >= A) {
-    add_poly_roots<5>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, {e1});
+  if (A3 >= A && std::max(a0, -A) <= A1) {
+    std::array<double, 5> coef{0.0, (2.0 * J * v0 - a0 * a0) / J2,
+                               (A * A + 2.0 * J * v0 - a0 * a0) / (2.0 * A * J2), 1.0 / J2,
+                               1.0 / (2.0 * A * J2)};
+    const double y = (std::max(a0, -A) + A1) / 2.0;
+    complete_coefficient(coef, 0, y, end_state(f.s0, acc1(y)).p - f.sf.p);
+    add_quartic_roots(f, c, acc1, coef, {std::max(a0, -A), A1}, {e1});
   }
   // ACC0_ACC1 (a1 = A, a3 = −A): t6 = t2 + c from the velocity equation, the position is
-  // quadratic in t2: fitted through three points, its roots refined by the secant method.
+  // quadratic in t2; its roots refined by the secant method on the exact residual.
   if (A1 < A || A3 < A) return;
   const double cc = ((af * af - a0 * a0) / (2.0 * J) - dv) / A;
   auto both = [&](double t2) { return up_down_up(f, A, t2, -A, t2 + cc); };
   auto r = [&](double t2) { return end_state(f.s0, both(t2)).p - f.sf.p; };
+  // r(x0 + y) = r(x0) + c1 y + A y² with c1 = (3A² + 2J v0 − a0²)/J + 2A x0 (symbolically).
   const double x0 = std::max(0.0, -cc), h = 1.0 + A / J;
-  const double r0 = r(x0), r1 = r(x0 + h), r2 = r(x0 + 2.0 * h);
-  const double c2 = (r2 - 2.0 * r1 + r0) / (2.0 * h * h), c1 = (r1 - r0) / h - c2 * h;
+  const double r0 = r(x0), c2 = A, c1 = (3.0 * A * A + 2.0 * J * v0 - a0 * a0) / J + 2.0 * A * x0;
   const double disc = c1 * c1 - 4.0 * c2 * r0;
   if (c2 == 0.0 || disc < 0.0) return;
   const double sq = std::sqrt(disc), q = -0.5 * (c1 + std::copysign(sq, c1));
@@ -332,14 +352,17 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   for (double y : xs) {
     if (!std::isfinite(y) || y < -1e-9 * h) continue;
     double xa = x0 + y, ya = r(xa), xb = xa * (1.0 + 1e-9) + 1e-12, yb = r(xb);
+    double best = std::abs(ya) <= std::abs(yb) ? xa : xb,
+           r_best = std::min(std::abs(ya), std::abs(yb));
     for (int it = 0; it < 4 && yb != ya && yb != 0.0; ++it) {  // secant on the exact residual
       const double xn = xb - yb * (xb - xa) / (yb - ya);
       xa = xb;
       ya = yb;
       xb = xn;
       yb = r(xb);
+      if (std::abs(yb) < r_best) best = xb, r_best = std::abs(yb);
     }
-    c.add(f, both(xb));
+    c.add(f, both(best));  // the best point: once converged, the secant follows rounding noise
   }
 }
 
