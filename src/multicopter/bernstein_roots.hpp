@@ -85,6 +85,8 @@ double bernstein_value(const std::array<double, N>& b, double s) noexcept {
 template <int N>
 int bernstein_roots(const std::array<double, N>& b, double* roots, int max_roots) noexcept {
   auto p = [&b](double s) { return bernstein_value<N>(b, s); };
+  // The roots are polished on the exact residual afterwards: 1e-13 of the piece is enough.
+  constexpr double kTol = 1e-13;
   struct Node {
     double s0, s1;
     std::array<double, N> b;
@@ -106,7 +108,7 @@ int bernstein_roots(const std::array<double, N>& b, double* roots, int max_roots
     }
     if (f0 == 0.0) add(node.s0);
     if (changes == 1 && f0 != 0.0 && f1 != 0.0) {
-      add(refine_root<true>(p, node.s0, node.s1, f0, f1));
+      add(refine_root<true>(p, node.s0, node.s1, f0, f1, kTol));
       continue;
     }
     const double mid = 0.5 * (node.s0 + node.s1);
@@ -127,8 +129,8 @@ int bernstein_roots(const std::array<double, N>& b, double* roots, int max_roots
             parabolic_min(p, s, node.s0, s * f0, mid, s * fm, node.s1, s * f1, &crossed);
         const double pm = p(xm);
         if (crossed) {
-          add(refine_root<true>(p, node.s0, xm, f0, pm));
-          add(refine_root<true>(p, xm, node.s1, pm, f1));
+          add(refine_root<true>(p, node.s0, xm, f0, pm, kTol));
+          add(refine_root<true>(p, xm, node.s1, pm, f1, kTol));
         } else if (std::abs(pm) < 1e-6 * std::min(std::abs(f0), std::abs(f1)) + 1e-13) {
           add(xm);
         }

@@ -103,8 +103,10 @@ double velocity_change(double va, double aa, double vb, double ab, double A, dou
 /// Illinois (modified regula falsi) refinement of a bracketed root of f on [x0, x1]. Safeguarded
 /// (for cheap f): a bisection whenever two steps have not halved the bracket, since values that
 /// differ by many orders of magnitude at the two ends stall regula falsi at the smaller one.
+/// Stops when the bracket is below x_tol relative (the default: a few ulp).
 template <bool Safeguarded = false, class F>
-double refine_root(F& f, double x0, double x1, double f0, double f1) noexcept {
+double refine_root(F& f, double x0, double x1, double f0, double f1,
+                   double x_tol = 4e-16) noexcept {
   int side = 0;
   double width_1 = std::abs(x1 - x0), width_2 = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 100; ++it) {
@@ -126,7 +128,7 @@ double refine_root(F& f, double x0, double x1, double f0, double f1) noexcept {
       if (side == +1) f1 /= 2.0;
       side = +1;
     }
-    if (std::abs(x1 - x0) <= 4e-16 * (std::abs(x0) + std::abs(x1)) + 1e-300) break;
+    if (std::abs(x1 - x0) <= x_tol * (std::abs(x0) + std::abs(x1)) + 1e-300) break;
   }
   return std::abs(f0) < std::abs(f1) ? x0 : x1;
 }

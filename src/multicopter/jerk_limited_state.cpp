@@ -70,23 +70,27 @@ void JerkProfile::evaluate(double time, AxisState& out) const noexcept {
 namespace detail {
 
 // One direction of the change: sgn = +1 peak a_p ≥ max(aa, ab), −1 a_p ≤ min(aa, ab). NaN if it
-// does not exist.
+// does not exist. inv_J = 1/J (one division per change, not eight).
 static double velocity_change_dir(double sgn, double va, double aa, double vb, double ab, double A,
-                                  double J, Shape& s, int k) noexcept {
-  const double dv = vb - va, tol = 1e-12 * (1.0 + A / J);
+                                  double J, double inv_J, Shape& s, int k) noexcept {
+  const double dv = vb - va, tol = 1e-12 * (1.0 + A * inv_J), aa2 = aa * aa, ab2 = ab * ab;
   // Without a plateau dv = sgn (2 a_p² − aa² − ab²) / (2J).
-  const double q = sgn * J * dv + (aa * aa + ab * ab) / 2.0;
+  const double q = sgn * J * dv + (aa2 + ab2) / 2.0;
   if (q < 0.0) return std::numeric_limits<double>::quiet_NaN();
   double ap = sgn * std::sqrt(q), tp = 0.0;
   if (std::abs(ap) > A) {
     ap = sgn * A;
-    tp = (dv - sgn * (2.0 * A * A - aa * aa - ab * ab) / (2.0 * J)) / ap;
+    tp = (sgn * dv - (2.0 * A * A - aa2 - ab2) * (0.5 * inv_J)) / A;
   }
-  const double t1 = sgn * (ap - aa) / J, t3 = sgn * (ap - ab) / J;
+  const double t1 = sgn * (ap - aa) * inv_J, t3 = sgn * (ap - ab) * inv_J;
   if (t1 < -tol || t3 < -tol || tp < -tol) return std::numeric_limits<double>::quiet_NaN();
-  ramp(s, k, aa, ap, sgn * J);
-  hold(s, k + 1, tp);
-  ramp(s, k + 2, ap, ab, -sgn * J);
+  const auto i = static_cast<std::size_t>(k);
+  s.t[i] = t1;
+  s.j[i] = sgn * J;
+  s.t[i + 1] = tp;
+  s.j[i + 1] = 0.0;
+  s.t[i + 2] = t3;
+  s.j[i + 2] = -sgn * J;
   return t1 + tp + t3;
 }
 
@@ -95,10 +99,11 @@ double velocity_change(double va, double aa, double vb, double ab, double A, dou
   // The single ramp aa → ab changes the velocity by (aa + ab) |ab − aa| / (2J); a larger change
   // needs the peak above both (up), a smaller one below both (down). Near the border both
   // exist and are the same ramp: the other direction only if rounding rejected the first.
-  const double direct = (aa + ab) * std::abs(ab - aa) / (2.0 * J);
+  const double inv_J = 1.0 / J;
+  const double direct = (aa + ab) * std::abs(ab - aa) * (0.5 * inv_J);
   const double sgn = vb - va >= direct ? 1.0 : -1.0;
-  const double t = velocity_change_dir(sgn, va, aa, vb, ab, A, J, s, k);
-  return std::isnan(t) ? velocity_change_dir(-sgn, va, aa, vb, ab, A, J, s, k) : t;
+  const double t = velocity_change_dir(sgn, va, aa, vb, ab, A, J, inv_J, s, k);
+  return std::isnan(t) ? velocity_change_dir(-sgn, va, aa, vb, ab, A, J, inv_J, s, k) : t;
 }
 
 bool to_profile(const Frame& f, const Shape& s, const KinematicState& s0, JerkProfile& out,
