@@ -103,10 +103,10 @@ double velocity_change(double va, double aa, double vb, double ab, double A, dou
 /// Illinois (modified regula falsi) refinement of a bracketed root of f on [x0, x1]. Safeguarded
 /// (for cheap f): a bisection whenever two steps have not halved the bracket, since values that
 /// differ by many orders of magnitude at the two ends stall regula falsi at the smaller one.
-/// Stops when the bracket is below x_tol relative (the default: a few ulp).
+/// Stops when the bracket is below x_tol relative (the default: a few ulp) or |f| ≤ f_tol.
 template <bool Safeguarded = false, class F>
-double refine_root(F& f, double x0, double x1, double f0, double f1,
-                   double x_tol = 4e-16) noexcept {
+double refine_root(F& f, double x0, double x1, double f0, double f1, double x_tol = 4e-16,
+                   double f_tol = 0.0) noexcept {
   int side = 0;
   double width_1 = std::abs(x1 - x0), width_2 = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 100; ++it) {
@@ -116,7 +116,7 @@ double refine_root(F& f, double x0, double x1, double f0, double f1,
     width_2 = width_1;
     width_1 = width;
     const double fx = f(x);
-    if (fx == 0.0 || !std::isfinite(fx)) return x;
+    if (std::abs(fx) <= f_tol || !std::isfinite(fx)) return x;
     if ((fx < 0.0) == (f1 < 0.0)) {
       x1 = x;
       f1 = fx;
@@ -172,9 +172,11 @@ double parabolic_min(F& f, double s, double xa, double fa, double xb, double fb,
 /// The roots of f on [lo, hi]: n uniform samples, every sign change refined; where |f| has a
 /// local minimum between samples of one sign, the extremum is located and, if it reaches or
 /// crosses zero, its root(s) added (double roots are typical of time-optimal profiles at the
-/// border of a family). At most max_roots are written to roots; returns how many.
+/// border of a family). At most max_roots are written to roots; returns how many. A refinement
+/// stops once |f| ≤ f_tol.
 template <class F>
-int find_roots(F&& f, double lo, double hi, int n, double* roots, int max_roots) noexcept {
+int find_roots(F&& f, double lo, double hi, int n, double* roots, int max_roots,
+               double f_tol = 0.0) noexcept {
   if (!(hi >= lo)) return 0;
   int count = 0;
   auto add = [&](double x) {
@@ -206,12 +208,12 @@ int find_roots(F&& f, double lo, double hi, int n, double* roots, int max_roots)
       if (fe != 0.0 && (fe < 0.0) != (fin < 0.0)) {
         const double xa = std::isfinite(f0) ? x0 : xin, xb = std::isfinite(f0) ? xin : x1;
         const double fa = std::isfinite(f0) ? f0 : fe, fb = std::isfinite(f0) ? fe : f1;
-        add(refine_root(f, xa, xb, fa, fb));
+        add(refine_root(f, xa, xb, fa, fb, 4e-16, f_tol));
       } else if (std::abs(fe) < 1e-13) {
         add(xin);
       }
     } else if (finite && f1 != 0.0 && (f0 < 0.0) != (f1 < 0.0)) {
-      add(refine_root(f, x0, x1, f0, f1));
+      add(refine_root(f, x0, x1, f0, f1, 4e-16, f_tol));
     } else if (finite && std::isfinite(fp) && (fp < 0.0) == (f0 < 0.0) &&
                std::abs(f0) <= std::abs(fp) && std::abs(f0) <= std::abs(f1)) {
       const double s = f0 > 0.0 ? 1.0 : -1.0;
@@ -219,8 +221,8 @@ int find_roots(F&& f, double lo, double hi, int n, double* roots, int max_roots)
       const double xm = parabolic_min(f, s, xp, s * fp, x0, s * f0, x1, s * f1, &crossed);
       const double fm = f(xm);
       if (crossed) {
-        add(refine_root(f, xp, xm, fp, fm));
-        add(refine_root(f, xm, x1, fm, f1));
+        add(refine_root(f, xp, xm, fp, fm, 4e-16, f_tol));
+        add(refine_root(f, xm, x1, fm, f1, 4e-16, f_tol));
       } else if (std::isfinite(fm) && std::abs(fm) < 1e-6 * std::abs(f0) + 1e-13) {
         add(xm);  // a double root (the check decides whether it is close enough)
       }

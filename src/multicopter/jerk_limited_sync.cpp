@@ -1,5 +1,6 @@
 // Step 2 of the jerk-limited motion between arbitrary states (a profile of a given duration)
 // and the synchronisation of three axes (include/trackmpc/multicopter/jerk_limited_state.hpp).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -39,8 +40,11 @@ template <class MakeShape>
 bool first_root(const Frame& f, const Target& g, MakeShape make, double lo, double hi,
                 int n) noexcept {
   auto r = [&](double x) { return end_state(f.s0, make(x)).p - f.sf.p; };
+  // The residual's own rounding: a few ulp of the largest position the path can reach.
+  const double v_abs = std::max(f.v_max, -f.v_min);
+  const double f_tol = 2e-16 * (1.0 + std::abs(f.s0.p) + std::abs(f.sf.p) + v_abs * g.T);
   double roots[8];
-  const int m = find_roots(r, lo, hi, n, roots, 8);
+  const int m = find_roots(r, lo, hi, n, roots, 8, f_tol);
   for (int i = 0; i < m; ++i) {
     if (g.accept(f, make(roots[i]))) return true;
   }
