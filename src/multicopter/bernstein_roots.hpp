@@ -85,8 +85,8 @@ double bernstein_value(const std::array<double, N>& b, double s) noexcept {
 template <int N>
 int bernstein_roots(const std::array<double, N>& b, double* roots, int max_roots) noexcept {
   auto p = [&b](double s) { return bernstein_value<N>(b, s); };
-  // The roots are polished on the exact residual afterwards: 1e-13 of the piece is enough.
-  constexpr double kTol = 1e-13;
+  // The roots are polished on the exact residual afterwards (Newton): 1e-9 of the piece is enough.
+  constexpr double kTol = 1e-9;
   struct Node {
     double s0, s1;
     std::array<double, N> b;

@@ -214,36 +214,56 @@ int split(Range r, std::initializer_list<Range> ex, std::array<Range, 4>& piece)
   return count;
 }
 
+// Polishes a root y0 of the position residual r on the exact residual: Newton with the
+// closed-form derivative of q = w r (w = y if weighted, else 1), while |r| decreases; if that
+// leaves more than rounding (a double root, where r' vanishes), a search for a sign change in
+// windows of growing width h around the point, refined by the Illinois method, or the smallest
+// |r| seen.
+template <class Exact>
+double polish_root(Exact& exact, const std::array<double, 5>& q, bool weighted, double y0,
+                   double width, double r_small) noexcept {
+  double y = y0, ry = exact(y0);
+  for (int it = 0; it < 4 && ry != 0.0; ++it) {
+    const double dq = q[1] + y * (2.0 * q[2] + y * (3.0 * q[3] + y * 4.0 * q[4]));
+    const double dr = weighted ? (dq - ry) / y : dq;  // (w r)' = w' r + w r'
+    const double yn = y - ry / dr;
+    const double rn = exact(yn);
+    if (!(std::abs(rn) < std::abs(ry))) break;
+    y = yn;
+    ry = rn;
+  }
+  if (std::abs(ry) <= r_small) return y;
+  double best = y, fbest = ry;
+  for (double h = 1e-9 * width + 1e-300; h < 1e-3 * width + 1e-290; h *= 100.0) {
+    const double fl = exact(y - h), fr = exact(y + h);
+    if ((fl < 0.0) != (fr < 0.0)) return detail::refine_root(exact, y - h, y + h, fl, fr);
+    if (std::abs(fl) < std::abs(fbest)) best = y - h, fbest = fl;
+    if (std::abs(fr) < std::abs(fbest)) best = y + h, fbest = fr;
+  }
+  return best;
+}
+
 // The roots of the position residual r of a family in which w(y) r(y) = q(y), a quartic with
-// the power coefficients c (from the family's closed form; w > 0 on the range): on each piece
-// (the range without the intervals `ex`) q is converted to the Bernstein basis, its roots are
-// isolated there (bernstein_roots.hpp) and each is polished on the exact residual.
+// the power coefficients q (from the family's closed form; w = y > 0 on the range if weighted,
+// else 1): on each piece (the range without the intervals `ex`) q is converted to the Bernstein
+// basis, its roots are isolated there (bernstein_roots.hpp) and each is polished on the exact
+// residual.
 template <class MakeShape>
-void add_quartic_roots(const Frame& f, Collector& c, MakeShape make,
-                       const std::array<double, 5>& coef, Range r,
-                       std::initializer_list<Range> ex) noexcept {
+void add_quartic_roots(const Frame& f, Collector& c, MakeShape make, const std::array<double, 5>& q,
+                       bool weighted, Range r, std::initializer_list<Range> ex) noexcept {
   auto exact = [&](double y) { return end_state(f.s0, make(y)).p - f.sf.p; };
+  const double r_small = 1e-13 * (1.0 + std::abs(f.s0.p) + std::abs(f.sf.p));
   std::array<Range, 4> piece{};
   const int count = split(r, ex, piece);
   for (int i = 0; i < count; ++i) {
     const double a = piece[static_cast<std::size_t>(i)].lo,
                  b = piece[static_cast<std::size_t>(i)].hi;
     double roots[8];
-    const int m = detail::bernstein_roots<5>(detail::bernstein_on<5>(coef, a, b - a), roots, 8);
-    for (int q = 0; q < m; ++q) {
-      const double y0 = a + (b - a) * roots[q];
+    const int m = detail::bernstein_roots<5>(detail::bernstein_on<5>(q, a, b - a), roots, 8);
+    for (int k = 0; k < m; ++k) {
+      const double y0 = a + (b - a) * roots[k];
       if (!c.plausible(f, make(y0))) continue;
-      double best = y0, fbest = exact(y0);
-      for (double h = 1e-9 * (b - a) + 1e-300; h < 1e-3 * (b - a) + 1e-290; h *= 100.0) {
-        const double fl = exact(y0 - h), fr = exact(y0 + h);
-        if ((fl < 0.0) != (fr < 0.0)) {
-          best = detail::refine_root(exact, y0 - h, y0 + h, fl, fr);
-          break;
-        }
-        if (std::abs(fl) < std::abs(fbest)) best = y0 - h, fbest = fl;
-        if (std::abs(fr) < std::abs(fbest)) best = y0 + h, fbest = fr;
-      }
-      c.add(f, make(best));
+      c.add(f, make(polish_root(exact, q, weighted, y0, b - a, r_small)));
     }
   }
 }
@@ -299,7 +319,7 @@ void add_none(const Frame& f, Collector& c) noexcept {
                              1.0 / (4.0 * J2)};
   const double u_mid = (u_lo + u_hi) / 2.0;
   complete_coefficient(coef, 1, u_mid, u_mid * (end_state(f.s0, none(u_mid)).p - f.sf.p));
-  add_quartic_roots(f, c, none, coef, {u_lo, u_hi}, {e1, e2});
+  add_quartic_roots(f, c, none, coef, true, {u_lo, u_hi}, {e1, e2});
 }
 
 void add_plateaus(const Frame& f, Collector& c) noexcept {
@@ -323,7 +343,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
                                1.0 / (2.0 * A * J2)};
     const double y = (std::min(A, af) - A3) / 2.0;
     complete_coefficient(coef, 0, y, end_state(f.s0, acc0(y)).p - f.sf.p);
-    add_quartic_roots(f, c, acc0, coef, {-A3, std::min(A, af)}, {e0});
+    add_quartic_roots(f, c, acc0, coef, false, {-A3, std::min(A, af)}, {e0});
   }
   // ACC1 (a3 = −A, t2 = 0): t6 from the velocity equation, unknown a1 ∈ [max(a0, −A), A].
   auto acc1 = [&](double a1) {
@@ -339,7 +359,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
                                1.0 / (2.0 * A * J2)};
     const double y = (std::max(a0, -A) + A1) / 2.0;
     complete_coefficient(coef, 0, y, end_state(f.s0, acc1(y)).p - f.sf.p);
-    add_quartic_roots(f, c, acc1, coef, {std::max(a0, -A), A1}, {e1});
+    add_quartic_roots(f, c, acc1, coef, false, {std::max(a0, -A), A1}, {e1});
   }
   // ACC0_ACC1 (a1 = A, a3 = −A): t6 = t2 + c from the velocity equation, the position is
   // quadratic in t2; its roots refined by the secant method on the exact residual.
