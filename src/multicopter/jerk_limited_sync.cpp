@@ -53,7 +53,7 @@ bool first_root(const Frame& f, const Target& g, MakeShape make, double lo, doub
 
 // Free cruise level vc: time-optimal change to (vc, 0), cruise for what remains of T,
 // time-optimal change to the target (v, a). The position residual is continuous in vc.
-bool cruise_family(const Frame& f, const Target& g) noexcept {
+bool cruise_family(const Frame& f, const Target& g, bool fine) noexcept {
   auto make = [&](double vc) {
     Shape s;
     const double t1 = velocity_change(f.s0.v, f.s0.a, vc, 0.0, f.A, f.J, s, 0);
@@ -62,10 +62,9 @@ bool cruise_family(const Frame& f, const Target& g) noexcept {
     return s;
   };
   // The whole range first (the residual is nearly linear in vc for long durations, so one sign
-  // change between the velocity limits is the common case), then a coarse and a fine pass.
-  return first_root(f, g, make, f.v_min, f.v_max, 1) ||
-         first_root(f, g, make, f.v_min, f.v_max, 8) ||
-         first_root(f, g, make, f.v_min, f.v_max, 48);
+  // change between the velocity limits is the common case), then a coarse pass, or a fine one.
+  if (fine) return first_root(f, g, make, f.v_min, f.v_max, 48);
+  return first_root(f, g, make, f.v_min, f.v_max, 1) || first_root(f, g, make, f.v_min, f.v_max, 8);
 }
 
 // A ramp from x to y at full jerk in whichever direction: duration |y − x| / J, velocity change
@@ -176,10 +175,13 @@ bool profile_of_duration(const Frame& f, double T, const KinematicState& s0,
                          JerkProfile& out) noexcept {
   const Target g{s0, sf, l, T, out};
   // The cruise family (it covers both directions) first: it is the one that succeeds for all
-  // but ~1 in 1000 random axes; the others cover durations close to the minimum.
-  if (f.d > 0.0 && cruise_family(f, g)) return true;
-  return two_plateau_families(f, g) || one_plateau_families(f, g) || four_ramp_family(f, g) ||
-         reduced_jerk_family(f, g);
+  // but ~1 in 1000 random axes; the others cover durations close to the minimum. Of those,
+  // two plateaus is the common one (2 in 2000 axes of jerk_states_seed1_1000), so it comes
+  // before the fine pass over the cruise levels.
+  if (f.d > 0.0 && cruise_family(f, g, false)) return true;
+  if (two_plateau_families(f, g)) return true;
+  if (f.d > 0.0 && cruise_family(f, g, true)) return true;
+  return one_plateau_families(f, g) || four_ramp_family(f, g) || reduced_jerk_family(f, g);
 }
 
 }  // namespace detail
