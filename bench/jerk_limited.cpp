@@ -9,7 +9,10 @@
 // accelerations within the same limits, v_min = −5). Times one StateTrajectory::plan() (step 1 on
 // three axes, the synchronised duration, step 2 on the others) and step 1 alone, the same way;
 // optionally writes the durations (one per line) for a comparison with another implementation.
+// Third workload, starts outside the limits (the brake pre-trajectory):
+// bench/data/jerk_states_brake_seed1_1000.csv (gen_jerk_states.py --outside), timed the same way.
 // Usage: bench_jerk_limited [path/to/shared] [repetitions] [durations-out.csv]
+//                           [brake-durations-out.csv]
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -81,7 +84,8 @@ std::vector<StateInstance> read_states(const std::string& path) {
 }
 
 // Times plan() of the full-state workload; returns false if an instance is not planned.
-bool full_state_workload(const std::string& path, int reps, const char* durations_out) {
+bool full_state_workload(const std::string& path, const char* label, int reps,
+                         const char* durations_out) {
   const auto instances = read_states(path);
   if (instances.empty()) {
     std::fprintf(stderr, "bench_jerk_limited: cannot read %s\n", path.c_str());
@@ -93,7 +97,7 @@ bool full_state_workload(const std::string& path, int reps, const char* duration
   using clock = std::chrono::steady_clock;
   std::vector<double> per_plan, per_step1, samples(static_cast<std::size_t>(reps)), durations;
   volatile double sink = 0.0;
-  int failed = 0, skipped = 0;
+  int failed = 0, skipped = 0, braked = 0;
   for (const auto& inst : instances) {
     for (int r = 0; r < reps; ++r) {
       const auto t0 = clock::now();
@@ -106,6 +110,7 @@ bool full_state_workload(const std::string& path, int reps, const char* duration
     per_plan.push_back(median(samples));
     failed += !traj.valid();
     skipped += traj.skipped_blocked_interval();
+    for (int k = 0; k < 3; ++k) braked += traj.axis(k).brake_duration() > 0.0;
     durations.push_back(traj.duration());
     for (int r = 0; r < reps; ++r) {
       const auto t0 = clock::now();
@@ -117,7 +122,7 @@ bool full_state_workload(const std::string& path, int reps, const char* duration
     }
     per_step1.push_back(median(samples));
   }
-  std::printf("jerk-limited full state, 3 axes, %zu instances of %s, %d repetitions each\n",
+  std::printf("jerk-limited %s, 3 axes, %zu instances of %s, %d repetitions each\n", label,
               instances.size(), path.c_str(), reps);
   std::printf("  plan()                 median %8.1f ns   worst %8.1f ns\n", median(per_plan),
               *std::max_element(per_plan.begin(), per_plan.end()));
@@ -125,8 +130,9 @@ bool full_state_workload(const std::string& path, int reps, const char* duration
               *std::max_element(per_step1.begin(), per_step1.end()));
   std::printf(
       "  durations median %.3f s, max %.3f s; %d synchronised past a blocked interval; "
-      "%d not planned\n",
-      median(durations), *std::max_element(durations.begin(), durations.end()), skipped, failed);
+      "%d axes braked; %d not planned\n",
+      median(durations), *std::max_element(durations.begin(), durations.end()), skipped, braked,
+      failed);
   if (durations_out != nullptr) {
     std::FILE* f = std::fopen(durations_out, "w");
     if (f == nullptr) {
@@ -191,8 +197,11 @@ int main(int argc, char** argv) {
   std::printf("  plan() + 100 evaluate  median %8.1f ns   worst %8.1f ns\n", median(per_plan_eval),
               *std::max_element(per_plan_eval.begin(), per_plan_eval.end()));
   std::printf("  durations vs ruckig: max relative difference %.2e\n", max_rel);
-  const bool full_ok = full_state_workload(
-      std::string(TRACKMPC_SOURCE_DIR) + "/bench/data/jerk_states_seed1_1000.csv",
-      std::min(reps, 201), argc > 3 ? argv[3] : nullptr);
-  return max_rel < 1e-9 && full_ok ? 0 : 1;
+  const std::string data = std::string(TRACKMPC_SOURCE_DIR) + "/bench/data/";
+  const bool full_ok = full_state_workload(data + "jerk_states_seed1_1000.csv", "full state",
+                                           std::min(reps, 201), argc > 3 ? argv[3] : nullptr);
+  const bool brake_ok =
+      full_state_workload(data + "jerk_states_brake_seed1_1000.csv", "start outside the limits",
+                          std::min(reps, 201), argc > 4 ? argv[4] : nullptr);
+  return max_rel < 1e-9 && full_ok && brake_ok ? 0 : 1;
 }

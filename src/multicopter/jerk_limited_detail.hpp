@@ -250,6 +250,11 @@ bool to_profile(const Frame& f, const Shape& s, const KinematicState& s0, JerkPr
 bool check_profile(const JerkProfile& pr, const KinematicState& target, const StateLimits& l,
                    double tol = 1e-9, bool check_end = true) noexcept;
 
+/// The brake pre-trajectory from s0 (jerk_limited_brake.cpp): false (and a zero-duration out)
+/// if s0 needs none or none is possible; otherwise out holds at most two phases whose end state
+/// is inside the limits.
+bool brake_profile(const KinematicState& s0, const StateLimits& l, JerkProfile& out) noexcept;
+
 /// Step 2 for one axis in one frame: a profile of exactly T, or false.
 bool profile_of_duration(const Frame& f, double T, const KinematicState& s0,
                          const KinematicState& sf, const StateLimits& l, JerkProfile& out) noexcept;

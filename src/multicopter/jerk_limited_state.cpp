@@ -446,44 +446,57 @@ Status StateAxis::plan(const KinematicState& start, const KinematicState& target
     verdict_ = JerkVerdict::InvalidLimits;
     return Status::InvalidInput;
   }
-  if (!state_inside(start, limits, 1.0) || !state_inside(target, limits, -1.0)) {
-    verdict_ = state_inside(start, limits, 1.0) ? JerkVerdict::TargetOutsideLimits
-                                                : JerkVerdict::StartOutsideLimits;
+  if (!state_inside(target, limits, -1.0)) {
+    verdict_ = JerkVerdict::TargetOutsideLimits;
     return Status::InvalidInput;
   }
   start_ = start;
   target_ = target;
   limits_ = limits;
-  if (limits.j_max == 0.0 || limits.a_max == 0.0) {
-    n_cand_ = frozen_candidate(start, target, limits, cand_[0]);
-    if (n_cand_ == 1) {  // one duration only: every longer one is blocked
-      n_blocked_ = 1;
-      blocked_[0] = {cand_[0].duration(), std::numeric_limits<double>::infinity()};
-    }
-  } else {
-    if (start.p == target.p && start.v == target.v && start.a == target.a) {
-      cand_[0] = JerkProfile{};
-      cand_[0].integrate(start);
-      n_cand_ = 1;
-    }
-    Collector c{start, target, limits, cand_, n_cand_};
-    for (double d : {1.0, -1.0}) {
-      const Frame f = detail::make_frame(d, start, target, limits);
-      add_cruise(f, c);
-      add_none(f, c);
-      add_plateaus(f, c);
-    }
-    sort_candidates();
+  main_start_ = start;
+  if (detail::brake_profile(start, limits, brake_)) {
+    main_start_ = {brake_.p[7], brake_.v[7], brake_.a[7]};
   }
+  if (!state_inside(main_start_, limits, 1.0)) {
+    verdict_ = JerkVerdict::StartOutsideLimits;
+    return Status::InvalidInput;
+  }
+  plan_candidates();
   if (n_cand_ == 0) {
     verdict_ = JerkVerdict::Unreachable;
     return Status::PrimalInfeasible;
   }
-  t_min_ = cand_[0].duration();
+  t_min_ = brake_.duration() + cand_[0].duration();
   profile_ = cand_[0];
   valid_ = true;
   verdict_ = JerkVerdict::Ok;
   return Status::Ok;
+}
+
+// Step 1 from main_start_: every valid extremal, sorted, and the blocked intervals.
+void StateAxis::plan_candidates() noexcept {
+  const KinematicState& s0 = main_start_;
+  if (limits_.j_max == 0.0 || limits_.a_max == 0.0) {
+    n_cand_ = frozen_candidate(s0, target_, limits_, cand_[0]);
+    if (n_cand_ == 1) {  // one duration only: every longer one is blocked
+      n_blocked_ = 1;
+      blocked_[0] = {cand_[0].duration(), std::numeric_limits<double>::infinity()};
+    }
+    return;
+  }
+  if (s0.p == target_.p && s0.v == target_.v && s0.a == target_.a) {
+    cand_[0] = JerkProfile{};
+    cand_[0].integrate(s0);
+    n_cand_ = 1;
+  }
+  Collector c{s0, target_, limits_, cand_, n_cand_};
+  for (double d : {1.0, -1.0}) {
+    const Frame f = detail::make_frame(d, s0, target_, limits_);
+    add_cruise(f, c);
+    add_none(f, c);
+    add_plateaus(f, c);
+  }
+  sort_candidates();
 }
 
 // Sorts the candidates by duration, merges equal durations (the same extremal found by two
@@ -511,10 +524,11 @@ void StateAxis::sort_candidates() noexcept {
   }
   n_cand_ = m;
   n_blocked_ = 0;
+  const double t_brake = brake_.duration();
   for (int i = 1; i + 1 < n_cand_ && n_blocked_ < 2; i += 2) {
     blocked_[static_cast<std::size_t>(n_blocked_++)] = {
-        cand_[static_cast<std::size_t>(i)].duration(),
-        cand_[static_cast<std::size_t>(i + 1)].duration()};
+        t_brake + cand_[static_cast<std::size_t>(i)].duration(),
+        t_brake + cand_[static_cast<std::size_t>(i + 1)].duration()};
   }
 }
 
@@ -529,7 +543,12 @@ bool StateAxis::duration_feasible(double T) const noexcept {
 
 Status StateAxis::evaluate(double t, AxisState& out) const noexcept {
   if (!valid_ || std::isnan(t)) return Status::InvalidInput;
-  profile_.evaluate(t, out);
+  const double t_brake = brake_.duration();
+  if (t < t_brake) {
+    brake_.evaluate(t, out);
+  } else {
+    profile_.evaluate(t - t_brake, out);
+  }
   return Status::Ok;
 }
 

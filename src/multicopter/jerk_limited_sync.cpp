@@ -195,9 +195,9 @@ Status StateAxis::plan_duration(double T) noexcept {
     verdict_ = JerkVerdict::InvalidInput;
     return Status::InvalidInput;
   }
-  const double tol = 1e-12 * (1.0 + T);
+  const double tol = 1e-12 * (1.0 + T), t_brake = brake_.duration();
   for (int i = 0; i < n_cand_; ++i) {  // an extremal of exactly this duration
-    if (std::abs(cand_[static_cast<std::size_t>(i)].duration() - T) <= tol) {
+    if (std::abs(t_brake + cand_[static_cast<std::size_t>(i)].duration() - T) <= tol) {
       profile_ = cand_[static_cast<std::size_t>(i)];
       verdict_ = JerkVerdict::Ok;
       return Status::Ok;
@@ -209,8 +209,8 @@ Status StateAxis::plan_duration(double T) noexcept {
   }
   JerkProfile pr;
   for (double d : {1.0, -1.0}) {
-    const Frame f = detail::make_frame(d, start_, target_, limits_);
-    if (detail::profile_of_duration(f, T, start_, target_, limits_, pr)) {
+    const Frame f = detail::make_frame(d, main_start_, target_, limits_);
+    if (detail::profile_of_duration(f, T - t_brake, main_start_, target_, limits_, pr)) {
       profile_ = pr;
       verdict_ = JerkVerdict::Ok;
       return Status::Ok;
@@ -225,7 +225,7 @@ bool StateAxis::scaled_profile(const JerkProfile& reference, double scale,
   if (!valid_) return false;
   out = reference;
   for (double& j : out.j) j *= scale;
-  out.integrate(start_);
+  out.integrate(main_start_);
   return detail::check_profile(out, target_, limits_);
 }
 
@@ -314,6 +314,9 @@ Status StateTrajectory::plan(const std::array<KinematicState, 3>& start,
 // Collinear inputs: (Δp, v0, vf, a0, af) of every axis a multiple λ of the limiting axis's.
 // Every axis then runs the limiting profile times λ, if that meets its own limits.
 bool StateTrajectory::try_phase_sync() noexcept {
+  for (const auto& ax : axes_) {
+    if (ax.brake_duration() > 0.0) return false;  // a brake is no scaled copy of another
+  }
   const auto& ref = axes_[static_cast<std::size_t>(limiting_axis_)];
   auto data = [](const StateAxis& ax) {
     return std::array<double, 5>{ax.target().p - ax.start().p, ax.start().v, ax.target().v,

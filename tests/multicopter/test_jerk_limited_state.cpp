@@ -1,6 +1,7 @@
 // Time-optimal jerk-limited motion between arbitrary states
 // (include/trackmpc/multicopter/jerk_limited_state.hpp): limits, targets, optimality against an
-// LP on a time grid, blocked intervals, synchronisation, the real-time contract, bad input.
+// LP on a time grid, blocked intervals, synchronisation, the brake of a start outside the limits,
+// the real-time contract, bad input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -176,6 +177,139 @@ TEST(JerkLimitedState, MinimumDurationsAgreeWithAnLpOnATimeGrid) {
     ++tested;
   }
   EXPECT_EQ(tested, 300);
+}
+
+namespace {
+
+// A start outside the limits: |a| up to 3 a_max and v up to 1.5 times the velocity range beyond
+// either limit, redrawn until it is outside (beyond a limit, or the velocity must pass one).
+KinematicState outside_state(Generator& g, const StateLimits& l) {
+  for (;;) {
+    const double w = l.v_max - l.v_min;
+    KinematicState s{g.u(-5.0, 5.0), g.u(l.v_min - 1.5 * w, l.v_max + 1.5 * w),
+                     g.u(-3.0 * l.a_max, 3.0 * l.a_max)};
+    const double v_end = s.v + s.a * std::abs(s.a) / (2.0 * l.j_max);
+    if (std::abs(s.a) > l.a_max || s.v > l.v_max || s.v < l.v_min || v_end > l.v_max ||
+        v_end < l.v_min)
+      return s;
+  }
+}
+
+// Inside in the sense of the planner: within the limits, and the velocity stays within them
+// while the acceleration is brought to zero at full jerk.
+bool inside(const KinematicState& s, const StateLimits& l) {
+  const double tol = 1e-9 * std::max({1.0, l.v_max, -l.v_min, l.a_max});
+  const double v_end = s.v + s.a * std::abs(s.a) / (2.0 * l.j_max);
+  return std::abs(s.a) <= l.a_max + tol && s.v <= l.v_max + tol && s.v >= l.v_min - tol &&
+         v_end <= l.v_max + tol && v_end >= l.v_min - tol;
+}
+
+}  // namespace
+
+TEST(JerkLimitedState, BrakeBringsAStartOutsideTheLimitsInside) {
+  Generator g(41);
+  int braked = 0, with_hold = 0, entering = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const StateLimits l = g.limits();
+    const KinematicState s0 = outside_state(g, l), sf = g.state(l, -1.0);
+    StateAxis ax;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    ASSERT_EQ(ax.plan(s0, sf, l), Status::Ok);
+    const JerkProfile& b = ax.brake();
+    const double tb = ax.brake_duration();
+    ASSERT_GT(tb, 0.0);
+    ++braked;
+    with_hold += b.t[1] > 0.0;
+    entering += b.t[2] > 0.0;
+    // Full jerk, then a hold, then (if the velocity had to pass a limit) the opposite full jerk.
+    EXPECT_EQ(std::abs(b.j[0]), l.j_max);
+    EXPECT_EQ(b.j[1], 0.0);
+    for (std::size_t k = 3; k < 7; ++k) EXPECT_EQ(b.t[k], 0.0);
+    EXPECT_TRUE(inside(ax.brake_end(), l));
+    EXPECT_EQ(b.p[7], ax.brake_end().p);
+    // The motion starts at s0, is continuous at the brake's end, and the part after it is
+    // within the limits and reaches the target.
+    AxisState at0, before, after, end;
+    ax.evaluate(0.0, at0);
+    EXPECT_EQ(at0.p, s0.p);
+    EXPECT_EQ(at0.v, s0.v);
+    EXPECT_EQ(at0.a, s0.a);
+    ax.evaluate(tb * (1.0 - 1e-12), before);
+    ax.evaluate(tb, after);
+    EXPECT_NEAR(before.p, after.p, 1e-9 * (1.0 + std::abs(after.p)));
+    EXPECT_NEAR(before.v, after.v, 1e-9 * (1.0 + std::abs(after.v)));
+    EXPECT_NEAR(before.a, after.a, 1e-9 * (1.0 + std::abs(after.a)));
+    EXPECT_EQ(violations(ax.profile(), ax.brake_end(), sf, l), 0);
+    EXPECT_EQ(ax.duration(), tb + ax.profile().duration());
+    EXPECT_EQ(ax.minimum_duration(), ax.duration());
+    ax.evaluate(ax.duration(), end);
+    EXPECT_NEAR(end.p, sf.p, 1e-8 * std::max(1.0, std::abs(sf.p)));
+    // Step 2 counts the brake: a longer total duration is realised after the same brake.
+    const double T = ax.blocked_count() > 0 ? ax.blocked(ax.blocked_count() - 1).end * 1.1
+                                            : ax.minimum_duration() * 1.3 + 0.1;
+    ASSERT_EQ(ax.plan_duration(T), Status::Ok);
+    EXPECT_NEAR(ax.duration(), T, 1e-9 * (1.0 + T));
+    EXPECT_EQ(violations(ax.profile(), ax.brake_end(), sf, l), 0);
+  }
+  EXPECT_EQ(braked, 3000);
+  EXPECT_GT(with_hold, 100);  // the draws exercise the acceleration hold
+  EXPECT_GT(entering, 10);    // and the ramp that brings a passing velocity back in
+}
+
+TEST(JerkLimitedState, AfterTheBrakeTheDurationIsMinimalOnATimeGrid) {
+  Generator g(43, 0.3, 4.0);
+  int tested = 0;
+  for (int trial = 0; tested < 100 && trial < 1000; ++trial) {
+    const StateLimits l = g.limits();
+    const KinematicState s0 = outside_state(g, l), sf = g.state(l, -1.0);
+    StateAxis ax;
+    ASSERT_EQ(ax.plan(s0, sf, l), Status::Ok);
+    // The brake ends on the border of the limits, where a full-jerk ramp is forced; 100 grid
+    // cells resolve it only if they are short against it: motions over 20 s (a brake far out
+    // with a small j_max) are left out.
+    const double T = ax.profile().duration();
+    if (T < 1e-3 || T > 20.0) continue;
+    const bool near_block =
+        ax.blocked_count() > 0 && ax.blocked(0).begin - ax.brake_duration() < 1.06 * T;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    EXPECT_FALSE(lp_feasible(ax.brake_end(), sf, l, 0.97 * T, 100));
+    if (!near_block) {
+      EXPECT_TRUE(lp_feasible(ax.brake_end(), sf, l, 1.03 * T, 100));
+    }
+    ++tested;
+  }
+  EXPECT_EQ(tested, 100);
+}
+
+TEST(JerkLimitedState, SynchronisationWithBrakes) {
+  Generator g(47);
+  for (int trial = 0; trial < 500; ++trial) {
+    std::array<StateLimits, 3> l;
+    std::array<KinematicState, 3> s0, sf;
+    for (std::size_t k = 0; k < 3; ++k) {
+      l[k] = g.limits();
+      s0[k] = k == 1 ? g.state(l[k], 1.0) : outside_state(g, l[k]);  // two axes brake
+      sf[k] = g.state(l[k], -1.0);
+    }
+    StateTrajectory traj;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    ASSERT_EQ(traj.plan(s0, sf, l, trial % 2 ? Synchronization::Phase : Synchronization::Time),
+              Status::Ok);
+    EXPECT_FALSE(traj.phase_synchronized());
+    const double T = traj.duration();
+    for (int k = 0; k < 3; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const StateAxis& ax = traj.axis(k);
+      EXPECT_EQ(ax.brake_duration() > 0.0, k != 1);
+      EXPECT_LE(ax.minimum_duration(), T * (1 + 1e-12));
+      ASSERT_NEAR(ax.duration(), T, 1e-9 * (1 + T));
+      EXPECT_EQ(violations(ax.profile(), ax.brake_end(), sf[i], l[i]), 0);
+    }
+    Vector3 p, v, a, j;
+    traj.evaluate(T, p, v, a, j);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(p(k), sf[static_cast<std::size_t>(k)].p, 1e-8 * (1.0 + std::abs(p(k))));
+  }
 }
 
 namespace {
@@ -363,10 +497,15 @@ TEST(JerkLimitedState, VerdictsForBadOrUnreachableInput) {
   EXPECT_EQ(ax.verdict(), JerkVerdict::InvalidLimits);
   EXPECT_EQ(ax.plan({0, 0, 0}, {1, 0, 0}, StateLimits{-1.0, -2.0, 1.0, 1.0}), Status::InvalidInput);
   EXPECT_EQ(ax.verdict(), JerkVerdict::InvalidLimits);
-  // v = 0.9 with a = 0.5 must pass v_max = 1 while its acceleration is brought to zero.
-  EXPECT_EQ(ax.plan({0, 0.9, 0.5}, {1, 0, 0}, l), Status::InvalidInput);
-  EXPECT_EQ(ax.verdict(), JerkVerdict::StartOutsideLimits);
-  EXPECT_EQ(ax.plan({0, 0, 1.5}, {1, 0, 0}, l), Status::InvalidInput);
+  // v = 0.9 with a = 0.5 must pass v_max = 1 while its acceleration is brought to zero, and
+  // a = 1.5 is above a_max: both are braked first.
+  ASSERT_EQ(ax.plan({0, 0.9, 0.5}, {1, 0, 0}, l), Status::Ok);
+  EXPECT_GT(ax.brake_duration(), 0.0);
+  ASSERT_EQ(ax.plan({0, -0.5, 1.5}, {1, 0, 0}, l), Status::Ok);
+  EXPECT_NEAR(ax.brake_duration(), 0.5, 1e-12);  // a from 1.5 to 1 at j_max = 1
+  // Without jerk nothing can be braked.
+  EXPECT_EQ(ax.plan({0, 0, 1.5}, {1, 0, 0}, StateLimits{1.0, -1.0, 1.0, 0.0}),
+            Status::InvalidInput);
   EXPECT_EQ(ax.verdict(), JerkVerdict::StartOutsideLimits);
   EXPECT_EQ(ax.plan({0, 0, 0}, {1, 0.9, -0.5}, l), Status::InvalidInput);
   EXPECT_EQ(ax.verdict(), JerkVerdict::TargetOutsideLimits);

@@ -21,6 +21,12 @@
 // all limits and the target; the minimum over the valid ones is the duration. See
 // docs/multicopter_trajectories.md for the derivation and how optimality is tested.
 //
+// A start outside the limits (|a0| > a_max, v0 outside [v_min, v_max], or a velocity that must
+// leave them while the acceleration is brought to zero) is first braked into them by at most two
+// phases (full jerk against the violation, then the acceleration held at its limit; Berscheid &
+// Kröger 2021, section on braking), and the time-optimal profile starts where the brake ends;
+// every duration of an axis (minimum, blocked intervals, plan_duration) then includes the brake.
+//
 // Real-time contract: plan(), plan_duration() and evaluate() are noexcept, never allocate and
 // return a Status; the reason of a failure is verdict().
 #include <array>
@@ -53,7 +59,7 @@ enum class JerkVerdict : std::uint8_t {
   Ok,
   InvalidInput,        ///< a state or a duration is NaN/Inf
   InvalidLimits,       ///< a limit is NaN/Inf/negative, or not v_min ≤ 0 ≤ v_max, v_min < v_max
-  StartOutsideLimits,  ///< |a0| > a_max, v0 outside [v_min, v_max], or v0 must overshoot them
+  StartOutsideLimits,  ///< outside the limits and no brake is possible (j_max = 0 or a_max = 0)
   TargetOutsideLimits,  ///< the same for the target (it cannot be reached from inside the limits)
   Unreachable,          ///< within the limits but no profile reaches the target (e.g. j_max = 0)
   DurationBlocked,      ///< plan_duration(): shorter than the minimum or in a blocked interval
@@ -99,18 +105,29 @@ class StateAxis {
 
   bool valid() const noexcept { return valid_; }
   JerkVerdict verdict() const noexcept { return verdict_; }
+  /// The brake and the time-optimal profile after it.
   double minimum_duration() const noexcept { return t_min_; }
-  double duration() const noexcept { return profile_.duration(); }
+  /// brake_duration() + profile().duration().
+  double duration() const noexcept { return brake_.duration() + profile_.duration(); }
   int blocked_count() const noexcept { return n_blocked_; }
   const BlockedInterval& blocked(int i) const noexcept {
     return blocked_[static_cast<std::size_t>(i)];
   }
   /// True iff plan() succeeded, T ≥ minimum_duration() and T is in no blocked interval.
   bool duration_feasible(double T) const noexcept;
-  /// The valid step-1 extremals found, sorted by duration (the first is the optimum).
+  /// The valid step-1 extremals found (after the brake, from brake_end()), sorted by duration
+  /// (the first is the optimum).
   int candidate_count() const noexcept { return n_cand_; }
   const JerkProfile& candidate(int i) const noexcept { return cand_[static_cast<std::size_t>(i)]; }
+  /// The profile after the brake: from brake_end() at time brake_duration() (its own times
+  /// start at 0).
   const JerkProfile& profile() const noexcept { return profile_; }
+  /// The brake pre-trajectory from start() (zero duration if the start is inside the limits):
+  /// phase 0 at full jerk, phase 1 at zero jerk, the others empty.
+  const JerkProfile& brake() const noexcept { return brake_; }
+  double brake_duration() const noexcept { return brake_.duration(); }
+  /// The state where the brake ends and profile() begins (start() without a brake).
+  const KinematicState& brake_end() const noexcept { return main_start_; }
   const KinematicState& start() const noexcept { return start_; }
   const KinematicState& target() const noexcept { return target_; }
   const StateLimits& limits() const noexcept { return limits_; }
@@ -119,31 +136,32 @@ class StateAxis {
   Status evaluate(double t, AxisState& out) const noexcept;
 
   /// Phase synchronisation: adopts `reference` with every jerk multiplied by `scale`,
-  /// integrated from this axis's start, if it reaches this axis's target within its limits
+  /// integrated from brake_end(), if it reaches this axis's target within its limits
   /// (true); otherwise leaves the profile unchanged (false).
   bool adopt_scaled(const JerkProfile& reference, double scale) noexcept;
   /// The scaled profile adopt_scaled() would adopt; true iff it passes the same check.
   bool scaled_profile(const JerkProfile& reference, double scale, JerkProfile& out) const noexcept;
 
  private:
+  void plan_candidates() noexcept;
   void sort_candidates() noexcept;
 
   bool valid_ = false;
   JerkVerdict verdict_ = JerkVerdict::InvalidInput;
-  KinematicState start_{}, target_{};
+  KinematicState start_{}, main_start_{}, target_{};
   StateLimits limits_{};
   double t_min_ = 0.0;
   int n_cand_ = 0, n_blocked_ = 0;
   std::array<JerkProfile, kMaxCandidates> cand_{};
   std::array<BlockedInterval, 2> blocked_{};
-  JerkProfile profile_{};
+  JerkProfile profile_{}, brake_{};
 };
 
 /// How several axes are brought to arrive together.
 enum class Synchronization : std::uint8_t {
   Time,   ///< all axes last the smallest duration every axis can realise
-  Phase,  ///< as Time, but if the inputs are collinear every axis is the limiting axis's
-          ///< profile scaled (a straight line in phase space); falls back to Time otherwise
+  Phase,  ///< as Time, but if the inputs are collinear (and no axis brakes) every axis is the
+          ///< limiting axis's profile scaled (a straight line); falls back to Time otherwise
   None,   ///< every axis runs its own minimum-time profile
 };
 
