@@ -104,6 +104,8 @@ void bind_state_axis(py::module_& m) {
                                  out.emplace_back(ax.blocked(i).begin, ax.blocked(i).end);
                                return out;
                              })
+      .def_property_readonly("brake_duration", &StateAxis::brake_duration,
+                             "Duration of the brake that brings a start outside the limits in.")
       .def_property_readonly("phase_durations", [](const StateAxis& ax) { return ax.profile().t; })
       .def_property_readonly("phase_jerks", [](const StateAxis& ax) { return ax.profile().j; })
       .def(

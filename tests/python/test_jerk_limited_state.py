@@ -86,9 +86,12 @@ def test_bad_input_and_verdicts():
     z = [0, 0, 0]
     assert traj.plan(z, z, z, [1, np.nan, 0], z, z, lim) == tm.Status.InvalidInput
     assert traj.verdict == tm.JerkVerdict.InvalidInput and traj.failed_axis == 1
-    assert traj.plan(z, [0.9, 0, 0], [0.5, 0, 0], [1, 1, 1], z, z, lim) == tm.Status.InvalidInput
-    assert traj.verdict == tm.JerkVerdict.StartOutsideLimits and traj.failed_axis == 0
+    # A start that must pass v_max is braked first; without jerk it cannot be.
+    assert traj.plan(z, [0.9, 0, 0], [0.5, 0, 0], [1, 1, 1], z, z, lim) == tm.Status.Ok
+    assert traj.axis(0).brake_duration > 0 and traj.axis(1).brake_duration == 0
     frozen = tm.StateLimits(1, 1, 0.0)
+    assert traj.plan(z, z, [1.5, 0, 0], [1, 0, 0], z, z, frozen) == tm.Status.InvalidInput
+    assert traj.verdict == tm.JerkVerdict.StartOutsideLimits and traj.failed_axis == 0
     assert traj.plan(z, z, z, [1, 0, 0], z, z, frozen) == tm.Status.PrimalInfeasible
     assert traj.verdict == tm.JerkVerdict.Unreachable
     assert tm.JerkVerdict.Unreachable.text == "target unreachable within the limits"
