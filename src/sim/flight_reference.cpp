@@ -72,6 +72,46 @@ mpc::Reference flat_reference(const multicopter::JerkLimitedTrajectory& move, do
   return finish(std::move(samples), dt);
 }
 
+namespace {
+
+// Samples (p, v, a[, j]) = state(t) every dt over [0, duration] (clamped) into a reference.
+template <class State>
+mpc::Reference sample_plan(double duration, double dt, State state) {
+  const Index K = sample_count(std::max(duration, dt), dt);
+  Matrix samples(9, K);
+  Vector3 p, v, a, j;
+  for (Index k = 0; k < K; ++k) {
+    const double t = std::min(static_cast<double>(k) * dt, duration);
+    state(t, p, v, a, j);
+    samples.col(k).segment<3>(0) = p;
+    samples.col(k).segment<3>(3) = v;
+    samples.col(k).segment<3>(6) = a;
+  }
+  return finish(std::move(samples), dt);
+}
+
+}  // namespace
+
+mpc::Reference flat_reference(const multicopter::StateTrajectory& move, double dt) {
+  if (!move.valid()) throw InvalidArgument("trajectory", "expected a planned (valid) motion");
+  return sample_plan(move.duration(), dt,
+                     [&](double t, Vector3& p, Vector3& v, Vector3& a, Vector3& j) {
+                       move.evaluate(t, p, v, a, j);
+                     });
+}
+
+mpc::Reference flat_reference(const multicopter::MotionPrimitive& primitive, double dt) {
+  if (!primitive.valid()) {
+    throw InvalidArgument("trajectory", "expected a generated (valid) motion primitive");
+  }
+  return sample_plan(primitive.duration(), dt,
+                     [&](double t, Vector3& p, Vector3& v, Vector3& a, Vector3&) {
+                       p = primitive.position(t);
+                       v = primitive.velocity(t);
+                       a = primitive.acceleration(t);
+                     });
+}
+
 MovingGoal MovingGoal::circle(const Vector3& centre, double radius, double rate, double phase) {
   if (!centre.allFinite() || !std::isfinite(radius) || radius < 0.0 || !std::isfinite(rate) ||
       !std::isfinite(phase)) {

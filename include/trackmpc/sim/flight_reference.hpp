@@ -1,8 +1,11 @@
 #pragma once
 // The references a multicopter's outer loop tracks (docs/flight.md): a plan's flat outputs
 // r = (p, v, a) ∈ R⁹ per sample (the outer model's outputs, multicopter/outer_loop.hpp), from
-//   - a plan made before the flight (minimum snap through waypoints, a jerk-limited move, any
-//     function of time): sampled once into an mpc::Reference (sampled kind);
+//   - a plan made before the flight (minimum snap through waypoints, a jerk-limited move
+//     between rest or arbitrary states, a motion primitive, any function of time): sampled once
+//     into an mpc::Reference (sampled kind). The outer model's outputs are its whole state, so
+//     r is the state reference x_ref that a previewing MPC feeds forward over its horizon
+//     (the MPCs take no input reference u_ref);
 //   - a planner that replans while flying (motion primitives towards a moving goal at the
 //     outer-loop rate): a sim::ReferenceSource that sim::ClosedLoop asks every sample.
 #include <cstdint>
@@ -13,6 +16,8 @@
 #include "trackmpc/core/types.hpp"
 #include "trackmpc/mpc/reference.hpp"
 #include "trackmpc/multicopter/jerk_limited.hpp"
+#include "trackmpc/multicopter/jerk_limited_state.hpp"
+#include "trackmpc/multicopter/motion_primitive.hpp"
 #include "trackmpc/multicopter/piecewise_polynomial.hpp"
 #include "trackmpc/multicopter/replanner.hpp"
 #include "trackmpc/sim/closed_loop.hpp"
@@ -27,6 +32,13 @@ mpc::Reference flat_reference(const multicopter::PiecewisePolynomial& position, 
 /// The same for a jerk-limited point-to-point move.
 mpc::Reference flat_reference(const multicopter::JerkLimitedTrajectory& move, double dt);
 
+/// A jerk-limited motion between arbitrary states (its brakes included), sampled every dt over
+/// [0, duration]; after its end the reference holds the target state (its velocity and
+/// acceleration too: the last sample). Set-up: allocates; throws InvalidArgument naming
+/// "trajectory" for an unplanned motion, or "dt".
+mpc::Reference flat_reference(const multicopter::StateTrajectory& move, double dt);
+/// The same for a motion primitive over [0, T] (then its end state held).
+mpc::Reference flat_reference(const multicopter::MotionPrimitive& primitive, double dt);
 /// A goal that moves: at time t it is at position(t) with velocity velocity(t) (a circle, a
 /// straight line, ...). Evaluated by the replanner every period (no allocation in the callback
 /// is the caller's duty for a real-time loop).
