@@ -15,8 +15,8 @@
 //     target velocity and acceleration (closed form);
 //   - no cruise, acceleration up-down-up with plateaus at +a_max (ACC0) and/or −a_max (ACC1) or
 //     neither (NONE): one unknown after the velocity equation is eliminated, the position
-//     equation a polynomial in it (interpolated through Chebyshev points, its roots bracketed
-//     on samples and polished on the exact residual by the Illinois method to ~1e-15);
+//     equation a quartic in it (a quadratic for both plateaus) with closed-form coefficients,
+//     its roots isolated in the Bernstein basis and polished by Newton on the exact residual;
 // and each mirrored (down-up-down, v_min). Every candidate is integrated and checked against
 // all limits and the target; the minimum over the valid ones is the duration. See
 // docs/multicopter_trajectories.md for the derivation and how optimality is tested.
@@ -94,7 +94,8 @@ class StateAxis {
   static constexpr int kMaxCandidates = 24;
 
   /// Step 1: the minimum-time profile and the blocked intervals. Status::Ok, or
-  /// Status::InvalidInput (NaN input, bad limits, start/target outside the limits) or
+  /// Status::InvalidInput (NaN input, bad limits, a target outside the limits, a start outside
+  /// them that cannot be braked) or
   /// Status::PrimalInfeasible (unreachable); the reason is verdict().
   Status plan(const KinematicState& start, const KinematicState& target,
               const StateLimits& limits) noexcept;
