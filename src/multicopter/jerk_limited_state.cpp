@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <limits>
 
+#include "multicopter/bernstein_roots.hpp"
 #include "multicopter/jerk_limited_detail.hpp"
 
 namespace trackmpc::multicopter {
@@ -68,30 +69,41 @@ void JerkProfile::evaluate(double time, AxisState& out) const noexcept {
 
 namespace detail {
 
+// One direction of the change: sgn = +1 peak a_p ≥ max(aa, ab), −1 a_p ≤ min(aa, ab). NaN if it
+// does not exist. inv_J = 1/J (one division per change, not eight).
+static double velocity_change_dir(double sgn, double va, double aa, double vb, double ab, double A,
+                                  double J, double inv_J, Shape& s, int k) noexcept {
+  const double dv = vb - va, tol = 1e-12 * (1.0 + A * inv_J), aa2 = aa * aa, ab2 = ab * ab;
+  // Without a plateau dv = sgn (2 a_p² − aa² − ab²) / (2J).
+  const double q = sgn * J * dv + (aa2 + ab2) / 2.0;
+  if (q < 0.0) return std::numeric_limits<double>::quiet_NaN();
+  double ap = sgn * std::sqrt(q), tp = 0.0;
+  if (std::abs(ap) > A) {
+    ap = sgn * A;
+    tp = (sgn * dv - (2.0 * A * A - aa2 - ab2) * (0.5 * inv_J)) / A;
+  }
+  const double t1 = sgn * (ap - aa) * inv_J, t3 = sgn * (ap - ab) * inv_J;
+  if (t1 < -tol || t3 < -tol || tp < -tol) return std::numeric_limits<double>::quiet_NaN();
+  const auto i = static_cast<std::size_t>(k);
+  s.t[i] = t1;
+  s.j[i] = sgn * J;
+  s.t[i + 1] = tp;
+  s.j[i + 1] = 0.0;
+  s.t[i + 2] = t3;
+  s.j[i + 2] = -sgn * J;
+  return t1 + tp + t3;
+}
+
 double velocity_change(double va, double aa, double vb, double ab, double A, double J, Shape& s,
                        int k) noexcept {
-  const double dv = vb - va, tol = 1e-12 * (1.0 + A / J);
-  double best = std::numeric_limits<double>::quiet_NaN();
-  // Up: the peak a_p ≥ max(aa, ab); without a plateau dv = (2 a_p² − aa² − ab²) / (2J).
-  for (int dir = 1; dir >= -1; dir -= 2) {
-    const double sgn = dir;
-    const double q = sgn * J * dv + (aa * aa + ab * ab) / 2.0;
-    if (q < 0.0) continue;
-    double ap = sgn * std::sqrt(q), tp = 0.0;
-    if (std::abs(ap) > A) {
-      ap = sgn * A;
-      tp = (dv - sgn * (2.0 * A * A - aa * aa - ab * ab) / (2.0 * J)) / ap;
-    }
-    const double t1 = sgn * (ap - aa) / J, t3 = sgn * (ap - ab) / J;
-    if (t1 < -tol || t3 < -tol || tp < -tol) continue;
-    const double total = t1 + tp + t3;
-    if (!(total < best) && !std::isnan(best)) continue;
-    best = total;
-    ramp(s, k, aa, ap, sgn * J);
-    hold(s, k + 1, tp);
-    ramp(s, k + 2, ap, ab, -sgn * J);
-  }
-  return best;
+  // The single ramp aa → ab changes the velocity by (aa + ab) |ab − aa| / (2J); a larger change
+  // needs the peak above both (up), a smaller one below both (down). Near the border both
+  // exist and are the same ramp: the other direction only if rounding rejected the first.
+  const double inv_J = 1.0 / J;
+  const double direct = (aa + ab) * std::abs(ab - aa) * (0.5 * inv_J);
+  const double sgn = vb - va >= direct ? 1.0 : -1.0;
+  const double t = velocity_change_dir(sgn, va, aa, vb, ab, A, J, inv_J, s, k);
+  return std::isnan(t) ? velocity_change_dir(-sgn, va, aa, vb, ab, A, J, inv_J, s, k) : t;
 }
 
 bool to_profile(const Frame& f, const Shape& s, const KinematicState& s0, JerkProfile& out,
@@ -202,84 +214,73 @@ int split(Range r, std::initializer_list<Range> ex, std::array<Range, 4>& piece)
   return count;
 }
 
-// Chebyshev points and cosines for interpolation through N points (computed once).
-template <int N>
-struct ChebyshevTable {
-  std::array<double, N> node{};
-  std::array<std::array<double, N>, N> cosine{};  // cos(π j (k + ½) / N)
-};
-
-template <int N>
-const ChebyshevTable<N>& chebyshev_table() noexcept {
-  static const ChebyshevTable<N> table = [] {
-    ChebyshevTable<N> t;
-    const double pi = 3.14159265358979323846;
-    for (int k = 0; k < N; ++k) {
-      t.node[static_cast<std::size_t>(k)] = std::cos(pi * (k + 0.5) / N);
-      for (int j = 0; j < N; ++j)
-        t.cosine[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)] =
-            std::cos(pi * j * (k + 0.5) / N);
-    }
-    return t;
-  }();
-  return table;
+// Polishes a root y0 of the position residual r on the exact residual: Newton with the
+// closed-form derivative of q = w r (w = y if weighted, else 1), while |r| decreases; if that
+// leaves more than rounding (a double root, where r' vanishes), a search for a sign change in
+// windows of growing width h around the point, refined by the Illinois method, or the smallest
+// |r| seen.
+template <class Exact>
+double polish_root(Exact& exact, const std::array<double, 5>& q, bool weighted, double y0,
+                   double width, double r_small) noexcept {
+  double y = y0, ry = exact(y0);
+  for (int it = 0; it < 4 && ry != 0.0; ++it) {
+    const double dq = q[1] + y * (2.0 * q[2] + y * (3.0 * q[3] + y * 4.0 * q[4]));
+    const double dr = weighted ? (dq - ry) / y : dq;  // (w r)' = w' r + w r'
+    const double yn = y - ry / dr;
+    const double rn = exact(yn);
+    if (!(std::abs(rn) < std::abs(ry))) break;
+    y = yn;
+    ry = rn;
+  }
+  if (std::abs(ry) <= r_small) return y;
+  double best = y, fbest = ry;
+  for (double h = 1e-9 * width + 1e-300; h < 1e-3 * width + 1e-290; h *= 100.0) {
+    const double fl = exact(y - h), fr = exact(y + h);
+    if ((fl < 0.0) != (fr < 0.0)) return detail::refine_root(exact, y - h, y + h, fl, fr);
+    if (std::abs(fl) < std::abs(fbest)) best = y - h, fbest = fl;
+    if (std::abs(fr) < std::abs(fbest)) best = y + h, fbest = fr;
+  }
+  return best;
 }
 
-// The roots of the position residual r of a family in which w(y) r(y) is a polynomial of degree
-// < N in the parameter y (w ≠ 0 on the range): on each piece the polynomial is interpolated
-// through N Chebyshev points (exact up to rounding), its roots are bracketed on n samples of
-// the interpolant (spaced quadratically towards the piece's lower end if dense_low) and each
-// is polished on the exact residual. Ten residuals per piece instead of one per sample.
-template <int N, class MakeShape, class Weight>
-void add_poly_roots(const Frame& f, Collector& c, MakeShape make, Weight w, Range r, int n,
-                    bool dense_low, std::initializer_list<Range> ex) noexcept {
+// The roots of the position residual r of a family in which w(y) r(y) = q(y), a quartic with
+// the power coefficients q (from the family's closed form; w = y > 0 on the range if weighted,
+// else 1): on each piece (the range without the intervals `ex`) q is converted to the Bernstein
+// basis, its roots are isolated there (bernstein_roots.hpp) and each is polished on the exact
+// residual.
+template <class MakeShape>
+void add_quartic_roots(const Frame& f, Collector& c, MakeShape make, const std::array<double, 5>& q,
+                       bool weighted, Range r, std::initializer_list<Range> ex) noexcept {
   auto exact = [&](double y) { return end_state(f.s0, make(y)).p - f.sf.p; };
-  const auto& tab = chebyshev_table<N>();
+  const double r_small = 1e-13 * (1.0 + std::abs(f.s0.p) + std::abs(f.sf.p));
   std::array<Range, 4> piece{};
   const int count = split(r, ex, piece);
   for (int i = 0; i < count; ++i) {
     const double a = piece[static_cast<std::size_t>(i)].lo,
                  b = piece[static_cast<std::size_t>(i)].hi;
-    const double mid = (a + b) / 2.0, half = (b - a) / 2.0;
-    std::array<double, N> val{}, coef{};
-    for (std::size_t k = 0; k < N; ++k) {
-      const double y = mid + half * tab.node[k];
-      val[k] = w(y) * exact(y);
-    }
-    for (std::size_t j = 0; j < N; ++j) {
-      double sum = 0.0;
-      for (std::size_t k = 0; k < N; ++k) sum += val[k] * tab.cosine[j][k];
-      coef[j] = (j == 0 ? 1.0 : 2.0) * sum / N;
-    }
-    auto to_y = [&](double x) { return a + (b - a) * (dense_low ? x * x : x); };
-    auto poly = [&](double x) {  // Clenshaw
-      const double t = half > 0.0 ? (to_y(x) - mid) / half : 0.0;
-      double b1 = 0.0, b2 = 0.0;
-      for (std::size_t j = N - 1; j >= 1; --j) {
-        const double b0 = 2.0 * t * b1 - b2 + coef[j];
-        b2 = b1;
-        b1 = b0;
-      }
-      return t * b1 - b2 + coef[0];
-    };
     double roots[8];
-    const int m = detail::find_roots(poly, 0.0, 1.0, n, roots, 8);
-    for (int q = 0; q < m; ++q) {
-      const double y0 = to_y(roots[q]);
+    const int m = detail::bernstein_roots<5>(detail::bernstein_on<5>(q, a, b - a), roots, 8);
+    for (int k = 0; k < m; ++k) {
+      const double y0 = a + (b - a) * roots[k];
       if (!c.plausible(f, make(y0))) continue;
-      double best = y0, fbest = exact(y0);
-      for (double h = 1e-9 * (b - a) + 1e-300; h < 1e-3 * (b - a) + 1e-290; h *= 100.0) {
-        const double fl = exact(y0 - h), fr = exact(y0 + h);
-        if ((fl < 0.0) != (fr < 0.0)) {
-          best = detail::refine_root(exact, y0 - h, y0 + h, fl, fr);
-          break;
-        }
-        if (std::abs(fl) < std::abs(fbest)) best = y0 - h, fbest = fl;
-        if (std::abs(fr) < std::abs(fbest)) best = y0 + h, fbest = fr;
-      }
-      c.add(f, make(best));
+      c.add(f, make(polish_root(exact, q, weighted, y0, b - a, r_small)));
     }
   }
+}
+
+// The one coefficient of a family's polynomial that carries the positions (a sum of many terms,
+// see docs/multicopter_trajectories.md) from one exact residual q(y) at y instead of its long
+// closed form: coef[k] = (q(y) − Σ_{i≠k} coef[i] yⁱ) / yᵏ.
+void complete_coefficient(std::array<double, 5>& coef, std::size_t k, double y, double q) noexcept {
+  double rest = 0.0, yk = 1.0, yi = 1.0;
+  for (std::size_t i = 0; i < 5; ++i, yi *= y) {
+    if (i == k) {
+      yk = yi;
+      continue;
+    }
+    rest += coef[i] * yi;
+  }
+  coef[k] = (q - rest) / yk;
 }
 
 // The velocity changes by (b² − a²)/(±2J) on a ramp from a to b and stays within a range of
@@ -293,8 +294,7 @@ void add_none(const Frame& f, Collector& c) noexcept {
   const double J = f.J, A = f.A, a0 = f.s0.a, af = f.sf.a, dv = f.sf.v - f.s0.v;
   // NONE (t2 = t6 = 0): a1² − a3² = K; with u = a1 − a3 (the middle ramp is u / J long),
   // a1 = (u + K/u) / 2, a3 = (K/u − u) / 2 and |a1 + a3| ≤ 2A bounds u from below. The
-  // position is a polynomial in u and 1/u; u is sampled on a quadratic grid (small moves have
-  // small u).
+  // position is a polynomial in u and 1/u.
   // |a1| ≤ A and |a3| ≤ A confine u to [A − √(A² − K), min(A + √(A² − K), A + √(A² + K))].
   const double K = J * dv + (a0 * a0 - af * af) / 2.0;
   const double lo2 = A * A - K, hi2 = A * A + K;
@@ -306,17 +306,29 @@ void add_none(const Frame& f, Collector& c) noexcept {
     return up_down_up(f, (u + K / u) / 2.0, 0.0, (K / u - u) / 2.0, 0.0);
   };
   // t1 ≥ 0 ⟺ u² − 2 a0 u + K ≥ 0 and t7 ≥ 0 ⟺ u² + 2 af u − K ≥ 0: their negative intervals
-  // are skipped. u³ times the residual is a polynomial of degree 6 in u.
+  // are skipped. u r(u) = c0 + c1 u + c2 u² + c4 u⁴ (no cubic term; derived symbolically, see
+  // docs/multicopter_trajectories.md) with c0 = −K²/(4J²), c2 = (2J(v0 + vf) − a0² − af²)/(2J²),
+  // c4 = 1/(4J²); c1 (it holds p0 − pf) from one exact residual.
   const double d1 = a0 * a0 - K, d2 = af * af + K;
   const Range e1 = d1 > 0.0 ? Range{a0 - std::sqrt(d1), a0 + std::sqrt(d1)} : Range{1, 0};
   const Range e2 = d2 > 0.0 ? Range{-af - std::sqrt(d2), -af + std::sqrt(d2)} : Range{1, 0};
-  add_poly_roots<9>(f, c, none, [](double u) { return u * u * u; }, {u_lo, u_hi}, 32, true,
-                    {e1, e2});
+  if (!(u_hi >= u_lo)) return;
+  const double J2 = J * J, v_sum = f.s0.v + f.sf.v;
+  std::array<double, 5> coef{-K * K / (4.0 * J2), 0.0,
+                             (2.0 * J * v_sum - a0 * a0 - af * af) / (2.0 * J2), 0.0,
+                             1.0 / (4.0 * J2)};
+  const double u_mid = (u_lo + u_hi) / 2.0;
+  complete_coefficient(coef, 1, u_mid, u_mid * (end_state(f.s0, none(u_mid)).p - f.sf.p));
+  add_quartic_roots(f, c, none, coef, true, {u_lo, u_hi}, {e1, e2});
 }
 
 void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double J = f.J, A = f.A, a0 = f.s0.a, af = f.sf.a, dv = f.sf.v - f.s0.v;
-  // ACC0 (a1 = A, t6 = 0): t2 from the velocity equation, unknown a3 ∈ [−A, min(A, af)].
+  // ACC0 (a1 = A, t6 = 0): t2 from the velocity equation, unknown a3 ∈ [−A, min(A, af)]. The
+  // residual is a quartic in a3 (derived symbolically, docs/multicopter_trajectories.md):
+  // c4 = 1/(2AJ²), c3 = −1/J², c2 = (A² + 2J vf − af²)/(2AJ²), c1 = −(2J vf − af²)/J², c0 (it
+  // holds p0 − pf) from one exact residual. ACC1 likewise in a1 (v0, a0 for vf, af; c3 = 1/J²).
+  const double J2 = J * J, vf = f.sf.v, v0 = f.s0.v;
   auto acc0 = [&](double a3) {
     const double t2 = (dv - (2.0 * A * A - a0 * a0 - 2.0 * a3 * a3 + af * af) / (2.0 * J)) / A;
     return up_down_up(f, A, t2, a3, 0.0);
@@ -325,9 +337,13 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   const double m0 = (2.0 * A * A - a0 * a0 + af * af - 2.0 * J * dv) / 2.0;
   const Range e0 = m0 > 0.0 ? Range{-std::sqrt(m0), std::sqrt(m0)} : Range{1, 0};
   const double A1 = peak_bound(a0, f), A3 = peak_bound(af, f);
-  if (A1 >= A) {
-    add_poly_roots<7>(f, c, acc0, [](double) { return 1.0; }, {-A3, std::min(A, af)}, 48, false,
-                      {e0});
+  if (A1 >= A && -A3 <= std::min(A, af)) {
+    std::array<double, 5> coef{0.0, -(2.0 * J * vf - af * af) / J2,
+                               (A * A + 2.0 * J * vf - af * af) / (2.0 * A * J2), -1.0 / J2,
+                               1.0 / (2.0 * A * J2)};
+    const double y = (std::min(A, af) - A3) / 2.0;
+    complete_coefficient(coef, 0, y, end_state(f.s0, acc0(y)).p - f.sf.p);
+    add_quartic_roots(f, c, acc0, coef, false, {-A3, std::min(A, af)}, {e0});
   }
   // ACC1 (a3 = −A, t2 = 0): t6 from the velocity equation, unknown a1 ∈ [max(a0, −A), A].
   auto acc1 = [&](double a1) {
@@ -337,19 +353,23 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   // t6 ≥ 0 ⟺ 2 a1² ≥ a0² + 2A² − af² + 2J dv.
   const double m1 = (a0 * a0 + 2.0 * A * A - af * af + 2.0 * J * dv) / 2.0;
   const Range e1 = m1 > 0.0 ? Range{-std::sqrt(m1), std::sqrt(m1)} : Range{1, 0};
-  if (A3 >= A) {
-    add_poly_roots<7>(f, c, acc1, [](double) { return 1.0; }, {std::max(a0, -A), A1}, 48, false,
-                      {e1});
+  if (A3 >= A && std::max(a0, -A) <= A1) {
+    std::array<double, 5> coef{0.0, (2.0 * J * v0 - a0 * a0) / J2,
+                               (A * A + 2.0 * J * v0 - a0 * a0) / (2.0 * A * J2), 1.0 / J2,
+                               1.0 / (2.0 * A * J2)};
+    const double y = (std::max(a0, -A) + A1) / 2.0;
+    complete_coefficient(coef, 0, y, end_state(f.s0, acc1(y)).p - f.sf.p);
+    add_quartic_roots(f, c, acc1, coef, false, {std::max(a0, -A), A1}, {e1});
   }
   // ACC0_ACC1 (a1 = A, a3 = −A): t6 = t2 + c from the velocity equation, the position is
-  // quadratic in t2: fitted through three points, its roots refined by the secant method.
+  // quadratic in t2; its roots refined by the secant method on the exact residual.
   if (A1 < A || A3 < A) return;
   const double cc = ((af * af - a0 * a0) / (2.0 * J) - dv) / A;
   auto both = [&](double t2) { return up_down_up(f, A, t2, -A, t2 + cc); };
   auto r = [&](double t2) { return end_state(f.s0, both(t2)).p - f.sf.p; };
+  // r(x0 + y) = r(x0) + c1 y + A y² with c1 = (3A² + 2J v0 − a0²)/J + 2A x0 (symbolically).
   const double x0 = std::max(0.0, -cc), h = 1.0 + A / J;
-  const double r0 = r(x0), r1 = r(x0 + h), r2 = r(x0 + 2.0 * h);
-  const double c2 = (r2 - 2.0 * r1 + r0) / (2.0 * h * h), c1 = (r1 - r0) / h - c2 * h;
+  const double r0 = r(x0), c2 = A, c1 = (3.0 * A * A + 2.0 * J * v0 - a0 * a0) / J + 2.0 * A * x0;
   const double disc = c1 * c1 - 4.0 * c2 * r0;
   if (c2 == 0.0 || disc < 0.0) return;
   const double sq = std::sqrt(disc), q = -0.5 * (c1 + std::copysign(sq, c1));
@@ -357,14 +377,17 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   for (double y : xs) {
     if (!std::isfinite(y) || y < -1e-9 * h) continue;
     double xa = x0 + y, ya = r(xa), xb = xa * (1.0 + 1e-9) + 1e-12, yb = r(xb);
+    double best = std::abs(ya) <= std::abs(yb) ? xa : xb,
+           r_best = std::min(std::abs(ya), std::abs(yb));
     for (int it = 0; it < 4 && yb != ya && yb != 0.0; ++it) {  // secant on the exact residual
       const double xn = xb - yb * (xb - xa) / (yb - ya);
       xa = xb;
       ya = yb;
       xb = xn;
       yb = r(xb);
+      if (std::abs(yb) < r_best) best = xb, r_best = std::abs(yb);
     }
-    c.add(f, both(xb));
+    c.add(f, both(best));  // the best point: once converged, the secant follows rounding noise
   }
 }
 
@@ -423,44 +446,57 @@ Status StateAxis::plan(const KinematicState& start, const KinematicState& target
     verdict_ = JerkVerdict::InvalidLimits;
     return Status::InvalidInput;
   }
-  if (!state_inside(start, limits, 1.0) || !state_inside(target, limits, -1.0)) {
-    verdict_ = state_inside(start, limits, 1.0) ? JerkVerdict::TargetOutsideLimits
-                                                : JerkVerdict::StartOutsideLimits;
+  if (!state_inside(target, limits, -1.0)) {
+    verdict_ = JerkVerdict::TargetOutsideLimits;
     return Status::InvalidInput;
   }
   start_ = start;
   target_ = target;
   limits_ = limits;
-  if (limits.j_max == 0.0 || limits.a_max == 0.0) {
-    n_cand_ = frozen_candidate(start, target, limits, cand_[0]);
-    if (n_cand_ == 1) {  // one duration only: every longer one is blocked
-      n_blocked_ = 1;
-      blocked_[0] = {cand_[0].duration(), std::numeric_limits<double>::infinity()};
-    }
-  } else {
-    if (start.p == target.p && start.v == target.v && start.a == target.a) {
-      cand_[0] = JerkProfile{};
-      cand_[0].integrate(start);
-      n_cand_ = 1;
-    }
-    Collector c{start, target, limits, cand_, n_cand_};
-    for (double d : {1.0, -1.0}) {
-      const Frame f = detail::make_frame(d, start, target, limits);
-      add_cruise(f, c);
-      add_none(f, c);
-      add_plateaus(f, c);
-    }
-    sort_candidates();
+  main_start_ = start;
+  if (detail::brake_profile(start, limits, brake_)) {
+    main_start_ = {brake_.p[7], brake_.v[7], brake_.a[7]};
   }
+  if (!state_inside(main_start_, limits, 1.0)) {
+    verdict_ = JerkVerdict::StartOutsideLimits;
+    return Status::InvalidInput;
+  }
+  plan_candidates();
   if (n_cand_ == 0) {
     verdict_ = JerkVerdict::Unreachable;
     return Status::PrimalInfeasible;
   }
-  t_min_ = cand_[0].duration();
+  t_min_ = brake_.duration() + cand_[0].duration();
   profile_ = cand_[0];
   valid_ = true;
   verdict_ = JerkVerdict::Ok;
   return Status::Ok;
+}
+
+// Step 1 from main_start_: every valid extremal, sorted, and the blocked intervals.
+void StateAxis::plan_candidates() noexcept {
+  const KinematicState& s0 = main_start_;
+  if (limits_.j_max == 0.0 || limits_.a_max == 0.0) {
+    n_cand_ = frozen_candidate(s0, target_, limits_, cand_[0]);
+    if (n_cand_ == 1) {  // one duration only: every longer one is blocked
+      n_blocked_ = 1;
+      blocked_[0] = {cand_[0].duration(), std::numeric_limits<double>::infinity()};
+    }
+    return;
+  }
+  if (s0.p == target_.p && s0.v == target_.v && s0.a == target_.a) {
+    cand_[0] = JerkProfile{};
+    cand_[0].integrate(s0);
+    n_cand_ = 1;
+  }
+  Collector c{s0, target_, limits_, cand_, n_cand_};
+  for (double d : {1.0, -1.0}) {
+    const Frame f = detail::make_frame(d, s0, target_, limits_);
+    add_cruise(f, c);
+    add_none(f, c);
+    add_plateaus(f, c);
+  }
+  sort_candidates();
 }
 
 // Sorts the candidates by duration, merges equal durations (the same extremal found by two
@@ -488,10 +524,11 @@ void StateAxis::sort_candidates() noexcept {
   }
   n_cand_ = m;
   n_blocked_ = 0;
+  const double t_brake = brake_.duration();
   for (int i = 1; i + 1 < n_cand_ && n_blocked_ < 2; i += 2) {
     blocked_[static_cast<std::size_t>(n_blocked_++)] = {
-        cand_[static_cast<std::size_t>(i)].duration(),
-        cand_[static_cast<std::size_t>(i + 1)].duration()};
+        t_brake + cand_[static_cast<std::size_t>(i)].duration(),
+        t_brake + cand_[static_cast<std::size_t>(i + 1)].duration()};
   }
 }
 
@@ -506,7 +543,12 @@ bool StateAxis::duration_feasible(double T) const noexcept {
 
 Status StateAxis::evaluate(double t, AxisState& out) const noexcept {
   if (!valid_ || std::isnan(t)) return Status::InvalidInput;
-  profile_.evaluate(t, out);
+  const double t_brake = brake_.duration();
+  if (t < t_brake) {
+    brake_.evaluate(t, out);
+  } else {
+    profile_.evaluate(t - t_brake, out);
+  }
   return Status::Ok;
 }
 

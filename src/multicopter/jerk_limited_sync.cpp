@@ -1,5 +1,6 @@
 // Step 2 of the jerk-limited motion between arbitrary states (a profile of a given duration)
 // and the synchronisation of three axes (include/trackmpc/multicopter/jerk_limited_state.hpp).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -39,8 +40,11 @@ template <class MakeShape>
 bool first_root(const Frame& f, const Target& g, MakeShape make, double lo, double hi,
                 int n) noexcept {
   auto r = [&](double x) { return end_state(f.s0, make(x)).p - f.sf.p; };
+  // The residual's own rounding: a few ulp of the largest position the path can reach.
+  const double v_abs = std::max(f.v_max, -f.v_min);
+  const double f_tol = 2e-16 * (1.0 + std::abs(f.s0.p) + std::abs(f.sf.p) + v_abs * g.T);
   double roots[8];
-  const int m = find_roots(r, lo, hi, n, roots, 8);
+  const int m = find_roots(r, lo, hi, n, roots, 8, f_tol);
   for (int i = 0; i < m; ++i) {
     if (g.accept(f, make(roots[i]))) return true;
   }
@@ -49,7 +53,7 @@ bool first_root(const Frame& f, const Target& g, MakeShape make, double lo, doub
 
 // Free cruise level vc: time-optimal change to (vc, 0), cruise for what remains of T,
 // time-optimal change to the target (v, a). The position residual is continuous in vc.
-bool cruise_family(const Frame& f, const Target& g) noexcept {
+bool cruise_family(const Frame& f, const Target& g, bool fine) noexcept {
   auto make = [&](double vc) {
     Shape s;
     const double t1 = velocity_change(f.s0.v, f.s0.a, vc, 0.0, f.A, f.J, s, 0);
@@ -57,9 +61,10 @@ bool cruise_family(const Frame& f, const Target& g) noexcept {
     hold(s, 3, g.T - t1 - t2);  // NaN if a change does not exist: the residual is NaN too
     return s;
   };
-  // A coarse pass first (the residual is nearly linear in vc for long durations), then a fine one.
-  return first_root(f, g, make, f.v_min, f.v_max, 8) ||
-         first_root(f, g, make, f.v_min, f.v_max, 48);
+  // The whole range first (the residual is nearly linear in vc for long durations, so one sign
+  // change between the velocity limits is the common case), then a coarse pass, or a fine one.
+  if (fine) return first_root(f, g, make, f.v_min, f.v_max, 48);
+  return first_root(f, g, make, f.v_min, f.v_max, 1) || first_root(f, g, make, f.v_min, f.v_max, 8);
 }
 
 // A ramp from x to y at full jerk in whichever direction: duration |y − x| / J, velocity change
@@ -170,10 +175,13 @@ bool profile_of_duration(const Frame& f, double T, const KinematicState& s0,
                          JerkProfile& out) noexcept {
   const Target g{s0, sf, l, T, out};
   // The cruise family (it covers both directions) first: it is the one that succeeds for all
-  // but ~1 in 1000 random axes; the others cover durations close to the minimum.
-  if (f.d > 0.0 && cruise_family(f, g)) return true;
-  return two_plateau_families(f, g) || one_plateau_families(f, g) || four_ramp_family(f, g) ||
-         reduced_jerk_family(f, g);
+  // but ~1 in 1000 random axes; the others cover durations close to the minimum. Of those,
+  // two plateaus is the common one (2 in 2000 axes of jerk_states_seed1_1000), so it comes
+  // before the fine pass over the cruise levels.
+  if (f.d > 0.0 && cruise_family(f, g, false)) return true;
+  if (two_plateau_families(f, g)) return true;
+  if (f.d > 0.0 && cruise_family(f, g, true)) return true;
+  return one_plateau_families(f, g) || four_ramp_family(f, g) || reduced_jerk_family(f, g);
 }
 
 }  // namespace detail
@@ -187,9 +195,9 @@ Status StateAxis::plan_duration(double T) noexcept {
     verdict_ = JerkVerdict::InvalidInput;
     return Status::InvalidInput;
   }
-  const double tol = 1e-12 * (1.0 + T);
+  const double tol = 1e-12 * (1.0 + T), t_brake = brake_.duration();
   for (int i = 0; i < n_cand_; ++i) {  // an extremal of exactly this duration
-    if (std::abs(cand_[static_cast<std::size_t>(i)].duration() - T) <= tol) {
+    if (std::abs(t_brake + cand_[static_cast<std::size_t>(i)].duration() - T) <= tol) {
       profile_ = cand_[static_cast<std::size_t>(i)];
       verdict_ = JerkVerdict::Ok;
       return Status::Ok;
@@ -201,8 +209,8 @@ Status StateAxis::plan_duration(double T) noexcept {
   }
   JerkProfile pr;
   for (double d : {1.0, -1.0}) {
-    const Frame f = detail::make_frame(d, start_, target_, limits_);
-    if (detail::profile_of_duration(f, T, start_, target_, limits_, pr)) {
+    const Frame f = detail::make_frame(d, main_start_, target_, limits_);
+    if (detail::profile_of_duration(f, T - t_brake, main_start_, target_, limits_, pr)) {
       profile_ = pr;
       verdict_ = JerkVerdict::Ok;
       return Status::Ok;
@@ -217,7 +225,7 @@ bool StateAxis::scaled_profile(const JerkProfile& reference, double scale,
   if (!valid_) return false;
   out = reference;
   for (double& j : out.j) j *= scale;
-  out.integrate(start_);
+  out.integrate(main_start_);
   return detail::check_profile(out, target_, limits_);
 }
 
@@ -306,6 +314,9 @@ Status StateTrajectory::plan(const std::array<KinematicState, 3>& start,
 // Collinear inputs: (Δp, v0, vf, a0, af) of every axis a multiple λ of the limiting axis's.
 // Every axis then runs the limiting profile times λ, if that meets its own limits.
 bool StateTrajectory::try_phase_sync() noexcept {
+  for (const auto& ax : axes_) {
+    if (ax.brake_duration() > 0.0) return false;  // a brake is no scaled copy of another
+  }
   const auto& ref = axes_[static_cast<std::size_t>(limiting_axis_)];
   auto data = [](const StateAxis& ax) {
     return std::array<double, 5>{ax.target().p - ax.start().p, ax.start().v, ax.target().v,
