@@ -127,6 +127,7 @@ void set_backend(const YamlReader& in, const YAML::Node& node, const std::string
 // = nullptr: the other kinds, which have no condensed QP to choose for).
 void set_condensing(const YamlReader& in, const YAML::Node& node, const std::string& path,
                     qp::Backend backend, qp::Condensing* condensing) {
+  if (!node["solver"].IsDefined()) return;
   const YAML::Node c = node["solver"]["condensing"];
   if (!c.IsDefined()) return;
   const std::string cp = YamlReader::join(YamlReader::join(path, "solver"), "condensing");
