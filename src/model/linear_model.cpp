@@ -1,5 +1,7 @@
 #include "trackmpc/model/linear_model.hpp"
 
+#include <cmath>
+#include <sstream>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "trackmpc/core/check.hpp"
@@ -43,6 +45,25 @@ void check_state_matrix(const Matrix& A, const std::string& name) {
   }
 }
 
+// Entries beyond 1e100 are rejected as such: squared in the Riccati equation, the condensed QP
+// and the rank tests, they overflow or swamp every other entry, and the failure would otherwise
+// surface as a misleading diagnosis (e.g. "not stabilisable" for A = diag(1e200, 1)).
+constexpr double kMaxModelEntry = 1e100;
+
+void check_moderate(const Matrix& M, const char* name) {
+  for (Index j = 0; j < M.cols(); ++j) {
+    for (Index i = 0; i < M.rows(); ++i) {
+      if (std::abs(M(i, j)) > kMaxModelEntry) {
+        std::ostringstream os;
+        os << "entry " << M(i, j) << " at (" << i << ", " << j
+           << ") is too large: expected |entries| <= 1e100 (squares of the model's entries "
+              "overflow double in the Riccati equation and the QP); rescale the model's units";
+        throw InvalidArgument(name, os.str());
+      }
+    }
+  }
+}
+
 }  // namespace
 
 LinearModel::LinearModel(Matrix A, Matrix B, Matrix C, Matrix D, double sample_time)
@@ -64,6 +85,10 @@ LinearModel::LinearModel(Matrix A, Matrix B, Matrix C, Matrix D, double sample_t
   check_finite(B_, "B");
   check_finite(C_, "C");
   check_finite(D_, "D");
+  check_moderate(A_, "A");
+  check_moderate(B_, "B");
+  check_moderate(C_, "C");
+  check_moderate(D_, "D");
   check_positive(sample_time_, "sample_time");
 }
 

@@ -4,6 +4,7 @@
 
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/sets/polyhedron.hpp"
 
 namespace trackmpc::mpc {
 
@@ -28,6 +29,13 @@ Constraints Constraints::symmetric_box(Index n, double x_max, Index m, double u_
 Vector Constraints::center_point() const {
   if (center.size() == n() + m()) return center;
   return Vector::Zero(n() + m());
+}
+
+bool Constraints::is_empty() const {
+  Matrix H_z;
+  Vector h_z;
+  stacked(H_z, h_z);
+  return sets::Polyhedron(H_z, h_z).is_empty();
 }
 
 void Constraints::validate(Index n_expected, Index m_expected) const {
@@ -65,14 +73,28 @@ void Constraints::validate(Index n_expected, Index m_expected) const {
   }
   const Vector c = center_point();
   const char* who = center.size() != 0 ? "constraints.center" : "constraints";
+  // An empty Z is said as such, not as a misplaced centre (the point test below would fail for
+  // any centre); the LP runs only when the point test has failed.
+  auto throw_outside = [&](std::ostringstream& os) {
+    if (center.size() == 0) {
+      if (is_empty()) {
+        throw InvalidArgument("constraints",
+                              "the constraint set Z is empty: no (x, u) satisfies the bounds and "
+                              "the polytope rows together");
+      }
+      os << "; shift the coordinates so that Z contains the origin in its interior (C++/Python: "
+            "or set Constraints::center to an interior point)";
+    }
+    throw InvalidArgument(who, os.str());
+  };
   const std::string point = center.size() != 0 ? "the given center" : "(x,u) = (0,0)";
   for (Index i = 0; i < n_expected; ++i) {
     if (!(x_min(i) < c(i) && c(i) < x_max(i))) {
       std::ostringstream os;
       os << point << " must lie strictly inside Z (the seed assumes (0,0) ∈ Z and Z_s is "
          << "scaled about it): x[" << i << "] = " << c(i) << " is not in (" << x_min(i) << ", "
-         << x_max(i) << ")" << (center.size() == 0 ? "; give constraints.center" : "");
-      throw InvalidArgument(who, os.str());
+         << x_max(i) << ")";
+      throw_outside(os);
     }
   }
   for (Index i = 0; i < m_expected; ++i) {
@@ -80,9 +102,8 @@ void Constraints::validate(Index n_expected, Index m_expected) const {
     if (!(u_min(i) < ci && ci < u_max(i))) {
       std::ostringstream os;
       os << point << " must lie strictly inside Z: u[" << i << "] = " << ci << " is not in ("
-         << u_min(i) << ", " << u_max(i) << ")"
-         << (center.size() == 0 ? "; give constraints.center" : "");
-      throw InvalidArgument(who, os.str());
+         << u_min(i) << ", " << u_max(i) << ")";
+      throw_outside(os);
     }
   }
   if (q > 0) {
@@ -91,8 +112,8 @@ void Constraints::validate(Index n_expected, Index m_expected) const {
       if (!(s(i) > 0.0)) {
         std::ostringstream os;
         os << point << " must lie strictly inside Z: polytope row " << i << " has slack " << s(i)
-           << " (expected > 0)" << (center.size() == 0 ? "; give constraints.center" : "");
-        throw InvalidArgument(who, os.str());
+           << " (expected > 0)";
+        throw_outside(os);
       }
     }
   }

@@ -151,20 +151,27 @@ void OcpQp::validate() const {
   check_finite(x0, "x0");
 }
 
+namespace {
+// The dimension itself, or InvalidArgument naming it before anything is allocated (a negative
+// size would reach Eigen's allocator as a huge unsigned one: std::bad_alloc).
+Index checked_dimension(Index value, const char* name) {
+  if (value < 0) {
+    throw InvalidArgument(name, "expected a dimension >= 0, got " + std::to_string(value));
+  }
+  return value;
+}
+}  // namespace
+
 DenseQp::DenseQp(Index nz, Index n_eq, Index n_ineq)
-    : H(Matrix::Zero(nz, nz)),
+    : H(Matrix::Zero(checked_dimension(nz, "nz"), nz)),
       g(Vector::Zero(nz)),
-      A_eq(Matrix::Zero(n_eq, nz)),
+      A_eq(Matrix::Zero(checked_dimension(n_eq, "n_eq"), nz)),
       b_eq(Vector::Zero(n_eq)),
-      C(Matrix::Zero(n_ineq, nz)),
+      C(Matrix::Zero(checked_dimension(n_ineq, "n_ineq"), nz)),
       c_lb(Vector::Constant(n_ineq, -kInf)),
       c_ub(Vector::Constant(n_ineq, kInf)),
       z_lb(Vector::Constant(nz, -kInf)),
-      z_ub(Vector::Constant(nz, kInf)) {
-  if (nz < 0 || n_eq < 0 || n_ineq < 0) {
-    throw InvalidArgument("DenseQp", "expected non-negative dimensions");
-  }
-}
+      z_ub(Vector::Constant(nz, kInf)) {}
 
 void DenseQp::validate() const {
   const Index n = H.rows();

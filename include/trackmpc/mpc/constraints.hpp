@@ -36,8 +36,11 @@ struct Constraints {
   /// Throws DimensionError / InvalidArgument (argument "constraints.<field>") unless the sizes
   /// fit (n, m), all data are finite, x_min < x_max and u_min < u_max, and the centre ((0,0) or
   /// `center`) lies strictly inside Z, which proves a non-empty interior. An empty box
-  /// (x_min > x_max) is reported as "empty"; (0,0) outside Z asks for a `center`.
+  /// (x_min > x_max) is reported as "empty"; when (0,0) lies outside Z, Z is tested for
+  /// emptiness (an LP) and reported as "empty" if it is, else asked to contain the origin.
   void validate(Index n, Index m) const;
+  /// True if no (x, u) satisfies every row (an LP over the stacked rows; allocates).
+  bool is_empty() const;
 
   /// The centre (x_c; u_c): `center` or zeros.
   Vector center_point() const;
