@@ -21,11 +21,7 @@ using detail::Variation;
 using detail::YamlReader;
 
 std::string read_file(const std::filesystem::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParseError(path.string(), 0, 0, "cannot open the file");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return os.str();
+  return detail::read_input_file(path);
 }
 
 // "plant.x0[0]", "reference.steps[1].value": keys separated by '.', each followed by any
@@ -376,6 +372,43 @@ Campaign Campaign::load(const std::filesystem::path& path) {
   return parse(read_file(path), path.string());
 }
 
+namespace {
+
+// Case 0's ParseError ("case 0 of FILE:L:C: controller.horizon: unknown key ...") names lines of
+// the generated case text; this reports it at the key's own line in the campaign's `base:`
+// (the deepest node of the key path that the base has), as base.<key>.
+[[noreturn]] void fail_in_base(const YamlReader& in, const YAML::Node& base, const ParseError& e) {
+  const std::string what = e.what();
+  const std::string located =
+      e.file() + ":" + std::to_string(e.line()) + ":" + std::to_string(e.column()) + ": ";
+  const std::string rest =
+      what.compare(0, located.size(), located) == 0 ? what.substr(located.size()) : what;
+  const std::size_t colon = rest.find(": ");
+  const std::string key = colon == std::string::npos ? "" : rest.substr(0, colon);
+  std::vector<YAML::Node> chain{base};  // (YAML::Node assignment writes into the node)
+  std::size_t start = 0;
+  while (!key.empty() && start <= key.size()) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
+    const std::size_t bracket = part.find('[');
+    const YAML::Node& at = chain.back();
+    if (!at.IsMap() || !at[part.substr(0, bracket)].IsDefined()) break;
+    chain.push_back(at[part.substr(0, bracket)]);
+    if (bracket != std::string::npos) {
+      const std::size_t i = std::stoul(part.substr(bracket + 1));
+      if (!chain.back().IsSequence() || i >= chain.back().size()) break;
+      chain.push_back(chain.back()[i]);
+    }
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  const std::string detail = colon == std::string::npos ? rest : rest.substr(colon + 2);
+  in.fail(chain.back(), key.empty() ? std::string("base") : "base." + key,
+          detail + " (case 0: the base with its first draws)");
+}
+
+}  // namespace
+
 Campaign Campaign::parse(const std::string& text, const std::string& file) {
   auto c = std::make_unique<Impl>();
   c->file = file;
@@ -421,8 +454,8 @@ Campaign Campaign::parse(const std::string& text, const std::string& file) {
   try {
     (void)parse_scenario(text0, "case 0 of " + file);
   } catch (const ParseError& e) {
-    in.fail(base_at, root["base"].IsDefined() ? "base" : "base_file",
-            std::string("case 0 is not a valid scenario: ") + e.what());
+    if (root["base"].IsDefined()) fail_in_base(in, root["base"], e);
+    in.fail(base_at, "base_file", std::string("case 0 is not a valid scenario: ") + e.what());
   }
   return out;
 }

@@ -17,11 +17,7 @@ using detail::YamlReader;
 using Kind = FlightPlannerSpec::Kind;
 
 std::string read_text(const std::filesystem::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParseError(path.string(), 0, 0, "cannot open the file for reading");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return os.str();
+  return detail::read_input_file(path);
 }
 
 double positive(const YamlReader& in, const YAML::Node& node, const std::string& path) {

@@ -17,11 +17,7 @@ using detail::YamlReader;
 namespace mc = multicopter;
 
 std::string read_file(const std::filesystem::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParseError(path.string(), 0, 0, "cannot open the file for reading");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return os.str();
+  return detail::read_input_file(path);
 }
 
 template <typename F>
@@ -33,8 +29,14 @@ void checked(const YamlReader& in, const YAML::Node& node, const std::string& pa
   }
 }
 
+// Positions, velocities and accelerations are squared in the trajectories' costs: entries
+// beyond 1e100 overflow there and come back as a failed generation without a key.
 Vector3 vec3(const YamlReader& in, const YAML::Node& node, const std::string& path) {
-  return in.vector(node, path, 3);
+  const Vector3 v = in.vector(node, path, 3);
+  if (v.cwiseAbs().maxCoeff() > 1e100) {
+    in.fail(node, path, "expected entries of magnitude <= 1e100 (they are squared in the cost)");
+  }
+  return v;
 }
 
 double positive(const YamlReader& in, const YAML::Node& node, const std::string& path) {
@@ -83,7 +85,18 @@ mc::Vehicle parse_vehicle(const YamlReader& in, const YAML::Node& node, const st
   num("omega_max", v.omega_max);
   num("v_max", v.v_max);
   if (node["gravity"].IsDefined()) v.gravity = vec3(in, node["gravity"], path + ".gravity");
-  checked(in, node, path, [&] { v.validate(); });
+  try {
+    v.validate();
+  } catch (const InvalidArgument& e) {
+    // "Vehicle.f_max" -> the key vehicle.f_max, at its own line when the file gives it.
+    const std::string arg = e.argument();
+    const std::string key = arg.rfind("Vehicle.", 0) == 0 ? arg.substr(8) : "";
+    const std::string what = std::string(e.what()).substr(arg.size() + 2);
+    if (!key.empty() && node[key].IsDefined()) {
+      in.fail(node[key], YamlReader::join(path, key.c_str()), what);
+    }
+    in.fail(node, key.empty() ? path : YamlReader::join(path, key.c_str()), what);
+  }
   return v;
 }
 
@@ -197,7 +210,11 @@ void parse_replanning(const YamlReader& in, const YAML::Node& body, PlanSpec& s)
     r.max_duration = positive(in, body["max_duration"], "replanning.max_duration");
   }
   if (r.max_duration < r.min_duration) {
-    in.fail(body, kind, "expected min_duration <= max_duration");
+    const bool own = body["min_duration"].IsDefined();
+    in.fail(own ? body["min_duration"] : body["max_duration"],
+            own ? "replanning.min_duration" : "replanning.max_duration",
+            "expected min_duration <= max_duration, got " + std::to_string(r.min_duration) + " > " +
+                std::to_string(r.max_duration));
   }
   if (body["num_durations"].IsDefined()) {
     r.num_durations = in.integer(body["num_durations"], "replanning.num_durations");
@@ -258,6 +275,43 @@ void parse_waypoints(const YamlReader& in, const YAML::Node& body, PlanSpec& s) 
   }
 }
 
+// The run is sampled every sample_time: a replanning period or duration below it, or more
+// samples than trajectory.csv can sensibly hold, is refused here, before anything runs (a
+// period of 1e-6 s had run for minutes into gigabytes; a duration of 1e-12 s had crashed).
+void check_sampling(const YamlReader& in, const YAML::Node& root, const YAML::Node& body,
+                    const PlanSpec& s) {
+  constexpr double kMaxSamples = 1e7;
+  const std::string dt = std::to_string(s.sample_time) + " s";
+  if (s.kind == PlanSpec::Kind::Replanning) {
+    if (body["period"].IsDefined() && s.period < s.sample_time) {
+      in.fail(body["period"], "replanning.period",
+              "expected at least sample_time = " + dt +
+                  " (each plan is flown for one period, sampled every sample_time)");
+    }
+    if (s.duration < s.sample_time) {
+      in.fail(body["duration"], "replanning.duration", "expected at least sample_time = " + dt);
+    }
+  }
+  // (YAML::Node assignment writes into the node, so each is bound once.)
+  const bool waypoints = s.kind == PlanSpec::Kind::Waypoints;
+  const double total = waypoints ? s.durations.sum() : s.duration;
+  const char* key = waypoints                             ? "waypoints.durations"
+                    : s.kind == PlanSpec::Kind::Primitive ? "primitive.duration"
+                                                          : "replanning.duration";
+  const YAML::Node node = !waypoints                      ? body["duration"]
+                          : body["durations"].IsDefined() ? body["durations"]
+                                                          : body["points"];
+  const double samples = total / s.sample_time;
+  if (!(samples <= kMaxSamples)) {
+    std::ostringstream os;
+    os << "expected at most 1e7 samples (a row of trajectory.csv each), got " << total
+       << " s at sample_time " << s.sample_time << " s = " << samples << " samples";
+    // A sample time the file made tiny is the key to blame; else the duration.
+    const bool blame_dt = root["sample_time"].IsDefined() && total / 0.01 <= kMaxSamples;
+    in.fail(blame_dt ? root["sample_time"] : node, blame_dt ? "sample_time" : key, os.str());
+  }
+}
+
 }  // namespace
 
 const char* to_string(PlanSpec::Kind kind) noexcept {
@@ -309,6 +363,7 @@ PlanSpec parse_plan(const std::string& text, const std::string& file) {
   } else {
     parse_replanning(in, body, s);
   }
+  check_sampling(in, root, body, s);
   return s;
 }
 
@@ -325,14 +380,34 @@ bool is_plan_file(const std::filesystem::path& path) {
   if (root["kind"].IsDefined() && root["kind"].IsScalar() && root["kind"].Scalar() == "flight") {
     return false;
   }
-  if (root["vehicle"].IsDefined() || root["primitive"].IsDefined() ||
-      root["waypoints"].IsDefined() || root["replanning"].IsDefined()) {
+  // Without a plan kind, the plan sections decide; a file with a model is a scenario (whose
+  // stray `vehicle:` is then reported as an unknown key of the scenario, at its line).
+  if (!root["model"].IsDefined() &&
+      (root["vehicle"].IsDefined() || root["primitive"].IsDefined() ||
+       root["waypoints"].IsDefined() || root["replanning"].IsDefined())) {
     return true;
   }
   const YAML::Node kind = root["kind"];
   return kind.IsDefined() && kind.IsScalar() &&
          (kind.Scalar() == "primitive" || kind.Scalar() == "waypoints" ||
           kind.Scalar() == "replanning");
+}
+
+FileKind file_kind(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  YamlReader in(file, nullptr);
+  const YAML::Node root = in.parse(read_file(path));
+  if (root.IsMap() && root["kind"].IsDefined()) {
+    const YAML::Node kind = root["kind"];
+    const std::string k = kind.IsScalar() ? kind.Scalar() : "";
+    if (k == "flight") return FileKind::Flight;
+    if (k == "primitive" || k == "waypoints" || k == "replanning") return FileKind::Plan;
+    in.fail(kind, "kind",
+            "expected flight, primitive, waypoints or replanning (a closed-loop scenario has "
+            "no kind), got " +
+                (kind.IsScalar() ? "'" + k + "'" : std::string("a list or a map")));
+  }
+  return is_plan_file(path) ? FileKind::Plan : FileKind::Scenario;
 }
 
 std::string describe(const PlanSpec& p) {

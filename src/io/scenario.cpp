@@ -18,6 +18,9 @@ namespace {
 
 using detail::YamlReader;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The longest run a scenario may ask for (the replanning loop has the same bound): beyond it
+// the trace alone needs gigabytes, and a duration like 1e300 would overflow the step count.
+constexpr double kMaxScenarioSteps = 1e7;
 
 // Runs a library check or constructor and turns its InvalidArgument into a ParseError at the
 // node; `rename` maps the library's argument name to the key path (empty: `path`).
@@ -741,6 +744,13 @@ Scenario parse_root(const YamlReader& in, const YAML::Node& root, const std::str
   const YAML::Node dn = in.required(root, "", "duration");
   s.duration = in.number(dn, "duration");
   if (!(s.duration > 0)) in.fail(dn, "duration", "expected a positive duration in seconds");
+  if (s.duration / s.model.sample_time() > kMaxScenarioSteps) {
+    std::ostringstream os;
+    os << "expected at most " << kMaxScenarioSteps << " samples (one trace row each), got "
+       << s.duration << " s = " << s.duration / s.model.sample_time() << " samples of "
+       << s.model.sample_time() << " s";
+    in.fail(dn, "duration", os.str());
+  }
   if (s.steps() < 1) {
     in.fail(dn, "duration",
             "expected at least one sample period (sample_time " +
@@ -796,11 +806,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParseError(path.string(), 0, 0, "cannot open the file for reading");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return parse_scenario(os.str(), path.string());
+  return parse_scenario(detail::read_input_file(path), path.string());
 }
 
 }  // namespace trackmpc::io

@@ -1,6 +1,9 @@
 #include "io/yaml_reader.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -25,6 +28,22 @@ std::string quoted(const YAML::Node& node) {
 }
 
 }  // namespace
+
+std::string read_input_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ParseError(path.string(), 0, 0, "is a directory, expected a YAML file");
+  }
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    throw ParseError(
+        path.string(), 0, 0,
+        std::string("cannot open the file for reading (") + std::strerror(errno) + ")");
+  }
+  std::ostringstream os;
+  os << f.rdbuf();
+  return os.str();
+}
 
 YAML::Node YamlReader::parse(const std::string& text) const {
   try {
@@ -282,7 +301,8 @@ std::vector<VariantRoot> variant_roots(const YamlReader& in, const YAML::Node& r
     VariantRoot v;
     v.name = in.output_name(in.required(item, path, "name"), path + ".name");
     for (const VariantRoot& w : out) {
-      if (w.name == v.name) in.fail(item["name"], path + ".name", "duplicate variant name");
+      if (w.name == v.name)
+        in.fail(item["name"], path + ".name", "duplicate variant name '" + v.name + "'");
     }
     if (item["description"].IsDefined()) {
       v.description = in.text(item["description"], YamlReader::join(path, "description"));

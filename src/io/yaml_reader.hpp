@@ -3,6 +3,7 @@
 // Every read names the key path and, on failure, throws ParseError at the node's line/column.
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <initializer_list>
 #include <map>
 #include <string>
@@ -13,6 +14,10 @@
 #include "trackmpc/io/scenario.hpp"
 
 namespace trackmpc::io::detail {
+
+/// The whole text of an input file; ParseError(path, 0, 0) when it cannot be read, saying why
+/// (a folder given as the file, a missing file, no permission).
+std::string read_input_file(const std::filesystem::path& path);
 
 class YamlReader {
  public:

@@ -108,8 +108,9 @@ TEST(Campaign, ImpossibleDistributionsAndZeroCasesAreErrorsAtTheirLines) {
         "non-empty list");
   check(test::replace(kCampaign, "cases: 12", "cases: 0"), 3, "at least one case");
   check(test::replace(kCampaign, "seed: 5", "seeds: 5"), 4, "unknown key");
-  // A base that is no scenario is reported at base, with the scenario parser's words.
-  check(test::replace(kCampaign, "N: 3", "N: -3"), 7, "case 0 is not a valid scenario");
+  // A base that is no scenario is reported at the base's own key (not at a line of the
+  // generated case text), with the scenario parser's words.
+  check(test::replace(kCampaign, "N: 3", "N: -3"), 16, "base.controller.N: expected a horizon");
 }
 
 TEST(Campaign, CaseTextsAreReproducibleScenariosWithTheSampledValues) {

@@ -137,7 +137,7 @@ TEST(Plan, Errors) {
   expect_error(
       "kind: primitive\nvehicle: {f_min: 10, f_max: 5}\nprimitive:\n  end: {position: [1, "
       "0, 0]}\n  duration: 1\n",
-      2, 10, "f_min");
+      2, 29, "f_min");  // at vehicle.f_max, which must exceed f_min
   expect_error("kind: replanning\nreplanning:\n  goal: {kind: point}\n  duration: 1\n", 3, 9,
                "missing key 'position'");
 }
@@ -157,12 +157,16 @@ std::string replanning_example_with(const std::string& from, const std::string& 
 
 }  // namespace
 
-// duration: 1.0e-12 gave zero calls and a read of an empty vector (SIGSEGV); a duration
-// shorter than a period now flies one period.
+// duration: 1.0e-12 gave zero calls and a read of an empty vector (SIGSEGV). A plan file now
+// refuses a duration below one sample_time at the key (tests/bad_input); a PlanSpec built in
+// code with one still flies one period.
 TEST(Plan, ReplanningTinyDurationFliesOnePeriod) {
-  const io::PlanSpec p =
-      io::parse_plan(replanning_example_with("duration: 4\n", "duration: 1.0e-12\n"), "p.yaml");
-  ASSERT_EQ(p.duration, 1.0e-12);
+  EXPECT_THROW((void)io::parse_plan(replanning_example_with("duration: 4\n", "duration: 1.0e-12\n"),
+                                    "p.yaml"),
+               ParseError);
+  io::PlanSpec p =
+      io::parse_plan(replanning_example_with("duration: 4\n", "duration: 1\n"), "p.yaml");
+  p.duration = 1.0e-12;
   const io::PlanResult r = io::run_plan(p);
   const nlohmann::json j = nlohmann::json::parse(r.summary_json);
   EXPECT_EQ(j["calls"], 1);

@@ -81,11 +81,15 @@ def test_run_plan_from_python(tmp_path):
 
 
 def test_run_plan_tiny_replanning_duration(tmp_path):
-    """duration: 1.0e-12 crashed run_plan (zero calls); a run is now at least one period."""
+    """duration: 1.0e-12 crashed run_plan (zero calls); it is now refused at the key (below one
+    sample_time; tests/bad_input), and the shortest run accepted, one sample_time, is one period."""
     text = (SOURCE / "examples" / "plan_replanning.yaml").read_text()
-    assert "  duration: 4\n" in text
+    assert "  duration: 4\n" in text and "sample_time: 0.02\n" in text
     path = tmp_path / "tiny.yaml"
     path.write_text(text.replace("  duration: 4\n", "  duration: 1.0e-12\n"))
+    with pytest.raises(trackmpc.ParseError, match="replanning.duration: expected at least"):
+        trackmpc.load_plan(str(path))
+    path.write_text(text.replace("  duration: 4\n", "  duration: 0.02\n"))
     r = trackmpc.run_plan(trackmpc.load_plan(str(path)), "")
     assert r.samples.shape == (6, 15) and np.all(np.isfinite(r.samples))
     summary = json.loads(r.summary_json)

@@ -71,9 +71,17 @@ const char* to_string(PlanSpec::Kind kind) noexcept;
 PlanSpec load_plan(const std::filesystem::path& path);
 PlanSpec parse_plan(const std::string& text, const std::string& file = "<string>");
 
-/// True if the YAML text at `path` is a plan file (top-level key `vehicle` or `kind` of a plan),
-/// false if it looks like a scenario. Throws ParseError when unreadable or not YAML.
+/// True if the YAML text at `path` is a plan file (a plan `kind`, or without a kind the
+/// sections `vehicle`, `primitive`, `waypoints` or `replanning` and no `model`), false if it looks
+/// like a scenario. Throws ParseError when unreadable or not YAML.
 bool is_plan_file(const std::filesystem::path& path);
+
+/// What an input file describes: a closed-loop scenario (no `kind`), a plan or a flight.
+enum class FileKind { Scenario, Plan, Flight };
+/// The kind of the YAML file at `path` (the commands dispatch on it); ParseError when it cannot
+/// be read, is not YAML, or its top-level `kind` is none of flight, primitive, waypoints,
+/// replanning (at the kind's line).
+FileKind file_kind(const std::filesystem::path& path);
 
 /// What `trackmpc check` prints for a plan.
 std::string describe(const PlanSpec& plan);
