@@ -201,9 +201,11 @@ void Campaign::write(const std::filesystem::path& dir, const std::vector<CaseRes
       const std::filesystem::path d = dir / "worst" / ("case_" + std::to_string(i));
       const std::string text = case_text(i);
       const Scenario s = parse_scenario(text, (d / "case.yaml").string());
-      make_dir(d);
-      write_text_atomic(d / "case.yaml", text);
-      write_run(d, s, run_scenario(s));
+      const RunResult run = run_scenario(s);
+      write_directory_atomic(d, [&](const std::filesystem::path& tmp) {
+        write_text_atomic(tmp / "case.yaml", text);
+        write_run_files(tmp, s, run);
+      });
       summary["trajectories"].push_back({{"index", i}, {"dir", "worst/case_" + std::to_string(i)}});
     }
   }

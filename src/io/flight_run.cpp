@@ -338,11 +338,10 @@ FlightRunResult run_flight(const FlightScenario& s, FlightStacks* stacks) {
 }
 
 void write_flight(const std::filesystem::path& dir, const FlightRunResult& result) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
-  write_text_atomic(dir / "trace.csv", result.trace_csv);
-  write_text_atomic(dir / "summary.json", result.summary_json);
+  write_directory_atomic(dir, [&](const std::filesystem::path& tmp) {
+    write_text_atomic(tmp / "trace.csv", result.trace_csv);
+    write_text_atomic(tmp / "summary.json", result.summary_json);
+  });
 }
 
 bool FlightRuns::ok() const {
@@ -366,12 +365,11 @@ FlightRuns run_flight_file(const FlightScenario& s) {
   return out;
 }
 
-void write_flight_runs(const std::filesystem::path& dir, const FlightScenario& s,
-                       const FlightRuns& runs) {
-  if (s.variants.empty()) {
-    write_flight(dir, runs.runs.front());
-    return;
-  }
+namespace {
+
+// DIR/summary.json (kind flight_comparison) and DIR/<variant>/ of each flight, into tmp.
+void write_flight_comparison(const std::filesystem::path& tmp, const FlightScenario& s,
+                             const FlightRuns& runs) {
   json j = {{"kind", "flight_comparison"},
             {"name", s.name},
             {"description", s.description},
@@ -380,7 +378,7 @@ void write_flight_runs(const std::filesystem::path& dir, const FlightScenario& s
   for (std::size_t i = 0; i < runs.runs.size(); ++i) {
     const FlightScenario& v = s.variants[i];
     const FlightRunResult& r = runs.runs[i];
-    write_flight(dir / v.variant, r);
+    write_flight(tmp / v.variant, r);
     const json run = json::parse(r.summary_json);
     j["runs"].push_back({{"name", v.variant},
                          {"description", v.variant_description},
@@ -393,7 +391,20 @@ void write_flight_runs(const std::filesystem::path& dir, const FlightScenario& s
                          {"unmet_expectations", r.unmet}});
   }
   j["expectations_met"] = runs.ok();
-  write_text_atomic(dir / "summary.json", j.dump(2) + "\n");
+  write_text_atomic(tmp / "summary.json", j.dump(2) + "\n");
+}
+
+}  // namespace
+
+void write_flight_runs(const std::filesystem::path& dir, const FlightScenario& s,
+                       const FlightRuns& runs) {
+  if (s.variants.empty()) {
+    write_flight(dir, runs.runs.front());
+    return;
+  }
+  // The comparison and every flight's folder are replaced as a whole.
+  write_directory_atomic(
+      dir, [&](const std::filesystem::path& tmp) { write_flight_comparison(tmp, s, runs); });
 }
 
 std::string flight_runs_lines(const FlightScenario& s, const FlightRuns& runs) {

@@ -339,9 +339,6 @@ PlanResult run_plan(const PlanSpec& p) {
 
 void write_plan(const std::filesystem::path& dir, const PlanSpec& plan, const PlanResult& r) {
   (void)plan;
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
   std::string csv = "t,px,py,pz,vx,vy,vz,ax,ay,az,jx,jy,jz,thrust,rate\n";
   char buf[64];
   for (Index k = 0; k < r.samples.rows(); ++k) {
@@ -351,8 +348,10 @@ void write_plan(const std::filesystem::path& dir, const PlanSpec& plan, const Pl
     }
     csv += '\n';
   }
-  write_text_atomic(dir / "trajectory.csv", csv);
-  write_text_atomic(dir / "summary.json", r.summary_json + "\n");
+  write_directory_atomic(dir, [&](const std::filesystem::path& tmp) {
+    write_text_atomic(tmp / "trajectory.csv", csv);
+    write_text_atomic(tmp / "summary.json", r.summary_json + "\n");
+  });
 }
 
 }  // namespace trackmpc::io

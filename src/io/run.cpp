@@ -331,9 +331,11 @@ RunResult run_scenario(const Scenario& s, const sim::ProgressFn& progress) {
 }
 
 void write_run(const std::filesystem::path& dir, const Scenario& s, const RunResult& run) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
+  write_directory_atomic(dir,
+                         [&](const std::filesystem::path& tmp) { write_run_files(tmp, s, run); });
+}
+
+void write_run_files(const std::filesystem::path& dir, const Scenario& s, const RunResult& run) {
   write_trace_csv(dir / "trace.csv", run.trace);
   json extra = {{"controller", json::parse(run.controller_json)},
                 {"expectations_met", run.unmet.empty()},
@@ -433,11 +435,10 @@ std::string compute_sets_json(const Scenario& s) {
 }
 
 void write_sets_json(const std::filesystem::path& dir, const std::string& text) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
-  write_text_atomic(dir / "sets.json", text + "\n");
-  write_text_atomic(dir / "summary.json", text + "\n");
+  write_directory_atomic(dir, [&](const std::filesystem::path& tmp) {
+    write_text_atomic(tmp / "sets.json", text + "\n");
+    write_text_atomic(tmp / "summary.json", text + "\n");
+  });
 }
 
 std::string sets_summary_lines(const std::string& text) {

@@ -131,16 +131,19 @@ ScenarioRuns run_scenario_file(const Scenario& s, const sim::ProgressFn& progres
 
 void write_scenario_runs(const std::filesystem::path& dir, const Scenario& s,
                          const ScenarioRuns& runs) {
-  if (s.variants.empty()) {
-    write_run(dir, s, runs.runs.front());
-  } else {
-    make_directory(dir);
-    for (std::size_t i = 0; i < runs.runs.size(); ++i) {
-      write_run(dir / s.variants[i].variant, s.variants[i], runs.runs[i]);
+  // Every file of the run (traces, summaries, sets.json) is replaced as a whole.
+  write_directory_atomic(dir, [&](const std::filesystem::path& tmp) {
+    if (s.variants.empty()) {
+      write_run_files(tmp, s, runs.runs.front());
+    } else {
+      for (std::size_t i = 0; i < runs.runs.size(); ++i) {
+        make_directory(tmp / s.variants[i].variant);
+        write_run_files(tmp / s.variants[i].variant, s.variants[i], runs.runs[i]);
+      }
     }
-  }
-  if (!runs.sets_json.empty()) write_text_atomic(dir / "sets.json", runs.sets_json + "\n");
-  if (!s.variants.empty()) write_comparison(dir, s, runs);
+    if (!runs.sets_json.empty()) write_text_atomic(tmp / "sets.json", runs.sets_json + "\n");
+    if (!s.variants.empty()) write_comparison(tmp, s, runs);
+  });
 }
 
 std::string scenario_runs_lines(const Scenario& s, const ScenarioRuns& runs) {

@@ -1,6 +1,8 @@
 #include "trackmpc/io/write.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -89,6 +91,115 @@ void write_text_atomic(const std::filesystem::path& path, std::string_view text)
     std::error_code ec2;
     fs::remove(tmp, ec2);
     throw Error(where + ": cannot replace the file (" + ec.message() + ")");
+  }
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// ".<name>.tmp-<pid>-<k>" or ".<name>.old-<pid>-<k>" beside the folder <name>: the pid, or -1
+// when `entry` is not such a temporary of `name`.
+long temporary_owner(const std::string& entry, const std::string& name) {
+  for (const char* tag : {".tmp-", ".old-"}) {
+    const std::string prefix = "." + name + tag;
+    if (entry.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string rest = entry.substr(prefix.size());
+    const std::size_t dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos) return -1;
+    long pid = 0;
+    const auto res = std::from_chars(rest.data(), rest.data() + dash, pid);
+    return res.ptr == rest.data() + dash ? pid : -1;
+  }
+  return -1;
+}
+
+// Removes the temporaries of `dir` whose process is gone (a run killed while writing).
+void remove_stale_temporaries(const fs::path& parent, const std::string& name) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(parent, ec)) {
+    const long pid = temporary_owner(e.path().filename().string(), name);
+    if (pid <= 0 || pid == static_cast<long>(::getpid())) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // still running
+    std::error_code ec2;
+    fs::remove_all(e.path(), ec2);
+  }
+}
+
+// An existing output folder may be replaced only when it holds nothing or an earlier result.
+void check_replaceable(const fs::path& dir) {
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(dir, ec);
+  if (!fs::exists(st)) return;
+  if (!fs::is_directory(st)) {
+    throw Error(dir.string() + ": cannot create the directory (Not a directory: a file is there)");
+  }
+  if (fs::is_empty(dir, ec) || fs::exists(dir / "summary.json", ec)) return;
+  throw Error(dir.string() +
+              ": exists and is not an earlier result (no summary.json); not replaced: choose "
+              "another output folder or remove it");
+}
+
+// Puts the filled temporary folder in place of dir: one rename when dir does not exist, else
+// an atomic exchange (renameat2 RENAME_EXCHANGE) and the removal of the earlier folder.
+void replace_directory(const fs::path& tmp, const fs::path& dir, const fs::path& old) {
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(dir, ec))) {
+    fs::rename(tmp, dir, ec);
+    if (ec) throw Error(dir.string() + ": cannot create the directory (" + ec.message() + ")");
+    return;
+  }
+  if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+    fs::remove_all(tmp, ec);  // tmp now holds the earlier run
+    return;
+  }
+  // A file system without the exchange: two renames (a crash between them leaves the earlier
+  // run under .<name>.old-*, removed by the next write; never a mix of the two runs).
+  fs::rename(dir, old, ec);
+  if (ec) throw Error(dir.string() + ": cannot replace the directory (" + ec.message() + ")");
+  fs::rename(tmp, dir, ec);
+  if (ec) {
+    std::error_code ec2;
+    fs::rename(old, dir, ec2);
+    throw Error(dir.string() + ": cannot replace the directory (" + ec.message() + ")");
+  }
+  fs::remove_all(old, ec);
+}
+
+}  // namespace
+
+void write_directory_atomic(const fs::path& dir, const std::function<void(const fs::path&)>& fill) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path clean = dir.lexically_normal();
+  const std::string name = (clean.has_filename() ? clean : clean.parent_path()).filename().string();
+  if (name.empty() || name == "." || name == "..") {
+    throw Error(dir.string() + ": expected an output folder below the current one, not '" +
+                dir.string() + "' itself");
+  }
+  const fs::path target = clean.has_filename() ? clean : clean.parent_path();
+  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) {
+    throw Error(target.string() + ": cannot create the directory (" + parent.string() + ": " +
+                ec.message() + ")");
+  }
+  check_replaceable(target);
+  remove_stale_temporaries(parent, name);
+  const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const fs::path tmp = parent / ("." + name + ".tmp-" + tag);
+  const fs::path old = parent / ("." + name + ".old-" + tag);
+  if (!fs::create_directory(tmp, ec) || ec) {
+    throw Error(target.string() + ": cannot create the directory (" +
+                (ec ? ec.message() : std::string("a temporary is in the way")) + " in '" +
+                parent.string() + "')");
+  }
+  try {
+    fill(tmp);
+    replace_directory(tmp, target, old);
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
   }
 }
 

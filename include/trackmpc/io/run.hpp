@@ -64,8 +64,13 @@ std::vector<std::string> unmet_expectations(const Expectations& expect,
 /// sim::ClosedLoop.
 RunResult run_scenario(const Scenario& scenario, const sim::ProgressFn& progress = {});
 
-/// Writes DIR/trace.csv and DIR/summary.json (kind "closed_loop"); creates DIR.
+/// Writes DIR/trace.csv and DIR/summary.json (kind "closed_loop"), replacing DIR as a whole
+/// (io::write_directory_atomic: nothing of an earlier run stays in DIR).
 void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunResult& run);
+/// The same two files into the existing folder DIR, beside what is there (the building block of
+/// write_run and of a comparison's DIR/<variant>/).
+void write_run_files(const std::filesystem::path& dir, const Scenario& scenario,
+                     const RunResult& run);
 
 /// The sets of the scenario's controller in the (x1, x2) plane, as a JSON object text with
 /// kind "sets": for tracking_mpc the terminal sets X_f(r) and feasible sets X_N(r) for every

@@ -6,6 +6,7 @@
 // file system): a reader sees the old file or the complete new one, and an interrupted or
 // failed write leaves no partial file behind. All of these allocate (not real-time code).
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -18,6 +19,17 @@ namespace trackmpc::io {
 /// (directory missing, permission, disk full, ...); the destination is then unchanged and no
 /// temporary file remains.
 void write_text_atomic(const std::filesystem::path& path, std::string_view text);
+
+/// Writes a run's output folder as a whole: `fill(tmp)` writes every file into a fresh
+/// temporary sibling of `dir` (".<name>.tmp-<pid>-<k>"), which then replaces `dir` in one
+/// rename (an earlier `dir` is swapped out and removed, so no file of an earlier run, figures
+/// included, stays beside the new results). Temporaries left by processes that no longer run
+/// (killed mid-write) are removed first. An existing `dir` is replaced only if it is empty or an
+/// earlier result (it has a summary.json); anything else is refused. Throws trackmpc::Error
+/// naming `dir` (a file in the way, no permission, a folder that is not a result); `dir` is then
+/// unchanged and no temporary remains. What `fill` throws is rethrown the same way.
+void write_directory_atomic(const std::filesystem::path& dir,
+                            const std::function<void(const std::filesystem::path&)>& fill);
 
 /// The trace as CSV: a header "t,x1..,u1..,y1..,r1..,ra1..,xhat1..,dhat1..,status,cost,
 /// solve_time_us" and one line per recorded sample (numbers round-trip exactly; status as
