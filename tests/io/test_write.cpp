@@ -2,10 +2,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io.hpp"
@@ -98,6 +101,77 @@ TEST(WriteAtomic, WriteTraceIntoMissingDirectoryThrows) {
   EXPECT_THROW(io::write_trace_csv(dir / "nope" / "trace.csv", small_trace()), Error);
   EXPECT_EQ(entries(dir), 0u);
   fs::remove_all(dir);
+}
+
+// A folder's entries (names only), sorted.
+std::vector<std::string> names(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Issue 16: figures of an earlier run stayed beside new results, a kill left temporaries behind
+// for ever, a kill between two renames mixed two runs. The folder is now replaced as a whole.
+TEST(WriteDirectoryAtomic, ReplacesTheEarlierRunAsAWhole) {
+  const fs::path root = fresh_dir("write_dir");
+  const fs::path dir = root / "run";
+  fs::create_directories(dir);
+  io::write_text_atomic(dir / "summary.json", "{\"old\": 1}\n");
+  io::write_text_atomic(dir / "fig_old.png", "png");
+  // A temporary of a process that no longer runs (pid 2^22 + 1 is above Linux's pid_max
+  // default), and one of this process, which must stay.
+  const fs::path stale = root / ".run.tmp-4194305-0";
+  fs::create_directories(stale);
+  io::write_text_atomic(stale / "trace.csv", "half");
+  const fs::path mine = root / (".run.tmp-" + std::to_string(::getpid()) + "-999");
+  fs::create_directories(mine);
+  io::write_directory_atomic(dir, [](const fs::path& tmp) {
+    EXPECT_FALSE(fs::exists(tmp / "summary.json"));
+    io::write_text_atomic(tmp / "summary.json", "{\"new\": 1}\n");
+    io::write_text_atomic(tmp / "trace.csv", "t\n");
+  });
+  EXPECT_EQ(names(dir), (std::vector<std::string>{"summary.json", "trace.csv"}));
+  EXPECT_EQ(slurp(dir / "summary.json"), "{\"new\": 1}\n");
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(mine));
+  fs::remove_all(mine);
+  EXPECT_EQ(names(root), (std::vector<std::string>{"run"}));
+}
+
+TEST(WriteDirectoryAtomic, AFailedFillLeavesTheFolderAsItWas) {
+  const fs::path root = fresh_dir("write_dir_fail");
+  const fs::path dir = root / "run";
+  fs::create_directories(dir);
+  io::write_text_atomic(dir / "summary.json", "{}\n");
+  EXPECT_THROW(io::write_directory_atomic(dir,
+                                          [](const fs::path& tmp) {
+                                            io::write_text_atomic(tmp / "trace.csv", "half");
+                                            throw Error("disk full");
+                                          }),
+               Error);
+  EXPECT_EQ(names(dir), (std::vector<std::string>{"summary.json"}));
+  EXPECT_EQ(names(root), (std::vector<std::string>{"run"}));
+  // A new folder that fails is not created at all.
+  EXPECT_THROW(io::write_directory_atomic(root / "new", [](const fs::path&) { throw Error("no"); }),
+               Error);
+  EXPECT_FALSE(fs::exists(root / "new"));
+}
+
+TEST(WriteDirectoryAtomic, RefusesAFolderThatIsNoResult) {
+  const fs::path root = fresh_dir("write_dir_refuse");
+  io::write_text_atomic(root / "notes.txt", "mine");
+  try {
+    io::write_directory_atomic(root, [](const fs::path&) {});
+    ADD_FAILURE() << "no Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is not an earlier result"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(slurp(root / "notes.txt"), "mine");
+  io::write_text_atomic(root / "file", "x");
+  EXPECT_THROW(io::write_directory_atomic(root / "file", [](const fs::path&) {}), Error);
+  EXPECT_THROW(io::write_directory_atomic(".", [](const fs::path&) {}), Error);
 }
 
 TEST(TraceCsv, HeaderRowsAndExactNumbers) {
