@@ -19,12 +19,13 @@ void add_check_command(CLI::App& app) {
       "code 3); a valid file that cannot be set up, the same at the key concerned (exit code 4).");
   cmd->callback([file] {
     throw CLI::RuntimeError(guarded("check", [&] {
-      if (io::is_flight_file(*file)) {
+      const io::FileKind kind = io::file_kind(*file);
+      if (kind == io::FileKind::Flight) {
         // The same set-up `run` does for a flight (stack, plan, flight), without flying.
         const io::FlightScenario s = io::load_flight_scenario(*file);
         io::check_flight(s);
         std::cout << io::describe(s) << "ok: " << *file << "\n";
-      } else if (io::is_plan_file(*file)) {
+      } else if (kind == io::FileKind::Plan) {
         std::cout << io::describe(io::load_plan(*file)) << "ok: " << *file << "\n";
       } else {
         // A dry run: everything `run` would set up is set up (and rejected at its key).

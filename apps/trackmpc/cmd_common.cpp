@@ -30,6 +30,22 @@ int guarded(const char* command, const std::function<int()>& body) {
   }
 }
 
+void expect_file_kind(const std::string& file, io::FileKind want, const char* command) {
+  const io::FileKind kind = io::file_kind(file);
+  if (kind == want) return;
+  const char* what = kind == io::FileKind::Plan     ? "a plan file (trackmpc plan or run runs it)"
+                     : kind == io::FileKind::Flight ? "a flight file (kind: flight; trackmpc run "
+                                                      "flies it)"
+                                                    : "a closed-loop scenario (no plan kind; "
+                                                      "trackmpc run runs it)";
+  const char* takes = want == io::FileKind::Plan ? "a plan file (kind: primitive, waypoints or "
+                                                   "replanning)"
+                                                 : "a closed-loop scenario";
+  throw ParseError(
+      file, 1, 1,
+      std::string("this looks like ") + what + "; trackmpc " + command + " takes " + takes);
+}
+
 bool stderr_is_terminal() {
   return ::isatty(STDERR_FILENO) == 1;
 }

@@ -6,6 +6,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "trackmpc/io/plan.hpp"
+
 namespace trackmpc::apps {
 
 /// Exit codes of every subcommand (documented in docs/cli.md and `trackmpc --help`).
@@ -22,6 +24,10 @@ enum ExitCode : int {
 /// Runs a subcommand body, mapping trackmpc exceptions to exit codes and printing them as
 /// "trackmpc <command>: error: ..." on stderr.
 int guarded(const char* command, const std::function<int()>& body);
+
+/// Throws ParseError (exit code 3) unless `file` is of the kind `command` takes, naming the
+/// file's kind and the command that runs it (a plan file given to `sets`, a scenario to `plan`).
+void expect_file_kind(const std::string& file, io::FileKind want, const char* command);
 
 /// A one-line progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {

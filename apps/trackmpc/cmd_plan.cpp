@@ -21,6 +21,7 @@ void add_plan_command(CLI::App& app) {
       "replanning call found no feasible candidate; 3 for a bad file.");
   cmd->callback([file, out] {
     throw CLI::RuntimeError(guarded("plan", [&] {
+      expect_file_kind(*file, io::FileKind::Plan, "plan");
       const io::PlanSpec plan = io::load_plan(*file);
       const io::PlanResult result = io::run_plan(plan);
       const std::filesystem::path dir =

@@ -74,8 +74,11 @@ int run_scenario_file(const std::string& file, const std::string& out, bool prog
 }  // namespace
 
 int run_file(const std::string& file, const std::string& out, bool progress, std::ostream& print) {
-  if (io::is_flight_file(file)) return run_flight_file(file, out, print);
-  if (io::is_plan_file(file)) return run_plan_file(file, out, print);
+  switch (io::file_kind(file)) {
+    case io::FileKind::Flight: return run_flight_file(file, out, print);
+    case io::FileKind::Plan: return run_plan_file(file, out, print);
+    case io::FileKind::Scenario: break;
+  }
   return run_scenario_file(file, out, progress, print);
 }
 
@@ -116,6 +119,7 @@ void add_sets_command(CLI::App& app) {
       "and whether x0 lies in each feasible set. Exit code 4 when a set cannot be computed.");
   cmd->callback([file, out] {
     throw CLI::RuntimeError(guarded("sets", [&] {
+      expect_file_kind(*file, io::FileKind::Scenario, "sets");
       const io::Scenario s = io::load_scenario(*file);
       const std::filesystem::path dir = out->empty()
                                             ? std::filesystem::path("out") / (s.name + "_sets")

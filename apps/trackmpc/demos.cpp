@@ -118,6 +118,12 @@ int run_demos(const std::string& out_dir, const std::vector<std::string>& only, 
       return kExitUsage;
     }
   }
+  std::error_code dir_ec;
+  if (!std::filesystem::is_directory(examples_dir, dir_ec)) {
+    std::cerr << "trackmpc demo: error: --examples " << examples_dir.string()
+              << ": not a folder (expected the folder of the example files, e.g. examples/)\n";
+    return kExitUsage;
+  }
   int failures = 0;
   for (const auto& d : demos) {
     if (!only.empty() && std::find(only.begin(), only.end(), d.name) == only.end()) continue;
@@ -132,6 +138,7 @@ int run_demos(const std::string& out_dir, const std::vector<std::string>& only, 
     std::cout << "== " << d.name << ": " << d.description << "\n";
     const int rc = run_demo(d, dir, examples_dir);
     if (rc != kExitOk) {
+      std::filesystem::remove(dir, ec);  // only if still empty: nothing half-made is left
       std::cerr << "demo " << d.name << " failed (exit code " << rc << ")\n";
       ++failures;
     }

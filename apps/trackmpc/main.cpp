@@ -1,5 +1,7 @@
 // The trackmpc command-line tool: a thin client of the public API.
 #include <CLI/CLI.hpp>
+#include <iostream>
+#include <string>
 
 #include "cmd_common.hpp"
 #include "demos.hpp"
@@ -7,7 +9,29 @@
 
 namespace trackmpc::apps {
 void add_campaign_command(CLI::App& app);  // cmd_campaign.cpp
+
+namespace {
+// The command named by argv[1], checked before CLI11 parses: CLI11 answers an unknown command
+// with "A subcommand is required" (and `trackmpc UNKNOWN --help` with the main help, exit 0).
+// Returns the exit code of a bad command line, or -1 when argv[1] is a command or an option.
+int check_command_name(CLI::App& app, int argc, char** argv) {
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    if (argc > 1 && sub->get_name() == argv[1]) known = true;
+  }
+  if (argc > 1 && (known || argv[1][0] == '-')) return -1;
+  if (argc <= 1) {
+    std::cerr << "trackmpc: error: expected a command, one of: " << names << " (trackmpc --help)\n";
+  } else {
+    std::cerr << "trackmpc: error: unknown command '" << argv[1] << "' (expected one of: " << names
+              << "; trackmpc --help)\n";
+  }
+  return kExitUsage;
 }
+}  // namespace
+}  // namespace trackmpc::apps
 
 int main(int argc, char** argv) {
   using namespace trackmpc::apps;
@@ -43,7 +67,7 @@ int main(int argc, char** argv) {
   demo->add_option("--only", only, "run only these demos (names from --list)");
   demo->add_flag("--list", list, "list the demos and exit");
   demo->footer(
-      "Example:\n  trackmpc demo --only fig1 --out out   # then python3 -m trackmpc.plot out");
+      "Example:\n  trackmpc demo --only fig1 --out out   # then /usr/bin/python3 -m trackmpc.plot out");
 
   add_campaign_command(app);
   add_check_command(app);
@@ -51,6 +75,7 @@ int main(int argc, char** argv) {
   add_run_command(app);
   add_sets_command(app);
 
+  if (const int rc = check_command_name(app, argc, argv); rc >= 0) return rc;
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
