@@ -1,4 +1,7 @@
 // Python bindings of the io layer: scenario files in, results out.
+#include <chrono>
+#include <memory>
+
 #include "bindings.hpp"
 #include "trackmpc/core.hpp"
 #include "trackmpc/io.hpp"
@@ -6,6 +9,23 @@
 namespace trackmpc::python {
 
 namespace {
+
+// Ctrl-C during a long run: the closed loop's progress callback (called between samples, outside
+// the controller's real-time step) looks at the clock and, every 0.1 s, takes the GIL to let
+// Python run its signal handlers; a pending KeyboardInterrupt ends the run by an exception.
+struct Interrupted {};
+
+sim::ProgressFn interruptible() {
+  auto next = std::make_shared<std::chrono::steady_clock::time_point>(
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(100));
+  return [next](Index, Index) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < *next) return;
+    *next = now + std::chrono::milliseconds(100);
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw Interrupted{};  // the KeyboardInterrupt stays set
+  };
+}
 
 /// Scenario files: the Scenario type, loading, parsing and text output.
 void bind_scenario(py::module_& m) {
@@ -102,8 +122,13 @@ void bind_scenario_run(py::module_& m) {
   m.def(
       "run_scenario",
       [](const Scenario& s, const std::string& out_dir) {
-        py::gil_scoped_release release;
-        io::RunResult r = io::run_scenario(s);
+        io::RunResult r;
+        try {
+          py::gil_scoped_release release;
+          r = io::run_scenario(s, interruptible());
+        } catch (const Interrupted&) {
+          throw py::error_already_set();  // the pending KeyboardInterrupt; nothing is written
+        }
         if (!out_dir.empty()) io::write_run(out_dir, s, r);
         return r;
       },

@@ -54,8 +54,10 @@ void def_controller(py::class_<Ctl, Controller>& c) {
   using Result = std::decay_t<decltype(std::declval<const Ctl&>().result())>;
   c.def(
        "control",
-       [](Ctl& ctl, const Vector& x, const Matrix& r, const std::optional<Vector>& d) {
-         return Result(ctl.control(x, r, or_empty(d)));
+       [](Ctl& ctl, const py::object& x, const Matrix& r, const py::object& d) {
+         const Vector xv = vector_argument(x, "x");
+         const Vector dv = d.is_none() ? Vector() : vector_argument(d, "d_hat");
+         return Result(ctl.control(xv, r, dv));
        },
        py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none(), kControlDoc)
       .def(
@@ -232,8 +234,10 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("preview", &Controller::preview, "reference samples read beyond r(k)")
       .def(
           "control",
-          [](Controller& c, const Vector& x, const Matrix& r, const std::optional<Vector>& d) {
-            return ControlResult(c.control(x, r, or_empty(d)));
+          [](Controller& c, const py::object& x, const Matrix& r, const py::object& d) {
+            const Vector xv = vector_argument(x, "x");
+            const Vector dv = d.is_none() ? Vector() : vector_argument(d, "d_hat");
+            return ControlResult(c.control(xv, r, dv));
           },
           py::arg("x"), py::arg("r"), py::arg("d_hat") = py::none(), kControlDoc)
       .def(

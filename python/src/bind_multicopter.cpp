@@ -2,9 +2,11 @@
 // collision tests, the replanner. (Flatness and piecewise polynomials are bound in their own
 // file by their authors and called from bind_multicopter below.)
 #include <cstdint>
+#include <string>
 
 #include "bind_multicopter_poly.hpp"
 #include "bindings.hpp"
+#include "trackmpc/core/error.hpp"
 #include "trackmpc/multicopter.hpp"
 
 namespace trackmpc::python {
@@ -24,6 +26,16 @@ void bind_vehicle(py::module_& m) {
       .def_readwrite("gravity", &Vehicle::gravity, "m/s², world frame")
       .def_readwrite("v_max", &Vehicle::v_max, "speed limit, m/s (0 = none)")
       .def("validate", &Vehicle::validate, "Raises InvalidArgument naming the bad field.");
+}
+
+// The primitive, or InvalidArgument when it was never generated (its evaluations would return
+// NaN or zeros that look like a trajectory).
+const MotionPrimitive& generated(const MotionPrimitive& p, const char* what) {
+  if (!p.valid()) {
+    throw InvalidArgument(std::string("MotionPrimitive.") + what,
+                          "the primitive is not generated: call generate() first (or it failed)");
+  }
+  return p;
 }
 
 void bind_primitives(py::module_& m) {
@@ -67,15 +79,34 @@ void bind_primitives(py::module_& m) {
       .def_property_readonly("alpha", &MotionPrimitive::alpha)
       .def_property_readonly("beta", &MotionPrimitive::beta)
       .def_property_readonly("gamma", &MotionPrimitive::gamma)
-      .def_property_readonly("cost", &MotionPrimitive::cost, "J = (1/T)∫‖jerk‖²dt")
-      .def("axis_cost", &MotionPrimitive::axis_cost, py::arg("k"))
-      .def("position", &MotionPrimitive::position, py::arg("t"))
-      .def("velocity", &MotionPrimitive::velocity, py::arg("t"))
-      .def("acceleration", &MotionPrimitive::acceleration, py::arg("t"))
-      .def("jerk", &MotionPrimitive::jerk, py::arg("t"))
+      .def_property_readonly(
+          "cost", [](const MotionPrimitive& p) { return generated(p, "cost").cost(); },
+          "J = (1/T)∫‖jerk‖²dt")
+      .def(
+          "axis_cost",
+          [](const MotionPrimitive& p, int k) { return generated(p, "axis_cost").axis_cost(k); },
+          py::arg("k"))
+      .def(
+          "position",
+          [](const MotionPrimitive& p, double t) { return generated(p, "position").position(t); },
+          py::arg("t"))
+      .def(
+          "velocity",
+          [](const MotionPrimitive& p, double t) { return generated(p, "velocity").velocity(t); },
+          py::arg("t"))
+      .def(
+          "acceleration",
+          [](const MotionPrimitive& p, double t) {
+            return generated(p, "acceleration").acceleration(t);
+          },
+          py::arg("t"))
+      .def(
+          "jerk", [](const MotionPrimitive& p, double t) { return generated(p, "jerk").jerk(t); },
+          py::arg("t"))
       .def(
           "sample",
           [](const MotionPrimitive& prim, const Eigen::VectorXd& t) {
+            generated(prim, "sample");
             return sample_kinematics(
                 t, [&](Eigen::Index, double ti, Vector3& p, Vector3& v, Vector3& a, Vector3& j) {
                   p = prim.position(ti);

@@ -6,6 +6,8 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <string>
+
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/multicopter/flat_trajectory.hpp"
 #include "trackmpc/multicopter/flatness.hpp"
@@ -189,6 +191,16 @@ void bind_flatness(py::module_& m) {
 }
 
 /// Piecewise polynomials and waypoint solves.
+// The solver, or InvalidArgument before a successful solve() (its trajectory and energy would be
+// NaN or zeros that look like a result).
+const WaypointSolver& solved(const WaypointSolver& w, const char* what) {
+  if (!w.solved()) {
+    throw InvalidArgument(std::string("WaypointSolver.") + what,
+                          "no solved trajectory: call solve() first (or it failed)");
+  }
+  return w;
+}
+
 void bind_waypoint_solves(py::module_& m) {
   bind_pp<3>(m, "PiecewisePolynomial", "3-D piecewise polynomial in monomial form per segment.");
   bind_pp<1>(m, "PiecewisePolynomial1", "1-D piecewise polynomial (yaw).");
@@ -216,11 +228,15 @@ void bind_waypoint_solves(py::module_& m) {
           py::arg("tail") = py::none(),
           "waypoints K x 3, durations K-1; head/tail: (s-1) x 3, row d-1 = derivative d. "
           "Returns a Status.")
-      .def_property_readonly(
-          "trajectory", [](const WaypointSolver& w) { return PiecewisePolynomial(w.trajectory()); })
-      .def("energy", &WaypointSolver::energy, "NaN unless solved.")
+      .def_property_readonly("trajectory",
+                             [](const WaypointSolver& w) {
+                               return PiecewisePolynomial(solved(w, "trajectory").trajectory());
+                             })
+      .def(
+          "energy", [](const WaypointSolver& w) { return solved(w, "energy").energy(); },
+          "The energy of the solved trajectory; raises before a successful solve().")
       .def_property_readonly("solved", &WaypointSolver::solved,
-                             "True after a successful solve (else trajectory and energy are NaN).")
+                             "True after a successful solve (trajectory and energy raise before).")
       .def(
           "gradient",
           [](WaypointSolver& w) {

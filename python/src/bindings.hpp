@@ -1,11 +1,44 @@
 #pragma once
 // Shared declarations for the pybind11 bindings; one bind_<layer>() per library layer.
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <string>
+
+#include "trackmpc/core/types.hpp"
+
 namespace trackmpc::python {
 namespace py = pybind11;
+
+/// A vector argument from any array-like: a number, shape (n,) or (n, 1); otherwise a
+/// ValueError naming the argument and the shape (pybind11's own conversion says only "incompatible
+/// function arguments", and accepts (n, 1) but not (1, n)).
+inline Vector vector_argument(const py::handle& value, const char* name) {
+  const auto a = py::array_t<double, py::array::forcecast>::ensure(value);
+  if (!a) {
+    throw py::value_error(std::string(name) + ": expected a vector of numbers, got " +
+                          std::string(py::str(py::type::of(value).attr("__name__"))));
+  }
+  const bool column = a.ndim() == 2 && a.shape(1) == 1;
+  if (a.ndim() > 1 && !column) {
+    std::string shape = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+      shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    }
+    throw py::value_error(std::string(name) +
+                          ": expected a vector, shape (n,) or (n, 1), got shape " + shape + ")");
+  }
+  const Index n = a.ndim() == 0 ? 1 : static_cast<Index>(a.shape(0));
+  Vector v(n);
+  const double* data = a.data();
+  const py::ssize_t stride =
+      a.ndim() == 0 ? 0 : a.strides(0) / static_cast<py::ssize_t>(sizeof(double));
+  for (Index i = 0; i < n; ++i) v(i) = data[i * stride];
+  return v;
+}
+
 void bind_core(py::module_& m);
 void bind_model(py::module_& m);
 void bind_sets(py::module_& m);

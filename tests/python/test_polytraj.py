@@ -176,12 +176,17 @@ def test_demo_and_figures(tmp_path):
     assert written and all(pathlib.Path(p).stat().st_size > 1000 for p in written)
 
 
-def test_unsolved_is_nan_not_zero():
-    # Issue 16: before solve() the trajectory and energy were zeros.
+def test_unsolved_raises_not_zero():
+    # Issue 16: before solve() the trajectory and energy were zeros (then NaN in C++, which
+    # Python turns into an error naming what is missing).
     solver = trackmpc.WaypointSolver(3, 2)
-    assert not solver.solved and np.isnan(solver.energy())
-    assert np.isnan(solver.trajectory.evaluate(0.5, 0)).all()
-    assert np.isnan(trackmpc.MotionPrimitive().position(0.5)).all()
+    assert not solver.solved
+    with pytest.raises(trackmpc.Error, match="solve"):
+        solver.energy()
+    with pytest.raises(trackmpc.Error, match="solve"):
+        solver.trajectory
+    with pytest.raises(trackmpc.Error, match="generate"):
+        trackmpc.MotionPrimitive().position(0.5)
     q = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0]])
     assert solver.solve(q, np.ones(2)) == trackmpc.Status.Ok
     assert solver.solved and np.isfinite(solver.energy())
