@@ -107,3 +107,34 @@ def test_run_scenario_from_python(tmp_path):
     assert np.all(np.abs(r.trace.u) <= 0.3 + 1e-7)
     summary = json.loads((tmp_path / "fig2" / "summary.json").read_text())
     assert summary["statistics"]["steps"] == 60
+
+
+def test_run_scenario_answers_ctrl_c(tmp_path):
+    """Issue 16: run_scenario ignored Ctrl-C for the whole run (the GIL is released). A run of
+    10^6 samples is interrupted once it has started: KeyboardInterrupt, nothing written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    assert "duration: 60\n" in text
+    long_file = tmp_path / "long.yaml"
+    long_file.write_text(text.replace("duration: 60\n", "duration: 1000000\n"))
+    code = ("import sys, trackmpc\n"
+            f"s = trackmpc.load_scenario({str(long_file)!r})\n"
+            "print('started', flush=True)\n"
+            f"trackmpc.run_scenario(s, {str(tmp_path / 'out')!r})\n"
+            "print('finished', flush=True)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.0)  # into the C++ loop (10^6 samples take far longer), not the print before it
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError("run_scenario did not answer SIGINT")
+    assert "finished" not in out
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err, err
+    assert not (tmp_path / "out").exists()
