@@ -81,3 +81,32 @@ add_test(NAME layering_catches_upward_include
     -DFIXTURE=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture
     -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/expect_violations.cmake)
 set_tests_properties(layering layering_catches_upward_include PROPERTIES LABELS layering)
+
+# The bad-input suite (tests/bad_input/cases.py, docs/bad_input.md): one ctest entry per case,
+# bad_input.<id>, each running the trackmpc binary (or a Python snippet, or the plotter) on one
+# bad input and checking the exit code, the message (key, line) and that nothing is left behind.
+# Without the Python module only the command-line cases are registered.
+if(TRACKMPC_BUILD_APPS)
+  set(bad_input_dir ${CMAKE_CURRENT_SOURCE_DIR}/bad_input)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+    ${bad_input_dir}/cases.py ${bad_input_dir}/bad_input.py)
+  set(bad_input_python ${TRACKMPC_PYTHON})
+  if(NOT bad_input_python)
+    set(bad_input_python /usr/bin/python3)  # the runner itself needs only the standard library
+  endif()
+  set(bad_input_list --list)
+  if(NOT TRACKMPC_BUILD_PYTHON)
+    list(APPEND bad_input_list --no-python)
+  endif()
+  execute_process(COMMAND ${bad_input_python} ${bad_input_dir}/bad_input.py ${bad_input_list}
+    OUTPUT_VARIABLE bad_input_ids RESULT_VARIABLE bad_input_rc)
+  if(NOT bad_input_rc EQUAL 0)
+    message(FATAL_ERROR "tests/bad_input/bad_input.py --list failed (${bad_input_rc})")
+  endif()
+  string(REPLACE "\n" ";" bad_input_ids "${bad_input_ids}")
+  foreach(id ${bad_input_ids})
+    add_test(NAME bad_input.${id} COMMAND ${bad_input_python} ${bad_input_dir}/bad_input.py ${id})
+    set_tests_properties(bad_input.${id} PROPERTIES LABELS bad_input TIMEOUT 120
+      ENVIRONMENT "TRACKMPC_BUILD_DIR=${PROJECT_BINARY_DIR};TRACKMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endforeach()
+endif()
