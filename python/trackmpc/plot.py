@@ -347,10 +347,10 @@ def plot_tree(root, out=sys.stdout, err=sys.stderr):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(
-        prog="python3 -m trackmpc.plot",
+        prog="/usr/bin/python3 -m trackmpc.plot",
         description="Draw the figures of trackmpc results (every summary.json under DIR).",
         epilog="Example: trackmpc run examples/fig2_mpc_for_tracking.yaml --out out/fig2 && "
-               "python3 -m trackmpc.plot out")
+               "/usr/bin/python3 -m trackmpc.plot out")
     parser.add_argument("dirs", nargs="+", metavar="DIR", help="result directories")
     args = parser.parse_args(argv)
     failures = 0
