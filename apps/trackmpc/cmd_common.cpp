@@ -66,14 +66,24 @@ void ProgressBar::update(long done, long total) {
   const int filled = permille * width / 1000;
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.append(static_cast<std::size_t>(width - filled), '.');
-  std::fprintf(stderr, "\r%s [%s] %ld/%ld", label_.c_str(), bar.c_str(), done, total);
+  std::fprintf(stderr, "\r%s [%s] %ld/%ld\033[K", label_.c_str(), bar.c_str(), done, total);
   std::fflush(stderr);
   drawn_ = true;
+  status_only_ = false;
+}
+
+void ProgressBar::status(const std::string& text) {
+  if (!enabled_) return;
+  std::fprintf(stderr, "\r%s: %s ...\033[K", label_.c_str(), text.c_str());
+  std::fflush(stderr);
+  drawn_ = true;
+  status_only_ = true;
 }
 
 void ProgressBar::finish() {
   if (drawn_) {
-    std::fprintf(stderr, "\n");
+    std::fprintf(stderr, status_only_ ? "\r\033[K" : "\n");  // a status line is erased
+    std::fflush(stderr);
     drawn_ = false;
   }
 }

@@ -35,6 +35,9 @@ class ProgressBar {
   ProgressBar(std::string label, bool enabled);
   ~ProgressBar();
   void update(long done, long total);
+  /// One status line ("label: text ...") for a step without a count, e.g. a set-up that computes
+  /// invariant sets for seconds; replaced by the bar or erased by finish().
+  void status(const std::string& text);
   void finish();
 
  private:
@@ -42,6 +45,7 @@ class ProgressBar {
   bool enabled_;
   int last_permille_ = -1;
   bool drawn_ = false;
+  bool status_only_ = false;
 };
 
 /// True if stderr is a terminal (the progress bar's default).

@@ -23,7 +23,10 @@ void add_plan_command(CLI::App& app) {
     throw CLI::RuntimeError(guarded("plan", [&] {
       expect_file_kind(*file, io::FileKind::Plan, "plan");
       const io::PlanSpec plan = io::load_plan(*file);
+      ProgressBar bar("plan " + plan.name, stderr_is_terminal());
+      bar.status("planning");
       const io::PlanResult result = io::run_plan(plan);
+      bar.finish();
       const std::filesystem::path dir =
           out->empty() ? std::filesystem::path("out") / plan.name : std::filesystem::path(*out);
       try {

@@ -22,7 +22,10 @@ int write_failed(const Error& e) {
 // (kind "flight") or DIR/summary.json (kind "flight_comparison") and DIR/<variant>/.
 int run_flight_file(const std::string& file, const std::string& out, std::ostream& print) {
   const io::FlightScenario s = io::load_flight_scenario(file);
+  ProgressBar bar("run " + s.name, stderr_is_terminal());
+  bar.status("setting up the flight stack and flying");
   const io::FlightRuns r = io::run_flight_file(s);
+  bar.finish();
   const std::filesystem::path dir = out_dir(out, s.name);
   try {
     io::write_flight_runs(dir, s, r);
@@ -38,7 +41,10 @@ int run_flight_file(const std::string& file, const std::string& out, std::ostrea
 // A plan file (trackmpc plan): DIR/{trajectory.csv,summary.json} (kind "plan").
 int run_plan_file(const std::string& file, const std::string& out, std::ostream& print) {
   const io::PlanSpec plan = io::load_plan(file);
+  ProgressBar bar("plan " + plan.name, stderr_is_terminal());
+  bar.status("planning");
   const io::PlanResult result = io::run_plan(plan);
+  bar.finish();
   const std::filesystem::path dir = out_dir(out, plan.name);
   try {
     io::write_plan(dir, plan, result);
@@ -56,6 +62,8 @@ int run_scenario_file(const std::string& file, const std::string& out, bool prog
                       std::ostream& print) {
   const io::Scenario s = io::load_scenario(file);
   ProgressBar bar("run " + s.name, progress && stderr_is_terminal());
+  // The set-up (controller, terminal and invariant sets, a sets: section) can take seconds.
+  bar.status("setting up (controller, invariant sets)");
   const io::ScenarioRuns r =
       io::run_scenario_file(s, [&](Index done, Index total) { bar.update(done, total); });
   bar.finish();
@@ -124,7 +132,10 @@ void add_sets_command(CLI::App& app) {
       const std::filesystem::path dir = out->empty()
                                             ? std::filesystem::path("out") / (s.name + "_sets")
                                             : std::filesystem::path(*out);
+      ProgressBar bar("sets " + s.name, stderr_is_terminal());
+      bar.status("computing the sets");
       const std::string text = io::compute_sets_json(s);
+      bar.finish();
       try {
         io::write_sets_json(dir, text);
       } catch (const Error& e) {

@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
   demo->add_option("--only", only, "run only these demos (names from --list)");
   demo->add_flag("--list", list, "list the demos and exit");
   demo->footer(
-      "Example:\n  trackmpc demo --only fig1 --out out   # then /usr/bin/python3 -m trackmpc.plot out");
+      "Example:\n  trackmpc demo --only fig1 --out out   # then /usr/bin/python3 -m trackmpc.plot "
+      "out");
 
   add_campaign_command(app);
   add_check_command(app);

@@ -467,3 +467,32 @@ def test_periodic_demo_and_figures(tmp_path):
 
     written = periodic.KINDS["periodic"](str(out), summary)
     assert len(written) == 4 and all(os.path.getsize(p) > 1000 for p in written)
+
+
+def test_set_up_status_only_on_a_terminal(tmp_path):
+    """Issue 16: set-up was silent (8 s before the first byte at N = 700). On a terminal, stderr
+    shows what is being set up, then the bar; not when stderr is a pipe."""
+    import pty
+    fig2 = SOURCE / "examples" / "fig2_mpc_for_tracking.yaml"
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([str(CLI.resolve()), "run", str(fig2), "--out",
+                             str(tmp_path / "tty")],
+                            stdout=subprocess.DEVNULL, stderr=follower, cwd=tmp_path)
+    os.close(follower)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the terminal closes when the process ends
+            break
+        if not chunk:
+            break
+        seen += chunk
+    assert proc.wait(timeout=300) == 0
+    os.close(leader)
+    text = seen.decode(errors="replace")
+    assert "run fig2_mpc_for_tracking: setting up (controller, invariant sets) ..." in text
+    assert "run fig2_mpc_for_tracking [" in text  # the bar follows
+    piped = trackmpc("run", fig2, "--out", tmp_path / "pipe")
+    assert piped.returncode == 0
+    assert "setting up" not in piped.stderr and "[" not in piped.stderr
