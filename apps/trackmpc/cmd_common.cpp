@@ -30,6 +30,22 @@ int guarded(const char* command, const std::function<int()>& body) {
   }
 }
 
+void expect_file_kind(const std::string& file, io::FileKind want, const char* command) {
+  const io::FileKind kind = io::file_kind(file);
+  if (kind == want) return;
+  const char* what = kind == io::FileKind::Plan     ? "a plan file (trackmpc plan or run runs it)"
+                     : kind == io::FileKind::Flight ? "a flight file (kind: flight; trackmpc run "
+                                                      "flies it)"
+                                                    : "a closed-loop scenario (no plan kind; "
+                                                      "trackmpc run runs it)";
+  const char* takes = want == io::FileKind::Plan ? "a plan file (kind: primitive, waypoints or "
+                                                   "replanning)"
+                                                 : "a closed-loop scenario";
+  throw ParseError(
+      file, 1, 1,
+      std::string("this looks like ") + what + "; trackmpc " + command + " takes " + takes);
+}
+
 bool stderr_is_terminal() {
   return ::isatty(STDERR_FILENO) == 1;
 }
@@ -50,14 +66,24 @@ void ProgressBar::update(long done, long total) {
   const int filled = permille * width / 1000;
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.append(static_cast<std::size_t>(width - filled), '.');
-  std::fprintf(stderr, "\r%s [%s] %ld/%ld", label_.c_str(), bar.c_str(), done, total);
+  std::fprintf(stderr, "\r%s [%s] %ld/%ld\033[K", label_.c_str(), bar.c_str(), done, total);
   std::fflush(stderr);
   drawn_ = true;
+  status_only_ = false;
+}
+
+void ProgressBar::status(const std::string& text) {
+  if (!enabled_) return;
+  std::fprintf(stderr, "\r%s: %s ...\033[K", label_.c_str(), text.c_str());
+  std::fflush(stderr);
+  drawn_ = true;
+  status_only_ = true;
 }
 
 void ProgressBar::finish() {
   if (drawn_) {
-    std::fprintf(stderr, "\n");
+    std::fprintf(stderr, status_only_ ? "\r\033[K" : "\n");  // a status line is erased
+    std::fflush(stderr);
     drawn_ = false;
   }
 }

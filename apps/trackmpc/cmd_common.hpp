@@ -6,6 +6,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "trackmpc/io/plan.hpp"
+
 namespace trackmpc::apps {
 
 /// Exit codes of every subcommand (documented in docs/cli.md and `trackmpc --help`).
@@ -23,12 +25,19 @@ enum ExitCode : int {
 /// "trackmpc <command>: error: ..." on stderr.
 int guarded(const char* command, const std::function<int()>& body);
 
+/// Throws ParseError (exit code 3) unless `file` is of the kind `command` takes, naming the
+/// file's kind and the command that runs it (a plan file given to `sets`, a scenario to `plan`).
+void expect_file_kind(const std::string& file, io::FileKind want, const char* command);
+
 /// A one-line progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
  public:
   ProgressBar(std::string label, bool enabled);
   ~ProgressBar();
   void update(long done, long total);
+  /// One status line ("label: text ...") for a step without a count, e.g. a set-up that computes
+  /// invariant sets for seconds; replaced by the bar or erased by finish().
+  void status(const std::string& text);
   void finish();
 
  private:
@@ -36,6 +45,7 @@ class ProgressBar {
   bool enabled_;
   int last_permille_ = -1;
   bool drawn_ = false;
+  bool status_only_ = false;
 };
 
 /// True if stderr is a terminal (the progress bar's default).

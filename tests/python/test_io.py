@@ -81,11 +81,15 @@ def test_run_plan_from_python(tmp_path):
 
 
 def test_run_plan_tiny_replanning_duration(tmp_path):
-    """duration: 1.0e-12 crashed run_plan (zero calls); a run is now at least one period."""
+    """duration: 1.0e-12 crashed run_plan (zero calls); it is now refused at the key (below one
+    sample_time; tests/bad_input), and the shortest run accepted, one sample_time, is one period."""
     text = (SOURCE / "examples" / "plan_replanning.yaml").read_text()
-    assert "  duration: 4\n" in text
+    assert "  duration: 4\n" in text and "sample_time: 0.02\n" in text
     path = tmp_path / "tiny.yaml"
     path.write_text(text.replace("  duration: 4\n", "  duration: 1.0e-12\n"))
+    with pytest.raises(trackmpc.ParseError, match="replanning.duration: expected at least"):
+        trackmpc.load_plan(str(path))
+    path.write_text(text.replace("  duration: 4\n", "  duration: 0.02\n"))
     r = trackmpc.run_plan(trackmpc.load_plan(str(path)), "")
     assert r.samples.shape == (6, 15) and np.all(np.isfinite(r.samples))
     summary = json.loads(r.summary_json)
@@ -140,3 +144,34 @@ def test_periodic_and_harmonic_kinds_from_python():
         assert np.max(np.abs(y[-20:, 0] - ra[-20:, 0])) < 1e-3
     with pytest.raises(trackmpc.ParseError, match="controller.period"):
         trackmpc.parse_scenario(base.replace("  N: 5", "  N: 5\n  period: 0"))
+
+
+def test_run_scenario_answers_ctrl_c(tmp_path):
+    """Issue 16: run_scenario ignored Ctrl-C for the whole run (the GIL is released). A run of
+    10^6 samples is interrupted once it has started: KeyboardInterrupt, nothing written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    assert "duration: 60\n" in text
+    long_file = tmp_path / "long.yaml"
+    long_file.write_text(text.replace("duration: 60\n", "duration: 1000000\n"))
+    code = ("import sys, trackmpc\n"
+            f"s = trackmpc.load_scenario({str(long_file)!r})\n"
+            "print('started', flush=True)\n"
+            f"trackmpc.run_scenario(s, {str(tmp_path / 'out')!r})\n"
+            "print('finished', flush=True)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.0)  # into the C++ loop (10^6 samples take far longer), not the print before it
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError("run_scenario did not answer SIGINT")
+    assert "finished" not in out
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err, err
+    assert not (tmp_path / "out").exists()
