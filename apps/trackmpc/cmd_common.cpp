@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <iostream>
+#include <new>
 
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/io/scenario.hpp"
@@ -23,6 +24,13 @@ int guarded(const char* command, const std::function<int()>& body) {
     // InvalidArgument / NumericalError / InfeasibleError while setting up; write errors are
     // reported by the commands themselves with kExitWriteFailed.
     std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";
+    return kExitSetupFailed;
+  } catch (const std::bad_alloc&) {
+    // Not a bare "std::bad_alloc": what ran out and what to do (the condensed QP's size is
+    // bounded at set-up, docs/mpc.md "Sizes", but the machine may have less than that bound).
+    std::cerr << "trackmpc " << command
+              << ": error: out of memory: the problem needs more memory than this process may "
+                 "use; shorten the horizon N or the duration, or use fewer constraints\n";
     return kExitSetupFailed;
   } catch (const std::exception& e) {
     std::cerr << "trackmpc " << command << ": error: " << e.what() << "\n";

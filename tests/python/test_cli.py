@@ -505,3 +505,25 @@ def test_set_up_status_only_on_a_terminal(tmp_path):
     piped = trackmpc("run", fig2, "--out", tmp_path / "pipe")
     assert piped.returncode == 0
     assert "setting up" not in piped.stderr and "[" not in piped.stderr
+
+
+def test_out_of_memory_is_said_in_words(tmp_path):
+    """Issue 16: an allocation failure printed a bare 'std::bad_alloc'. A horizon below the
+    set-up bound of docs/mpc.md "Sizes" (N = 1000 needs ~0.6 GB) in a process limited to 300 MB
+    of address space: exit 4 and a sentence saying what ran out and what to change."""
+    import resource
+    text = (SOURCE / "examples" / "fig2_mpc_for_tracking.yaml").read_text()
+    assert "  N: 3\n" in text
+    text = text.replace("  N: 3\n", "  N: 1000\n").split("sets:")[0]
+    f = tmp_path / "long.yaml"
+    f.write_text(text)
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (300 * 2**20, 300 * 2**20))
+
+    res = subprocess.run([str(CLI.resolve()), "run", str(f), "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True, preexec_fn=limit, timeout=300)
+    assert res.returncode == 4, res.stderr
+    assert "out of memory" in res.stderr and "horizon N" in res.stderr, res.stderr
+    assert "bad_alloc" not in res.stderr
+    assert not (tmp_path / "out").exists()
