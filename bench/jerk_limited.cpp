@@ -22,6 +22,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "trackmpc/multicopter/jerk_limited.hpp"
@@ -37,9 +38,10 @@ struct Instance {
   double duration;
 };
 
-std::vector<Instance> read(const std::string& path) {
+// The rows of a CSV file of numbers after its header line, each row's fields as doubles.
+std::vector<std::vector<double>> csv_rows(const std::string& path) {
   std::ifstream in(path);
-  std::vector<Instance> out;
+  std::vector<std::vector<double>> rows;
   std::string line;
   std::getline(in, line);
   while (std::getline(in, line)) {
@@ -47,6 +49,14 @@ std::vector<Instance> read(const std::string& path) {
     std::string f;
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+    rows.push_back(std::move(v));
+  }
+  return rows;
+}
+
+std::vector<Instance> read(const std::string& path) {
+  std::vector<Instance> out;
+  for (const auto& v : csv_rows(path)) {
     if (v.size() == 20)
       out.push_back({Vector3(v[1], v[2], v[3]), Vector3(v[10], v[11], v[12]), v[19]});
   }
@@ -63,15 +73,8 @@ struct StateInstance {
 };
 
 std::vector<StateInstance> read_states(const std::string& path) {
-  std::ifstream in(path);
   std::vector<StateInstance> out;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string f;
-    std::vector<double> v;
-    while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+  for (const auto& v : csv_rows(path)) {
     if (v.size() != 19) continue;
     StateInstance inst;
     for (std::size_t k = 0; k < 3; ++k) {

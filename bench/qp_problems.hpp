@@ -227,7 +227,7 @@ inline std::string closed_loop_problem_path(const std::string& name) {
 
 /// The five problem files, in the README's order.
 inline std::vector<std::string> closed_loop_problem_names() {
-  return {"di_track",   "di_track_N10",  "di_track_N100", "quad_hover",
+  return {"di_track",       "di_track_N10",    "di_track_N100", "quad_hover",
           "quad_hover_N30", "quad_hover_N100", "random_mpc"};
 }
 
