@@ -1,5 +1,6 @@
 #include "cmd_common.hpp"
 
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <iostream>
@@ -59,7 +60,11 @@ bool stderr_is_terminal() {
 }
 
 ProgressBar::ProgressBar(std::string label, bool enabled)
-    : label_(std::move(label)), enabled_(enabled) {}
+    : label_(std::move(label)), enabled_(enabled) {
+  if (enabled_) {
+    scope_ = std::make_unique<ProgressScope>([this](const std::string& line) { status(line); });
+  }
+}
 
 ProgressBar::~ProgressBar() {
   finish();
@@ -80,9 +85,20 @@ void ProgressBar::update(long done, long total) {
   status_only_ = false;
 }
 
+// The terminal's width (80 when unknown): a status line longer than it would wrap, and the
+// carriage return would then redraw only its last row.
+static std::size_t terminal_columns() {
+  winsize w{};
+  if (::ioctl(STDERR_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col >= 20) return w.ws_col;
+  return 80;
+}
+
 void ProgressBar::status(const std::string& text) {
   if (!enabled_) return;
-  std::fprintf(stderr, "\r%s: %s ...\033[K", label_.c_str(), text.c_str());
+  std::string line = label_ + ": " + text + " ...";
+  const std::size_t width = terminal_columns() - 1;
+  if (line.size() > width) line = "..." + line.substr(line.size() - (width - 3));  // the detail
+  std::fprintf(stderr, "\r%s\033[K", line.c_str());
   std::fflush(stderr);
   drawn_ = true;
   status_only_ = true;

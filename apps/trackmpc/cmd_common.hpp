@@ -4,8 +4,10 @@
 #include <cstdio>
 #include <functional>
 #include <iosfwd>
+#include <memory>
 #include <string>
 
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/io/plan.hpp"
 
 namespace trackmpc::apps {
@@ -29,7 +31,9 @@ int guarded(const char* command, const std::function<int()>& body);
 /// file's kind and the command that runs it (a plan file given to `sets`, a scenario to `plan`).
 void expect_file_kind(const std::string& file, io::FileKind want, const char* command);
 
-/// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+/// A one-line progress bar on stderr, drawn only when stderr is a terminal. While it lives (and
+/// is enabled), the library's set-up reports on this thread (trackmpc/core/progress.hpp: the
+/// stage and, e.g., the invariant set's iteration and LP) are shown as its status line.
 class ProgressBar {
  public:
   ProgressBar(std::string label, bool enabled);
@@ -46,6 +50,7 @@ class ProgressBar {
   int last_permille_ = -1;
   bool drawn_ = false;
   bool status_only_ = false;
+  std::unique_ptr<ProgressScope> scope_;
 };
 
 /// True if stderr is a terminal (the progress bar's default).

@@ -13,6 +13,7 @@
 #include "io/json_util.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/estimation/offset_free_estimator.hpp"
 #include "trackmpc/model/linear_model.hpp"
 #include "trackmpc/model/riccati.hpp"
@@ -563,12 +564,14 @@ std::string compute_sets_json(const Scenario& s) {
       for (const Vector& r : s.sets.references) {
         const std::string rs = r_text(r);
         if (!terminal_done && invariant) {
+          const ProgressStage stage("X_f(" + rs + ")");
           const sets::Polyhedron xf = ctl.terminal_set(r);
           json p = polygon_json("X_f(" + rs + ")", "X_f(r=" + rs + ")", xf.project_2d(0, 1), "--");
           p["facets"] = xf.num_constraints();
           out["sets"].push_back(p);
         }
         const std::string name = "X_" + std::to_string(N) + "(" + rs + ")";
+        const ProgressStage stage(name);
         out["sets"].push_back(polygon_json(name, name, ctl.feasible_set(r, 0, 1)));
         out["facts"].push_back({{"set", name}, {"contains_x0", ctl.is_feasible(x0, r)}});
       }
@@ -578,6 +581,7 @@ std::string compute_sets_json(const Scenario& s) {
   if (const auto* ctl = dynamic_cast<const mpc::MpcForTracking*>(setup.controller.get())) {
     located(s, Part::Controller, [&] {
       const std::string name = "X_" + std::to_string(ctl->horizon()) + "^t";
+      const ProgressStage stage(name + ", Proj_x Gamma, Proj_x Z_s");
       out["sets"].push_back(
           polygon_json(name, name + " (MPC for tracking)", ctl->feasible_set(0, 1)));
       out["facts"].push_back({{"set", name}, {"contains_x0", ctl->is_feasible(x0)}});

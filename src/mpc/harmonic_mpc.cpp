@@ -7,6 +7,7 @@
 #include "mpc/affine_qp.hpp"
 #include "mpc/common.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/core/timer.hpp"
 
 namespace trackmpc::mpc {
@@ -21,6 +22,7 @@ struct HarmonicMpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const HarmonicMpcSettings& s,
        const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d) {
+    const ProgressStage stage("harmonic MPC for tracking (N = " + std::to_string(s.horizon) + ")");
     check_settings();
     build_layout();
     build_trajectories();

@@ -9,6 +9,7 @@
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/core/timer.hpp"
 #include "trackmpc/model/riccati.hpp"
 #include "trackmpc/qp/condensing.hpp"
@@ -46,6 +47,7 @@ struct MpcForTracking::Impl {
         settings(s),
         dist(d),
         target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d) {
+    const ProgressStage stage("MPC for tracking (N = " + std::to_string(s.horizon) + ")");
     resolve_settings();
     build_layout();
     allocate_ocp();
@@ -54,8 +56,14 @@ struct MpcForTracking::Impl {
       stage_constraints(k);
     }
     terminal_constraint();
-    condense();
-    setup_solver();
+    {
+      const ProgressStage condensing("condensing the QP");
+      condense();
+    }
+    {
+      const ProgressStage solver_setup("setting up the QP solver");
+      setup_solver();
+    }
     allocate_workspaces();
   }
 

@@ -9,6 +9,7 @@
 #include "mpc/common.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/core/timer.hpp"
 #include "trackmpc/qp/dense_solver.hpp"
 
@@ -20,6 +21,7 @@ struct PeriodicMpcForTracking::Impl {
   Impl(const model::LinearModel& mdl, const Constraints& z, const PeriodicMpcSettings& s,
        const estimation::DisturbanceModel& d)
       : model(mdl), Z(z), settings(s), dist(d) {
+    const ProgressStage stage("periodic MPC for tracking (N = " + std::to_string(s.horizon) + ")");
     check_settings();
     build_layout();
     build_trajectories();

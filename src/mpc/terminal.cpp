@@ -2,6 +2,7 @@
 
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/sets/invariant.hpp"
 
 namespace trackmpc::mpc {
@@ -82,6 +83,8 @@ InvariantSetForTracking invariant_set_for_tracking(
     const Matrix& K, double lambda, const estimation::DisturbanceModel& dist, int max_iterations) {
   InvariantSetForTracking out = invariant_set_data(model, param, z, K, lambda, dist);
   const Index n = out.n, nt = out.n_theta, nd = out.n_d;
+  const ProgressStage stage("Gamma, the invariant set for tracking (" +
+                            std::to_string(out.W.dim()) + " dimensions)");
   sets::InvariantSetResult res = sets::maximal_invariant_set(out.A_w, out.W, max_iterations);
   out.gamma = std::move(res.set);
   out.iterations = res.iterations;
@@ -134,6 +137,7 @@ sets::Polyhedron standard_terminal_set(const model::LinearModel& model, const Co
   const Matrix F = Hx + Hu * K;
   const Vector f = hz - Hx * x_r - Hu * u_r;
   const Matrix A_cl = model.A() + model.B() * K;
+  const ProgressStage stage("O_inf, the terminal set");
   sets::InvariantSetResult res =
       sets::maximal_invariant_set(A_cl, sets::Polyhedron(F, f), max_iterations);
   return res.set.translate(x_r);

@@ -8,6 +8,7 @@
 #include "mpc/qp_backend.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/core/timer.hpp"
 #include "trackmpc/model/riccati.hpp"
 #include "trackmpc/qp/condensing.hpp"
@@ -25,6 +26,7 @@ struct TrackingMpc::Impl {
         dist(d),
         target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d),
         analysis_target(mdl, z, detail::controller_target_settings(s.target, s.lambda), d) {
+    const ProgressStage stage("tracking MPC (N = " + std::to_string(s.horizon) + ")");
     detail::check_horizon_lambda(settings.horizon, settings.lambda);
     detail::check_condensed_size(settings.horizon, model, Z, 0);
     detail::resolve_lqr_weights(model, settings.Q, settings.R, settings.K, settings.P);
@@ -37,7 +39,11 @@ struct TrackingMpc::Impl {
     build_ocp();
     add_preview_hessian();
     ocp.validate();
-    condenser = qp::Condenser(ocp, dense);
+    {
+      const ProgressStage condensing("condensing the QP");
+      condenser = qp::Condenser(ocp, dense);
+    }
+    const ProgressStage solver_setup("setting up the QP solver");
     // The per-sample data as a function of p = (x0, x_r, u_r, θ_r, d̂, window r(k..k+N) when
     // previewing), read off fill_ocp() by the backend's parametric update at set-up (see
     // parametric.hpp).

@@ -8,6 +8,7 @@
 #include "sets_detail.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/sets/lp_solver.hpp"
 
 namespace trackmpc::sets {
@@ -60,6 +61,12 @@ InvariantSetResult maximal_invariant_set(MatrixCRef A_cl, const Polyhedron& X, i
     std::vector<Index> violated;
     unbounded_seen = false;
     for (Index i = 0; i < G.rows(); ++i) {
+      if (progress_enabled()) {
+        Index rows = 0;
+        for (const Matrix& b : blocks) rows += b.rows();
+        report_progress("iteration " + std::to_string(t + 1) + ", LP " + std::to_string(i + 1) +
+                        " of " + std::to_string(G.rows()) + ", " + std::to_string(rows) + " rows");
+      }
       const LpResult r = lp.maximize(G.row(i).transpose());
       if (r.status == LpStatus::Infeasible) {
         std::ostringstream os;

@@ -11,6 +11,7 @@
 #include "sets_detail.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/sets/lp_solver.hpp"
 
 namespace trackmpc::sets {
@@ -424,6 +425,10 @@ Polyhedron Polyhedron::remove_redundant(double tol) const {
   lp.load(Hd, hd, E, e);
   std::vector<Index> kept;
   for (Index i = 0; i < Hd.rows(); ++i) {
+    if (progress_enabled()) {
+      report_progress("removing redundant rows: LP " + std::to_string(i + 1) + " of " +
+                      std::to_string(Hd.rows()) + ", " + std::to_string(kept.size()) + " kept");
+    }
     lp.set_upper(i, hd(i) + 1.0);
     const LpResult r = lp.maximize(Hd.row(i).transpose());
     if (r.status == LpStatus::Optimal && r.objective <= hd(i) + tol) {

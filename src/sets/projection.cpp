@@ -6,6 +6,7 @@
 #include "sets_detail.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/sets/polyhedron.hpp"
 
 namespace trackmpc::sets {
@@ -244,6 +245,10 @@ Polygon Polyhedron::project_2d(Index i, Index j) const {
   int insertions = 0;
   constexpr int kMaxInsertions = 100000;
   while (ring.size() >= 2 && e < ring.size()) {
+    if (progress_enabled()) {
+      report_progress("projecting onto (x" + std::to_string(i + 1) + ", x" + std::to_string(j + 1) +
+                      "): " + std::to_string(ring.size()) + " vertices so far");
+    }
     const Vec2 a = ring[e], b = ring[(e + 1) % ring.size()];
     const Vec2 d = b - a;
     const Vec2 nrm = Vec2(d.y(), -d.x()).normalized();

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "support/alloc_counter.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/mpc.hpp"
 
 using namespace trackmpc;
@@ -361,6 +363,35 @@ TEST(SharedInvariantSet, ReusedAcrossHorizonsAndControllersAndChecked) {
   expect_throw_naming(
       [&] { MpcForTracking bad(di(), Constraints::symmetric_box(2, 6.0, 2, 0.3), wide); },
       "settings.invariant_set");
+}
+
+// Issue 16 "Progress": a set-up says what it computes while it computes it (the CLI shows these
+// lines on a terminal), down to the Gilbert–Tan iteration and LP of Γ.
+TEST(SetUpProgress, StagesAndTheInvariantSetIterationsAreReported) {
+  std::vector<std::string> lines;
+  {
+    const ProgressScope scope([&](const std::string& l) { lines.push_back(l); }, 0.0);
+    MpcForTrackingSettings s;
+    s.horizon = 3;
+    const MpcForTracking ctl(di(), Z(), s);
+  }
+  auto seen = [&](const std::string& text) {
+    for (const std::string& l : lines)
+      if (l.find(text) != std::string::npos) return true;
+    return false;
+  };
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines.front(), "MPC for tracking (N = 3)");
+  EXPECT_TRUE(
+      seen("MPC for tracking (N = 3) / Gamma, the invariant set for tracking (4 "
+           "dimensions): iteration 1, LP 1 of "));
+  EXPECT_TRUE(seen("removing redundant rows: LP 1 of "));
+  EXPECT_TRUE(seen("MPC for tracking (N = 3) / condensing the QP"));
+  EXPECT_TRUE(seen("MPC for tracking (N = 3) / setting up the QP solver"));
+  // Without a scope nothing is collected and the controller is the same.
+  const std::size_t before = lines.size();
+  const MpcForTracking quiet(di(), Z(), MpcForTrackingSettings{});
+  EXPECT_EQ(lines.size(), before);
 }
 
 // The controllers added with the interface are allocation-free in control() too.

@@ -501,6 +501,12 @@ def test_set_up_status_only_on_a_terminal(tmp_path):
     os.close(leader)
     text = seen.decode(errors="replace")
     assert "run fig2_mpc_for_tracking: setting up (controller, invariant sets) ..." in text
+    # What the set-up is computing, down to the stage (trackmpc/core/progress.hpp); lines are
+    # cut to the terminal's width (80 here: a fresh pty reports no size), keeping their end.
+    assert "Gamma, the invariant set for tracking (4 dimensions) ..." in text
+    assert "MPC for tracking (N = 3) / condensing the QP ..." in text
+    assert "run fig2_mpc_for_tracking: X_3(4.5) ..." in text  # the sets: section's sets
+    assert all(len(line) <= 80 + len("\x1b[K") for line in text.split("\r"))
     assert "run fig2_mpc_for_tracking [" in text  # the bar follows
     piped = trackmpc("run", fig2, "--out", tmp_path / "pipe")
     assert piped.returncode == 0
