@@ -168,48 +168,57 @@ std::string Campaign::cases_csv(std::vector<CaseResult> rows) const {
   return os.str();
 }
 
+namespace {
+
+// The worst cases' trajectories, replayed through run_scenario (what `trackmpc run` does), into
+// dir/worst/case_<i>/; returns their entries for summary.json.
+json write_worst_cases(const Campaign& campaign, const Campaign::Impl& impl,
+                       const std::filesystem::path& dir, const std::vector<CaseResult>& rows,
+                       Index worst) {
+  json out = json::array();
+  if (impl.kind != CampaignKind::ClosedLoop || worst <= 0) return out;
+  std::vector<Index> chosen;
+  for (const char* metric : {"target_distance", "rms_error"}) {
+    const auto it = std::find(impl.metrics.begin(), impl.metrics.end(), metric);
+    const auto k = static_cast<std::size_t>(it - impl.metrics.begin());
+    for (const Index i : worst_cases(rows, k, static_cast<std::size_t>(worst))) {
+      if (std::find(chosen.begin(), chosen.end(), i) == chosen.end()) chosen.push_back(i);
+    }
+  }
+  for (const Index i : chosen) {
+    const std::filesystem::path d = dir / "worst" / ("case_" + std::to_string(i));
+    const std::string text = campaign.case_text(i);
+    const Scenario s = parse_scenario(text, (d / "case.yaml").string());
+    const RunResult run = run_scenario(s);
+    make_dir(d);
+    write_text_atomic(d / "case.yaml", text);
+    write_run_files(d, s, run);
+    out.push_back({{"index", i}, {"dir", "worst/case_" + std::to_string(i)}});
+  }
+  return out;
+}
+
+}  // namespace
+
 void Campaign::write(const std::filesystem::path& dir, const std::vector<CaseResult>& rows,
                      bool interrupted, Index worst) const {
-  make_dir(dir);
-  for (const char* sub : {"failing", "worst"}) {
-    std::error_code ec;
-    std::filesystem::remove_all(dir / sub, ec);  // ours: the previous run's cases
-  }
-  write_text_atomic(dir / "cases.csv", cases_csv(rows));
-  json summary = json::parse(summary_json(rows, interrupted));
-  bool any_failing = false;
-  for (const auto& r : rows) {
-    if (!writes_case(r)) continue;
-    if (!any_failing) make_dir(dir / "failing");
-    any_failing = true;
-    write_text_atomic(dir / "failing" / ("case_" + std::to_string(r.index) + ".yaml"),
-                      case_text(r.index));
-  }
-  summary["failing_dir"] = any_failing ? json("failing") : json(nullptr);
-  // The worst cases' trajectories, replayed through run_scenario (what `trackmpc run` does).
-  summary["trajectories"] = json::array();
-  if (impl_->kind == CampaignKind::ClosedLoop && worst > 0) {
-    std::vector<Index> chosen;
-    for (const char* metric : {"target_distance", "rms_error"}) {
-      const auto it = std::find(impl_->metrics.begin(), impl_->metrics.end(), metric);
-      const auto k = static_cast<std::size_t>(it - impl_->metrics.begin());
-      for (const Index i : worst_cases(rows, k, static_cast<std::size_t>(worst))) {
-        if (std::find(chosen.begin(), chosen.end(), i) == chosen.end()) chosen.push_back(i);
-      }
+  // The whole folder at once (write.hpp): filled as a temporary sibling and exchanged with the
+  // previous result in one rename, so a kill leaves either the old result or the new one.
+  write_directory_atomic(dir, [&](const std::filesystem::path& tmp) {
+    write_text_atomic(tmp / "cases.csv", cases_csv(rows));
+    json summary = json::parse(summary_json(rows, interrupted));
+    bool any_failing = false;
+    for (const auto& r : rows) {
+      if (!writes_case(r)) continue;
+      if (!any_failing) make_dir(tmp / "failing");
+      any_failing = true;
+      write_text_atomic(tmp / "failing" / ("case_" + std::to_string(r.index) + ".yaml"),
+                        case_text(r.index));
     }
-    for (const Index i : chosen) {
-      const std::filesystem::path d = dir / "worst" / ("case_" + std::to_string(i));
-      const std::string text = case_text(i);
-      const Scenario s = parse_scenario(text, (d / "case.yaml").string());
-      const RunResult run = run_scenario(s);
-      write_directory_atomic(d, [&](const std::filesystem::path& tmp) {
-        write_text_atomic(tmp / "case.yaml", text);
-        write_run_files(tmp, s, run);
-      });
-      summary["trajectories"].push_back({{"index", i}, {"dir", "worst/case_" + std::to_string(i)}});
-    }
-  }
-  write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
+    summary["failing_dir"] = any_failing ? json("failing") : json(nullptr);
+    summary["trajectories"] = write_worst_cases(*this, *impl_, tmp, rows, worst);
+    write_text_atomic(tmp / "summary.json", summary.dump(2) + "\n");
+  });
 }
 
 }  // namespace trackmpc::io

@@ -103,6 +103,28 @@ def test_broken_controller_fails_and_the_failing_case_replays(tmp_path):
         assert res.returncode == 1, res.stdout + res.stderr  # a step did not solve
 
 
+def test_campaign_folder_is_replaced_as_a_whole(tmp_path):
+    """Issue 16: a reused campaign folder kept files of the earlier run beside the new ones
+    (written case by case into it). Now the folder is exchanged as a whole: nothing of the
+    earlier run stays, no temporary remains, and a folder that is not a result is refused."""
+    out = tmp_path / "runs" / "out"
+    broken = small(tmp_path, "theorem1", 24, broken_theorem1)
+    campaign.run(broken, backend="serial", progress=False, out=out, worst=1)
+    assert (out / "failing").is_dir() and (out / "worst").is_dir()
+    (out / "figure_of_the_earlier_run.png").write_text("old")
+    healthy = small(tmp_path, "qp", 4)
+    campaign.run(healthy, backend="serial", progress=False, out=out)
+    assert sorted(p.name for p in out.iterdir()) == ["cases.csv", "summary.json"]
+    assert json.loads((out / "summary.json").read_text())["finished"] == 4
+    assert [p.name for p in (tmp_path / "runs").iterdir()] == ["out"]  # no .out.tmp-*, .out.old-*
+    mine = tmp_path / "runs" / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    with pytest.raises(trackmpc.Error, match="mine"):
+        campaign.run(healthy, backend="serial", progress=False, out=mine)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+
+
 def test_cases_csv_has_one_row_per_case(tmp_path):
     path = small(tmp_path, "qp", 30)
     out = tmp_path / "out"

@@ -87,7 +87,9 @@ class Campaign {
   /// Writes DIR/cases.csv, DIR/summary.json, DIR/failing/case_<i>.yaml for every case that is
   /// not "ok" or "initially_infeasible", and, for closed-loop campaigns, DIR/worst/case_<i>/
   /// (the scenario and its trace.csv + summary.json) for the worst `worst` cases by
-  /// target_distance and by rms_error. Creates DIR; files written atomically.
+  /// target_distance and by rms_error. The folder is replaced as a whole (write_directory_atomic:
+  /// filled as a temporary sibling, one rename), so an interrupted write leaves the previous
+  /// result; DIR must be empty, absent or an earlier result.
   void write(const std::filesystem::path& dir, const std::vector<CaseResult>& rows,
              bool interrupted = false, Index worst = 3) const;
 
