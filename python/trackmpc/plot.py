@@ -330,32 +330,55 @@ def plot_tree(root, out=sys.stdout, err=sys.stderr):
     for e in errors:
         print(e, file=err)
     written, failures = [], len(errors)
-    for summary_path in sorted(pathlib.Path(root).rglob("summary.json")):
+    summaries = sorted(pathlib.Path(root).rglob("summary.json"))
+    # A bar on a terminal (drawing the figures of a whole out/ takes a minute); nothing on a pipe.
+    bar = _progress_bar(summaries, err)
+
+    def say(text, file):
+        if bar is summaries:
+            print(text, file=file)
+        else:
+            bar.write(str(text), file=file)  # above the bar
+
+    for summary_path in bar:
         result_dir = summary_path.parent
         try:
             summary = json.loads(summary_path.read_text())
         except (OSError, ValueError) as e:
-            print(f"{summary_path}: cannot read: {e}", file=err)
+            say(f"{summary_path}: cannot read: {e}", err)
             failures += 1
             continue
         kind = summary.get("kind")
         maker = kinds.get(kind)
         if maker is None:
-            print(f"{summary_path}: no figure maker for kind {kind!r} "
-                  f"(known: {', '.join(sorted(kinds))})", file=err)
+            say(f"{summary_path}: no figure maker for kind {kind!r} "
+                f"(known: {', '.join(sorted(kinds))})", err)
             failures += 1
             continue
         try:
             paths = maker(result_dir, summary) or []
         except Exception:
-            print(f"{summary_path}: figure maker for {kind!r} failed\n{traceback.format_exc()}",
-                  file=err)
+            say(f"{summary_path}: figure maker for {kind!r} failed\n{traceback.format_exc()}", err)
             failures += 1
             continue
         for p in paths:
-            print(p, file=out)
+            say(p, out)
         written += list(paths)
+    if bar is not summaries:
+        bar.close()
     return written, failures
+
+
+def _progress_bar(items, err):
+    """tqdm over items on stderr when it is a terminal (issue 16: the plotter was silent for a
+    minute); items themselves otherwise."""
+    try:
+        if not err.isatty():
+            return items
+        from tqdm import tqdm
+    except (AttributeError, ValueError, ImportError):
+        return items
+    return tqdm(items, desc="plotting", unit="result", file=err, leave=False)
 
 
 def main(argv=None):

@@ -98,6 +98,39 @@ def test_plot_module_draws_closed_loop_and_reports_unknown_kinds(tmp_path):
     assert res.returncode == 2
 
 
+def test_plot_shows_a_bar_only_on_a_terminal(tmp_path):
+    """Issue 16: the plotter was silent while it drew (a minute for a whole out/). On a terminal
+    stderr shows a bar; the written paths still go to stdout; nothing of it on a pipe."""
+    import pty
+    import sys
+    _synthetic_closed_loop(tmp_path / "a" / "run")
+    _synthetic_closed_loop(tmp_path / "b" / "run")
+    env = dict(os.environ, MPLBACKEND="Agg")
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=follower, env=env)
+    os.close(follower)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        seen += chunk
+    stdout = proc.stdout.read().decode()
+    assert proc.wait(timeout=300) == 0
+    proc.stdout.close()
+    os.close(leader)
+    assert "plotting" in seen.decode(errors="replace") and "2/2" in seen.decode(errors="replace")
+    assert stdout.count("outputs.png") == 2
+    res = subprocess.run([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert res.stdout.count("outputs.png") == 2
+
+
 def test_plot_sets_kind(tmp_path):
     from trackmpc import plot
     summary = {"kind": "sets", "name": "s", "coordinates": ["x1", "x2"],
