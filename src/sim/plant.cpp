@@ -186,8 +186,9 @@ Matrix cstr_jacobian(const CstrParameters& p, const Vector& x, const Vector& u, 
 }
 }  // namespace
 
-CstrSteadyState cstr_steady_state(const CstrParameters& p, double Tc, double F0, double h) {
-  check_positive(F0, "F0");
+CstrSteadyState cstr_steady_state(const CstrParameters& p, double Tc, double h) {
+  const double F0 = p.F0;
+  check_positive(F0, "p.F0");
   check_positive(h, "h");
   check_positive(Tc, "Tc");
   // Newton on (c, T) with h fixed and F = F0; start from the inlet conditions, which sits on

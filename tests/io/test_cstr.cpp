@@ -122,6 +122,24 @@ TEST(Cstr, SmallFileRunsAndChecks) {
   EXPECT_EQ(r.statistics.failed_steps, 0);
 }
 
+// parameters.F0 sets the operating point too (it used to be ignored there: the plant ran at
+// the file's F0 while the model and the deviations were those of F0 = 0.1).
+TEST(Cstr, InletFlowOfTheFileIsTheOperatingPoint) {
+  const std::string text = replace(
+      replace(kCstr, "  disturbance: {inlet_flow: 0.1, start: 10}\n", "  parameters: {F0: 0.12}\n"),
+      "duration: 20\n", "duration: 10\n");
+  const io::Scenario s = io::parse_scenario(text, "cstr.yaml");
+  ASSERT_TRUE(s.plant.cstr.has_value());
+  EXPECT_EQ(s.plant.cstr->steady.F0, 0.12);
+  sim::CstrParameters p;
+  p.F0 = 0.12;
+  EXPECT_TRUE(s.model.A() == sim::cstr_linearise(p, sim::cstr_steady_state(p), 1.0).model.A());
+  // No disturbance: the loop starts at its steady state and stays there (deviations ~0).
+  const io::RunResult r = io::run_scenario(s);
+  EXPECT_EQ(r.statistics.failed_steps, 0);
+  EXPECT_LT(r.trace.y.cwiseAbs().maxCoeff(), 1e-8);
+}
+
 TEST(Cstr, BadValuesAreRejectedAtTheirLine) {
   const std::string base = kCstr;
   // A linearised_plant model needs a nonlinear plant.

@@ -71,6 +71,24 @@ TEST(Cstr, SteadyStateOfThePaper) {
   EXPECT_LT(cstr_rhs(p, s.x, s.u, s.F0).norm(), 1e-9);
 }
 
+// The steady state is the one of the given inlet flow p.F0 (it used to be F0 = 0.1 whatever p
+// said, so a plant with another F0 started away from its "steady state").
+TEST(Cstr, SteadyStateFollowsTheInletFlowOfTheParameters) {
+  CstrParameters p;
+  p.F0 = 0.12;
+  const CstrSteadyState s = cstr_steady_state(p);
+  EXPECT_EQ(s.F0, 0.12);
+  EXPECT_EQ(s.u[1], 0.12);  // outlet = inlet
+  EXPECT_LT(cstr_rhs(p, s.x, s.u, p.F0).norm(), 1e-9);
+  EXPECT_GT(std::abs(s.x[1] - cstr_steady_state(CstrParameters{}).x[1]), 0.1);  // another point
+  CstrPlant plant(p);  // starts at that steady state and stays there under u_s
+  plant.reset(s.x);
+  for (int k = 0; k < 20; ++k) plant.step(s.u);
+  EXPECT_LT((plant.state() - s.x).cwiseAbs().maxCoeff(), 1e-8);
+  p.F0 = 0.0;
+  EXPECT_THROW(cstr_steady_state(p), InvalidArgument);
+}
+
 TEST(Cstr, JacobianAgainstFiniteDifferences) {
   const CstrParameters p;
   const CstrSteadyState s = cstr_steady_state(p);

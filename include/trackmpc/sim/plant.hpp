@@ -122,11 +122,11 @@ struct CstrSteadyState {
   Vector u;   ///< (Tc, F), F = F0
   double F0;  ///< inlet flow
 };
-/// The steady state with coolant temperature Tc, inlet flow F0 and level h (F = F0), found by
-/// Newton's method on (c, T) from the inlet conditions (the low-temperature branch). The defaults
-/// give the paper's operating point c ≈ 0.878 kmol/m³, T ≈ 324.5 K. Throws NumericalError if Newton
-/// fails.
-CstrSteadyState cstr_steady_state(const CstrParameters& p = {}, double Tc = 300.0, double F0 = 0.1,
+/// The steady state with coolant temperature Tc, the inlet flow p.F0 and level h (F = F0), found
+/// by Newton's method on (c, T) from the inlet conditions (the low-temperature branch). The
+/// defaults give the paper's operating point c ≈ 0.878 kmol/m³, T ≈ 324.5 K. Throws
+/// NumericalError if Newton fails, InvalidArgument for a non-positive Tc, p.F0 or h.
+CstrSteadyState cstr_steady_state(const CstrParameters& p = {}, double Tc = 300.0,
                                   double h = 0.659);
 
 /// The linearisation at a steady state, discretised by ZOH with `sample_time` (min), in
