@@ -7,7 +7,8 @@
 
 namespace trackmpc::io {
 struct PeriodicStatistics;
-}
+struct TraceStatistics;
+}  // namespace trackmpc::io
 
 namespace trackmpc::io::detail {
 
@@ -15,6 +16,9 @@ namespace trackmpc::io::detail {
 nlohmann::json periodic_json(const PeriodicStatistics& p);
 /// One line about it for `trackmpc run` ("  limit cycle V_p = ..."; run.cpp).
 std::string periodic_line(const PeriodicStatistics& p, bool harmonic);
+
+/// A run's statistics as summary.json's "statistics" (write.cpp; the same for every result kind).
+nlohmann::json statistics_json(const TraceStatistics& st);
 
 /// A vector as a JSON list (non-finite entries become null).
 inline nlohmann::json vec_json(const Vector& v) {

@@ -12,6 +12,7 @@ namespace {
 
 using detail::periodic_json;
 using detail::periodic_line;
+using detail::statistics_json;
 using detail::vec_json;
 using nlohmann::json;
 
@@ -43,16 +44,6 @@ std::string outside(const char* name, double value, const ExpectedRange& r) {
     os << "between " << r.min << " and " << r.max;
   }
   return os.str();
-}
-
-json statistics_json(const TraceStatistics& st) {
-  return {{"steps", st.steps},
-          {"failed_steps", st.failed_steps},
-          {"max_constraint_violation", st.max_constraint_violation},
-          {"final_tracking_error", st.final_tracking_error},
-          {"final_tracking_errors", vec_json(st.final_tracking_errors)},
-          {"solve_time_median_us", st.solve_time_median_us},
-          {"solve_time_max_us", st.solve_time_max_us}};
 }
 
 void make_directory(const std::filesystem::path& dir) {

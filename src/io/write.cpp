@@ -504,6 +504,16 @@ std::string scenario_json(const Scenario& scenario) {
   return scenario_object(scenario).dump(2);
 }
 
+nlohmann::json detail::statistics_json(const TraceStatistics& st) {
+  return {{"steps", st.steps},
+          {"failed_steps", st.failed_steps},
+          {"max_constraint_violation", st.max_constraint_violation},
+          {"final_tracking_error", st.final_tracking_error},
+          {"final_tracking_errors", vec_json(st.final_tracking_errors)},
+          {"solve_time_median_us", st.solve_time_median_us},
+          {"solve_time_max_us", st.solve_time_max_us}};
+}
+
 void write_summary_json(const std::filesystem::path& path, const Scenario& scenario,
                         const TraceStatistics& st, const std::string& extra_json) {
   nlohmann::json j;
@@ -514,13 +524,7 @@ void write_summary_json(const std::filesystem::path& path, const Scenario& scena
                      {"nu", scenario.model.m()},
                      {"ny", scenario.model.p()},
                      {"nd", scenario.estimator.enabled ? scenario.estimator.disturbance.nd() : 0}};
-  j["statistics"] = {{"steps", st.steps},
-                     {"failed_steps", st.failed_steps},
-                     {"max_constraint_violation", st.max_constraint_violation},
-                     {"final_tracking_error", st.final_tracking_error},
-                     {"final_tracking_errors", detail::vec_json(st.final_tracking_errors)},
-                     {"solve_time_median_us", st.solve_time_median_us},
-                     {"solve_time_max_us", st.solve_time_max_us}};
+  j["statistics"] = detail::statistics_json(st);
   j["trace"] = "trace.csv";
   if (!extra_json.empty()) {
     const nlohmann::json extra = nlohmann::json::parse(extra_json, nullptr, false);
