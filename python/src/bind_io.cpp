@@ -10,12 +10,13 @@ namespace trackmpc::python {
 
 namespace {
 
-// Ctrl-C during a long run: the closed loop's progress callback (called between samples, outside
-// the controller's real-time step) looks at the clock and, every 0.1 s, takes the GIL to let
-// Python run its signal handlers; a pending KeyboardInterrupt ends the run by an exception.
+// Ctrl-C during a long run (the set-up: interruptible() of bindings.hpp): the closed loop's
+// progress callback (called between samples, outside the controller's real-time step) looks at the
+// clock and, every 0.1 s, takes the GIL to let Python run its signal handlers; a pending
+// KeyboardInterrupt ends the run by an exception.
 struct Interrupted {};
 
-sim::ProgressFn interruptible() {
+sim::ProgressFn interruptible_loop() {
   auto next = std::make_shared<std::chrono::steady_clock::time_point>(
       std::chrono::steady_clock::now() + std::chrono::milliseconds(100));
   return [next](Index, Index) {
@@ -127,7 +128,7 @@ void bind_scenario_run(py::module_& m) {
         io::RunResult r;
         try {
           py::gil_scoped_release release;
-          r = io::run_scenario(s, interruptible());
+          r = interruptible([&] { return io::run_scenario(s, interruptible_loop()); });
         } catch (const Interrupted&) {
           throw py::error_already_set();  // the pending KeyboardInterrupt; nothing is written
         }

@@ -4,6 +4,7 @@
 // tracking MPC) and the reference r(t).
 // numpy in/out; control() returns a copy of the result (of the controller's own result type);
 // r may be a p-vector or a p x (1 + preview) window.
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -277,8 +278,10 @@ void bind_tracking_mpc(py::module_& m) {
   py::class_<TrackingMpc, Controller> tracking(m, "TrackingMpc",
                                                "Tracking MPC (6) with terminal set X_f(r).");
   tracking
-      .def(py::init<const model::LinearModel&, const Constraints&, const TrackingMpcSettings&,
-                    const DisturbanceModel&>(),
+      .def(py::init([](const model::LinearModel& model, const Constraints& z,
+                       const TrackingMpcSettings& s, const DisturbanceModel& d) {
+             return interruptible([&] { return std::make_unique<TrackingMpc>(model, z, s, d); });
+           }),
            py::arg("model"), py::arg("constraints"), py::arg("settings") = TrackingMpcSettings{},
            py::arg("disturbance") = DisturbanceModel{})
       .def(
@@ -350,8 +353,10 @@ void bind_mpc_for_tracking(py::module_& m) {
 
   py::class_<MpcForTracking, Controller> mft(m, "MpcForTracking",
                                              "MPC for tracking (8)-(9), Limon et al. 2008.");
-  mft.def(py::init<const model::LinearModel&, const Constraints&, const MpcForTrackingSettings&,
-                   const DisturbanceModel&>(),
+  mft.def(py::init([](const model::LinearModel& model, const Constraints& z,
+                      const MpcForTrackingSettings& s, const DisturbanceModel& d) {
+            return interruptible([&] { return std::make_unique<MpcForTracking>(model, z, s, d); });
+          }),
           py::arg("model"), py::arg("constraints"), py::arg("settings") = MpcForTrackingSettings{},
           py::arg("disturbance") = DisturbanceModel{})
       .def(
@@ -424,8 +429,11 @@ void bind_periodic_mpc(py::module_& m) {
   py::class_<PeriodicMpcForTracking, Controller> pmpc(
       m, "PeriodicMpcForTracking",
       "MPC for tracking periodic references (Limon et al. 2016); r is a p x T window.");
-  pmpc.def(py::init<const model::LinearModel&, const Constraints&, const PeriodicMpcSettings&,
-                    const DisturbanceModel&>(),
+  pmpc.def(py::init([](const model::LinearModel& model, const Constraints& z,
+                       const PeriodicMpcSettings& s, const DisturbanceModel& d) {
+             return interruptible(
+                 [&] { return std::make_unique<PeriodicMpcForTracking>(model, z, s, d); });
+           }),
            py::arg("model"), py::arg("constraints"), py::arg("settings"),
            py::arg("disturbance") = DisturbanceModel{})
       .def_property_readonly("horizon", &PeriodicMpcForTracking::horizon)
@@ -475,8 +483,11 @@ void bind_periodic_mpc(py::module_& m) {
   py::class_<HarmonicMpcForTracking, Controller> hmpc(
       m, "HarmonicMpcForTracking",
       "Harmonic MPC for tracking (Krupa et al.): a single-harmonic artificial reference.");
-  hmpc.def(py::init<const model::LinearModel&, const Constraints&, const HarmonicMpcSettings&,
-                    const DisturbanceModel&>(),
+  hmpc.def(py::init([](const model::LinearModel& model, const Constraints& z,
+                       const HarmonicMpcSettings& s, const DisturbanceModel& d) {
+             return interruptible(
+                 [&] { return std::make_unique<HarmonicMpcForTracking>(model, z, s, d); });
+           }),
            py::arg("model"), py::arg("constraints"), py::arg("settings"),
            py::arg("disturbance") = DisturbanceModel{})
       .def_property_readonly("horizon", &HarmonicMpcForTracking::horizon)

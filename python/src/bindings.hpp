@@ -7,10 +7,33 @@
 
 #include <string>
 
+#include "trackmpc/core/progress.hpp"
 #include "trackmpc/core/types.hpp"
 
 namespace trackmpc::python {
 namespace py = pybind11;
+
+/// Thrown out of the library by the set-up reporter of interruptible() when Python has a
+/// pending signal (Ctrl-C); turned back into the pending KeyboardInterrupt.
+struct SetUpInterrupted {};
+
+/// Runs f() (a controller's or a scenario's set-up) so that Ctrl-C ends it: the library's set-up
+/// progress reports (trackmpc/core/progress.hpp: every stage and, at most every 0.1 s, its
+/// iterations) take the GIL and let Python run its signal handlers; a raised exception (the
+/// KeyboardInterrupt) ends the set-up there. Works with the GIL held or released around f.
+template <class F>
+auto interruptible(F&& f) -> decltype(f()) {
+  try {
+    const ProgressScope scope([](const std::string&) {
+      py::gil_scoped_acquire gil;
+      if (PyErr_CheckSignals() != 0) throw SetUpInterrupted{};
+    });
+    return f();
+  } catch (const SetUpInterrupted&) {
+    py::gil_scoped_acquire gil;
+    throw py::error_already_set();  // the pending KeyboardInterrupt
+  }
+}
 
 /// A vector argument from any array-like: a number, shape (n,) or (n, 1); otherwise a
 /// ValueError naming the argument and the shape (pybind11's own conversion says only "incompatible

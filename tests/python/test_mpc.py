@@ -619,3 +619,44 @@ def test_explicit_mpc_for_tracking_equals_the_online_controller():
     es.r_min = np.array([])
     with pytest.raises(t.InvalidArgument, match="explicit.r_min"):
         t.ExplicitMpcForTracking(di(), Z(), s, es)
+
+
+@pytest.mark.parametrize("kind", ["MpcForTracking", "TrackingMpc"])
+def test_ctrl_c_ends_a_long_set_up(kind):
+    """Issue 16: Ctrl-C was ignored for the whole set-up of a long horizon (seconds at N = 700):
+    Python ran its signal handlers only once the constructor had returned. The set-up's progress
+    reports (trackmpc/core/progress.hpp) now let Python handle signals while it runs, and a
+    KeyboardInterrupt raised by a handler ends the set-up with that exception."""
+    import signal
+    import time
+    settings = getattr(t, kind + "Settings")()
+    settings.horizon = 200  # about 0.5 s of set-up here; the alarm comes after 20 ms
+    handled = []
+
+    def note(signum, frame):
+        handled.append(time.monotonic())
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGALRM, note)
+    built = None
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.02)
+        kept = getattr(t, kind)(di(), Z(), settings)  # (freeing it would take milliseconds)
+        returned = time.monotonic()
+        assert len(handled) == 1
+        # Handled during the set-up, not at the first bytecode after it (microseconds before
+        # `returned`, which is what happened before).
+        assert returned - handled[0] > 0.005, returned - handled[0]
+        del kept
+        signal.signal(signal.SIGALRM, interrupt)
+        signal.setitimer(signal.ITIMER_REAL, 0.02)
+        with pytest.raises(KeyboardInterrupt):
+            built = getattr(t, kind)(di(), Z(), settings)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    assert built is None
+    settings.horizon = 5
+    assert getattr(t, kind)(di(), Z(), settings).horizon == 5  # and the next one is built
