@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "trackmpc/core/progress.hpp"
+
 namespace trackmpc::mpc::detail {
 
 namespace {
@@ -67,6 +69,10 @@ void ParametricUpdate::build(qp::OcpQp& ocp, qp::Condenser& condenser, qp::Dense
   Matrix Gl = Matrix::Zero(lb0_.size(), n_p);
   Matrix Gu = Matrix::Zero(ub0_.size(), n_p);
   for (Index i = 0; i < n_p; ++i) {
+    if (progress_enabled()) {
+      report_progress("the QP data's map from the parameter: column " + std::to_string(i + 1) +
+                      " of " + std::to_string(n_p));
+    }
     p.setZero();
     p(i) = 1.0;
     fill(p);

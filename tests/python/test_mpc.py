@@ -630,7 +630,7 @@ def test_ctrl_c_ends_a_long_set_up(kind):
     import signal
     import time
     settings = getattr(t, kind + "Settings")()
-    settings.horizon = 200  # about 0.5 s of set-up here; the alarm comes after 20 ms
+    settings.horizon = 200  # about 0.5 s of set-up here; the alarms come after 2 ms
     handled = []
 
     def note(signum, frame):
@@ -642,7 +642,7 @@ def test_ctrl_c_ends_a_long_set_up(kind):
     old = signal.signal(signal.SIGALRM, note)
     built = None
     try:
-        signal.setitimer(signal.ITIMER_REAL, 0.02)
+        signal.setitimer(signal.ITIMER_REAL, 0.002)
         kept = getattr(t, kind)(di(), Z(), settings)  # (freeing it would take milliseconds)
         returned = time.monotonic()
         assert len(handled) == 1
@@ -651,7 +651,7 @@ def test_ctrl_c_ends_a_long_set_up(kind):
         assert returned - handled[0] > 0.005, returned - handled[0]
         del kept
         signal.signal(signal.SIGALRM, interrupt)
-        signal.setitimer(signal.ITIMER_REAL, 0.02)
+        signal.setitimer(signal.ITIMER_REAL, 0.002)
         with pytest.raises(KeyboardInterrupt):
             built = getattr(t, kind)(di(), Z(), settings)
     finally:
