@@ -63,47 +63,54 @@ inline double select(bool c, double x, double y) noexcept {
 #endif
 }
 
+// The three axes are held in four lanes (the fourth all zeros: no thrust, no jerk, no roots,
+// so it adds nothing to any bound) and every per-axis step is a loop over the four lanes
+// without branches, which the compiler turns into vector instructions. Sums over the axes are
+// written out in axis order, so the bounds are the same numbers as axis-by-axis code.
+constexpr int kLanes = 4;
+
 // Everything the recursion needs, computed once per primitive (theory F.1 steps 1–5).
 struct InputProblem {
-  double alpha[3], beta[3], gamma[3], a0[3];
-  double beta_2[3], alpha_6[3], alpha_2[3];  // β/2, α/6, α/2: polynomial coefficients
-  double g[3];
-  double f_min2, f_max2, omega_max2, min_section;
+  alignas(32) double gamma[kLanes], a0g[kLanes];  // a0g = a0 − g: f_k(0)
+  alignas(32) double beta[kLanes], beta_2[kLanes], alpha_6[kLanes], alpha_2[kLanes];
   // Interior extrema of each thrust component f_k = a_k − g_k: at the roots of the jerk j_k
   // in (0, T). Their times and values do not depend on the section, so they are computed once.
-  double extremum_t[3][2], extremum_f[3][2];  // unused slots: t = −1
+  alignas(32) double extremum_t[2][kLanes], extremum_f[2][kLanes];  // unused slots: t = −1
   // Vertex of the jerk parabola j_k (where j_k² may peak inside a section) and j_k² there.
-  double vertex_t[3], vertex_j2[3];
+  alignas(32) double vertex_t[kLanes], vertex_j2[kLanes];
+  double f_min2, f_max2, omega_max2, min_section;
 
-  double acc(int k, double t) const noexcept {
-    return a0[k] + t * (gamma[k] + t * (beta_2[k] + t * alpha_6[k]));
+  double thrust(int k, double t) const noexcept {  // f_k(t) = a_k(t) − g_k
+    return a0g[k] + t * (gamma[k] + t * (beta_2[k] + t * alpha_6[k]));
   }
   double jerk(int k, double t) const noexcept { return gamma[k] + t * (beta[k] + alpha_2[k] * t); }
 };
 
 // The exact thrust vector and jerk at one time, shared by the two sections meeting there.
 struct Point {
+  alignas(32) double f[kLanes];  // thrust vector s̈ − g
+  alignas(32) double j[kLanes];  // jerk
   double t;
-  double f[3];  // thrust vector s̈ − g
-  double j[3];  // jerk
 };
 
 // Exact thrust and body rate at p.t (F.1 step 2 plus this library's exact rate check).
 inline InputFeasibility evaluate_point(const InputProblem& P, Point& p) noexcept {
-  double f2 = 0.0, j2 = 0.0, fj = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double fk = P.acc(k, p.t) - P.g[k];
+  alignas(32) double ff[kLanes], jj[kLanes], fj[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    const double fk = P.thrust(k, p.t);
     const double jk = P.jerk(k, p.t);
     p.f[k] = fk;
     p.j[k] = jk;
-    f2 += fk * fk;
-    j2 += jk * jk;
-    fj += fk * jk;
+    ff[k] = fk * fk;
+    jj[k] = jk * jk;
+    fj[k] = fk * jk;
   }
+  const double f2 = ff[0] + ff[1] + ff[2];
   if (f2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
   if (f2 < P.f_min2) return InputFeasibility::InfeasibleThrustLow;
+  const double j2 = jj[0] + jj[1] + jj[2], fjs = fj[0] + fj[1] + fj[2];
   // |ω_xy|² = (‖j‖² − (z·j)²)/f² = (‖j‖² f² − (f·j)²)/f⁴ (F.2 with z = f/‖f‖).
-  if (f2 > 0.0 && j2 * f2 - fj * fj > P.omega_max2 * f2 * f2) {
+  if (f2 > 0.0 && j2 * f2 - fjs * fjs > P.omega_max2 * f2 * f2) {
     return InputFeasibility::InfeasibleRates;
   }
   return InputFeasibility::Feasible;
@@ -115,29 +122,33 @@ InputFeasibility check_section(const InputProblem& P, const Point& a, const Poin
   if (b.t - a.t < P.min_section) return InputFeasibility::Indeterminable;
 
   // Step 3: per-axis bounds of the thrust vector f_k = a_k − g_k over [t1, t2].
-  double f_lo2 = 0.0, f_hi2 = 0.0, j_max2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
+  alignas(32) double lo2v[kLanes], big2v[kLanes], jmv[kLanes];
+  const double t1 = a.t, t2 = b.t;
+  for (int k = 0; k < kLanes; ++k) {
     double lo = std::min(a.f[k], b.f[k]), hi = std::max(a.f[k], b.f[k]);
     // Both slots always hold a time (−1 when unused, never inside a section). The tests are
     // combined with & (not &&) and feed select/min/max, so they compile without branches.
     for (int i = 0; i < 2; ++i) {
-      const double te = P.extremum_t[k][i];
-      const bool inside = (te > a.t) & (te < b.t);
-      const double v = P.extremum_f[k][i];
+      const double te = P.extremum_t[i][k];
+      const bool inside = (te > t1) & (te < t2);
+      const double v = P.extremum_f[i][k];
       lo = std::min(lo, select(inside, v, lo));
       hi = std::max(hi, select(inside, v, hi));
     }
     const double lo2 = lo * lo, hi2 = hi * hi;
-    const double big2 = std::max(lo2, hi2);
-    // f_k reaches ±√big2 inside the section, so f ≥ |f_k| exceeds f_max there: exact.
-    if (big2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
-    f_lo2 += select((lo > 0.0) | (hi < 0.0), std::min(lo2, hi2), 0.0);  // no sign change
-    f_hi2 += big2;
+    big2v[k] = std::max(lo2, hi2);
+    lo2v[k] = select((lo > 0.0) | (hi < 0.0), std::min(lo2, hi2), 0.0);  // no sign change
     double jm = std::max(a.j[k] * a.j[k], b.j[k] * b.j[k]);
-    const bool vertex_inside = (P.vertex_t[k] > a.t) & (P.vertex_t[k] < b.t);
-    jm = std::max(jm, select(vertex_inside, P.vertex_j2[k], 0.0));  // jm >= 0
-    j_max2 += jm;
+    const bool vertex_inside = (P.vertex_t[k] > t1) & (P.vertex_t[k] < t2);
+    jmv[k] = std::max(jm, select(vertex_inside, P.vertex_j2[k], 0.0));  // jm >= 0
   }
+  // f_k reaches ±√big2 inside the section, so f ≥ |f_k| exceeds f_max there: exact.
+  if (std::max(std::max(big2v[0], big2v[1]), big2v[2]) > P.f_max2) {
+    return InputFeasibility::InfeasibleThrustHigh;
+  }
+  const double f_lo2 = lo2v[0] + lo2v[1] + lo2v[2];
+  const double f_hi2 = big2v[0] + big2v[1] + big2v[2];
+  const double j_max2 = jmv[0] + jmv[1] + jmv[2];
   // Step 5: the whole section outside the thrust limits.
   if (f_hi2 < P.f_min2) return InputFeasibility::InfeasibleThrustLow;
   if (f_lo2 > P.f_max2) return InputFeasibility::InfeasibleThrustHigh;
@@ -155,6 +166,40 @@ InputFeasibility check_section(const InputProblem& P, const Point& a, const Poin
   return check_section(P, m, b);
 }
 
+// Roots of j_k(t) = A t² + B t + C (A = α/2) in (0, T): the extrema of the thrust component
+// f_k, and the vertex of the parabola, where j_k² can peak inside a section only if j_k
+// changes sign (real roots). Stable form q = −(B + sign(B)√disc)/2, roots q/A and C/q (one
+// division: both over the common denominator qA); for A = 0 the root of the line, −C/B. Whether
+// the roots are real, and which case applies, is data-dependent: everything is computed and
+// the unused values are masked by select(), without branches.
+void jerk_roots(InputProblem& P, double T) noexcept {
+  P.vertex_t[3] = P.extremum_t[0][3] = P.extremum_t[1][3] = -1.0;  // the empty fourth lane
+  P.vertex_j2[3] = P.extremum_f[0][3] = P.extremum_f[1][3] = 0.0;
+  for (int k = 0; k < 3; ++k) {  // scalar code (the compiler does not vectorise it)
+    const double A = P.alpha_2[k], B = P.beta[k], C = P.gamma[k];
+    const bool quadratic = A != 0.0, linear = !quadratic & (B != 0.0);
+    const double disc = B * B - 4.0 * A * C;
+    const bool real = quadratic & (disc >= 0.0);
+    const double q = -0.5 * (B + std::copysign(std::sqrt(select(real, disc, 0.0)), B));
+    // q = 0 (B = C = 0): a double root at 0. Denominators that would be 0 are replaced by 1
+    // and their quotients masked.
+    const bool q_zero = q == 0.0;
+    const double inv = 1.0 / select(quadratic, select(q_zero, 1.0, q * A), select(linear, B, 1.0));
+    const double r0 = select(quadratic, select(q_zero, 0.0, q * q * inv), -C * inv);
+    const double r1 = select(q_zero, 0.0, C * A * inv);
+    const double tv = 0.5 * (r0 + r1);
+    const double jv = P.jerk(k, tv);
+    P.vertex_t[k] = select(real, tv, -1.0);  // −1: never inside a section
+    P.vertex_j2[k] = select(real, jv * jv, 0.0);
+    const bool use0 = (real | linear) & (r0 > 0.0) & (r0 < T);
+    const bool use1 = real & (r1 > 0.0) & (r1 < T);
+    P.extremum_t[0][k] = select(use0, r0, -1.0);
+    P.extremum_f[0][k] = select(use0, P.thrust(k, r0), 0.0);
+    P.extremum_t[1][k] = select(use1, r1, -1.0);
+    P.extremum_f[1][k] = select(use1, P.thrust(k, r1), 0.0);
+  }
+}
+
 }  // namespace
 
 InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitive) const noexcept {
@@ -162,54 +207,16 @@ InputFeasibility FeasibilityChecker::check_input(const MotionPrimitive& primitiv
   InputProblem P;
   const double T = primitive.duration();
   for (int k = 0; k < 3; ++k) {
-    P.alpha[k] = primitive.alpha()[k];
+    const double alpha = primitive.alpha()[k];
     P.beta[k] = primitive.beta()[k];
     P.gamma[k] = primitive.gamma()[k];
-    P.a0[k] = primitive.initial_acceleration()[k];
-    P.g[k] = vehicle_.gravity[k];
+    P.a0g[k] = primitive.initial_acceleration()[k] - vehicle_.gravity[k];
     P.beta_2[k] = 0.5 * P.beta[k];
-    P.alpha_6[k] = P.alpha[k] * (1.0 / 6.0);
-    P.alpha_2[k] = 0.5 * P.alpha[k];
+    P.alpha_6[k] = alpha * (1.0 / 6.0);
+    P.alpha_2[k] = 0.5 * alpha;
   }
-  for (int k = 0; k < 3; ++k) {
-    // Roots of j_k(t) = A t² + B t + C (A = α/2): the extrema of the thrust component f_k.
-    // Stable form q = −(B + sign(B)√disc)/2, roots q/A and C/q; their mean is the parabola's
-    // vertex, where j_k² can peak inside a section only if j_k changes sign (real roots).
-    const double A = 0.5 * P.alpha[k], B = P.beta[k], C = P.gamma[k];
-    // Whether the roots are real is data-dependent: computed without branching on it (the
-    // square root of a clamped discriminant; unused values are masked by select()).
-    int n = 0;
-    P.vertex_t[k] = -1.0;  // never inside a section
-    P.vertex_j2[k] = 0.0;
-    double r[2] = {-1.0, -1.0};
-    if (A != 0.0) {
-      const double disc = B * B - 4.0 * A * C;
-      const bool real = disc >= 0.0;
-      const double q = -0.5 * (B + std::copysign(std::sqrt(select(real, disc, 0.0)), B));
-      if (q != 0.0) {
-        // q/A and C/q with one division: both over the common denominator qA.
-        const double inv_qa = 1.0 / (q * A);
-        r[0] = q * q * inv_qa;
-        r[1] = C * A * inv_qa;
-      } else {  // B = 0 and C = 0: a double root at 0
-        r[0] = r[1] = 0.0;
-      }
-      const double tv = 0.5 * (r[0] + r[1]);
-      const double jv = P.jerk(k, tv);
-      P.vertex_t[k] = select(real, tv, -1.0);
-      P.vertex_j2[k] = select(real, jv * jv, 0.0);
-      n = real ? 2 : 0;
-    } else if (B != 0.0) {
-      r[0] = -C / B;
-      n = 1;
-    }
-    for (int i = 0; i < 2; ++i) {
-      // r[i] is finite or ±inf/NaN when unused; then use is false and the values are masked.
-      const bool use = (i < n) & (r[i] > 0.0) & (r[i] < T);
-      P.extremum_t[k][i] = select(use, r[i], -1.0);
-      P.extremum_f[k][i] = select(use, P.acc(k, r[i]) - P.g[k], 0.0);
-    }
-  }
+  P.beta[3] = P.gamma[3] = P.a0g[3] = P.beta_2[3] = P.alpha_6[3] = P.alpha_2[3] = 0.0;
+  jerk_roots(P, T);
   P.f_min2 = vehicle_.f_min * vehicle_.f_min;
   P.f_max2 = vehicle_.f_max * vehicle_.f_max;
   P.omega_max2 = vehicle_.omega_max * vehicle_.omega_max;

@@ -83,15 +83,6 @@ inline void solve_axis(std::uint8_t mask, double dp, double dv, double da, const
   }
 }
 
-// All three axes with the same mask M (the common case: the end-state constructors fix the
-// same components on every axis). The mask is a compile-time constant, so the switch in
-// solve_axis folds away and the axis loop is straight-line code the compiler can vectorise.
-template <std::uint8_t M>
-inline void solve_axes(const double* dp, const double* dv, const double* da, const double* inv,
-                       double* a, double* b, double* c) noexcept {
-  for (int k = 0; k < 3; ++k) solve_axis(M, dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
-}
-
 // (1/T)∫₀ᵀ (αt²/2 + βt + γ)² dt = γ² + βγT + (β² + αγ)T²/3 + αβT³/4 + α²T⁴/20 (theory F.1),
 // in Horner form with the divisions turned into products.
 inline double axis_cost_of(double a, double b, double c, double T) noexcept {
@@ -100,25 +91,13 @@ inline double axis_cost_of(double a, double b, double c, double T) noexcept {
          T * (b * c + T * ((b * b + a * c) * kThird + T * (0.25 * a * b + 0.05 * T * a * a)));
 }
 
-}  // namespace
-
-void MotionPrimitive::invalidate() noexcept {
-  p0_ = v0_ = a0_ = alpha_ = beta_ = gamma_ = Vector3::Constant(kNaN);
-  cost_ = {kNaN, kNaN, kNaN};
-  T_ = 0.0;
-  valid_ = false;
-}
-
-Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vector3& a0,
-                                 const EndState& end, double T) noexcept {
-  invalidate();
-  const std::uint8_t m0 = end.fixed[0], m1 = end.fixed[1], m2 = end.fixed[2];
-  if ((m0 | m1 | m2) > fix::all) return Status::InvalidInput;
-  // Validate with one test: 0·x is 0 for finite x and NaN otherwise, so a NaN/Inf in any
-  // initial or fixed final component makes the sum non-zero (free components are ignored).
-  const bool uniform = m0 == m1 && m1 == m2;
+// Validation with one test: 0·x is 0 for finite x and NaN otherwise, so a NaN/Inf in any
+// initial or fixed final component makes the sum non-zero (free components are ignored).
+bool finite_inputs(const Vector3& p0, const Vector3& v0, const Vector3& a0, const EndState& end,
+                   double T) noexcept {
+  const std::uint8_t m0 = end.fixed[0];
   double check = 0.0 * (p0.sum() + v0.sum() + a0.sum());
-  if (uniform) {
+  if (m0 == end.fixed[1] && m0 == end.fixed[2]) {
     if (m0 & fix::position) check += 0.0 * end.position.sum();
     if (m0 & fix::velocity) check += 0.0 * end.velocity.sum();
     if (m0 & fix::acceleration) check += 0.0 * end.acceleration.sum();
@@ -130,51 +109,107 @@ Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vec
       if (m & fix::acceleration) check += 0.0 * end.acceleration[k];
     }
   }
-  if (!(check == 0.0) || !(T > 0.0) || !std::isfinite(T)) return Status::InvalidInput;
+  return check == 0.0 && T > 0.0 && std::isfinite(T);
+}
 
-  p0_ = p0;
-  v0_ = v0;
-  a0_ = a0;
-  T_ = T;
+}  // namespace
+
+void MotionPrimitive::invalidate() noexcept {
+  p0_ = v0_ = a0_ = alpha_ = beta_ = gamma_ = Vector3::Constant(kNaN);
+  cost_ = {kNaN, kNaN, kNaN};
+  T_ = 0.0;
+  valid_ = false;
+}
+
+// The members are written once, on success (the failure paths invalidate()): generation is
+// called millions of times per second by the replanner, and a primitive's worth of NaN stores
+// before every solve cost about a twentieth of its time.
+//
+// Uniform masks that fix the position (modes A, B, C of the benchmark) skip the separate
+// input validation: every initial component and every fixed final one enters Δp (or Δv, Δa) with
+// a non-zero weight, so a NaN or Inf among them makes the cost NaN or +Inf, and one
+// isfinite() of the summed cost (needed anyway against overflow) rejects it.
+template <std::uint8_t M>
+Status MotionPrimitive::generate_uniform(const Vector3& p0, const Vector3& v0, const Vector3& a0,
+                                         const EndState& end, double T) noexcept {
+  if (!(T > 0.0) || !std::isfinite(T)) {
+    invalidate();
+    return Status::InvalidInput;
+  }
   const double T2 = T * T;
   double inv[6];
   inv[0] = 1.0;
   inv[1] = 1.0 / T;
   for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
-  double dp[3], dv[3], da[3], a[3], b[3], c[3];
+  double a[3], b[3], c[3], cost[3];
   for (int k = 0; k < 3; ++k) {
-    dp[k] = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
-    dv[k] = end.velocity[k] - v0[k] - a0[k] * T;
-    da[k] = end.acceleration[k] - a0[k];
+    const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
+    const double dv = (M & fix::velocity) ? end.velocity[k] - v0[k] - a0[k] * T : 0.0;
+    const double da = (M & fix::acceleration) ? end.acceleration[k] - a0[k] : 0.0;
+    solve_axis(M, dp, dv, da, inv, a[k], b[k], c[k]);
+    cost[k] = axis_cost_of(a[k], b[k], c[k], T);
   }
-  if (uniform) {
-    switch (m0) {
-      case fix::all: solve_axes<fix::all>(dp, dv, da, inv, a, b, c); break;
-      case fix::position | fix::velocity:
-        solve_axes<fix::position | fix::velocity>(dp, dv, da, inv, a, b, c);
-        break;
-      case fix::position: solve_axes<fix::position>(dp, dv, da, inv, a, b, c); break;
-      default:
-        for (int k = 0; k < 3; ++k) solve_axis(m0, dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
-        break;
-    }
-  } else {
-    for (int k = 0; k < 3; ++k) {
-      solve_axis(end.fixed[k], dp[k], dv[k], da[k], inv, a[k], b[k], c[k]);
-    }
+  if (!std::isfinite(cost[0] + cost[1] + cost[2])) {
+    invalidate();
+    return Status::InvalidInput;
   }
+  store(p0, v0, a0, T, a, b, c, cost);
+  return Status::Ok;
+}
+
+void MotionPrimitive::store(const Vector3& p0, const Vector3& v0, const Vector3& a0, double T,
+                            const double* a, const double* b, const double* c,
+                            const double* cost) noexcept {
+  p0_ = p0;
+  v0_ = v0;
+  a0_ = a0;
+  T_ = T;
   for (int k = 0; k < 3; ++k) {
     alpha_[k] = a[k];
     beta_[k] = b[k];
     gamma_[k] = c[k];
-    cost_[k] = axis_cost_of(a[k], b[k], c[k], T);
+    cost_[k] = cost[k];
   }
-  // A finite input can still overflow (T tiny): report rather than hand out Inf.
-  if (!std::isfinite(cost_[0] + cost_[1] + cost_[2])) {
+  valid_ = true;
+}
+
+Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vector3& a0,
+                                 const EndState& end, double T) noexcept {
+  const std::uint8_t m0 = end.fixed[0], m1 = end.fixed[1], m2 = end.fixed[2];
+  if (m0 == m1 && m1 == m2) {
+    switch (m0) {
+      case fix::all: return generate_uniform<fix::all>(p0, v0, a0, end, T);
+      case fix::position | fix::velocity:
+        return generate_uniform<fix::position | fix::velocity>(p0, v0, a0, end, T);
+      case fix::position | fix::acceleration:
+        return generate_uniform<fix::position | fix::acceleration>(p0, v0, a0, end, T);
+      case fix::position: return generate_uniform<fix::position>(p0, v0, a0, end, T);
+      default: break;
+    }
+  }
+  if ((m0 | m1 | m2) > fix::all || !finite_inputs(p0, v0, a0, end, T)) {
     invalidate();
     return Status::InvalidInput;
   }
-  valid_ = true;
+  const double T2 = T * T;
+  double inv[6];
+  inv[0] = 1.0;
+  inv[1] = 1.0 / T;
+  for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
+  double a[3], b[3], c[3], cost[3];
+  for (int k = 0; k < 3; ++k) {
+    const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
+    const double dv = end.velocity[k] - v0[k] - a0[k] * T;
+    const double da = end.acceleration[k] - a0[k];
+    solve_axis(end.fixed[k], dp, dv, da, inv, a[k], b[k], c[k]);
+    cost[k] = axis_cost_of(a[k], b[k], c[k], T);
+  }
+  // A finite input can still overflow (T tiny): report rather than hand out Inf.
+  if (!std::isfinite(cost[0] + cost[1] + cost[2])) {
+    invalidate();
+    return Status::InvalidInput;
+  }
+  store(p0, v0, a0, T, a, b, c, cost);
   return Status::Ok;
 }
 

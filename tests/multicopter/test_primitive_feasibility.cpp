@@ -343,3 +343,59 @@ TEST(PrimitiveFeasibility, ChecksAllocateNothing) {
   EXPECT_EQ(counter.count(), 0u);
   EXPECT_GT(n, 0);
 }
+
+// The first 100 000 instances of the primitive benchmark (../shared/bench/README.md §2:
+// std::mt19937_64(1), u = (x >> 11)·2⁻⁵³, draws in the listed order) in modes A, B and C:
+// the verdict histogram and the summed cost must be those of the implementation before the
+// speed work of issue 18 (one write of the members per generate(), the input test's axes in
+// four lanes without branches), which were recorded with it. A changed bound or a reordered
+// test changes a count; a changed closed form changes the cost sum.
+TEST(PrimitiveFeasibility, BenchmarkWorkloadVerdictsUnchanged) {
+  Vehicle vehicle;
+  vehicle.f_min = 5;
+  vehicle.f_max = 30;
+  vehicle.omega_max = 20;
+  vehicle.gravity = Vector3(0, 0, -9.81);
+  const FeasibilityChecker checker(vehicle, 0.02);
+  struct Expected {
+    std::uint8_t mask;
+    long verdicts[5];  // feasible, thrust high, thrust low, rates, indeterminable
+    double cost_sum;
+  };
+  const Expected expected[] = {
+      {fix::all, {94033, 15, 2660, 1354, 1938}, 69475084.488499463},
+      {fix::position | fix::velocity, {96837, 406, 2277, 43, 437}, 31168747.016568102},
+      {fix::position, {99441, 0, 546, 0, 13}, 3115542.2497677491},
+  };
+  for (const Expected& e : expected) {
+    std::mt19937_64 rng(1);
+    auto u = [&](double lo, double hi) {
+      return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+    };
+    long verdicts[5] = {0, 0, 0, 0, 0};
+    double cost_sum = 0.0;
+    MotionPrimitive p;
+    for (long i = 0; i < 100000; ++i) {
+      Vector3 p0, v0, a0, pf, vf, af;
+      p0[0] = u(-2, 2);
+      p0[1] = u(-2, 2);
+      p0[2] = u(1, 3);
+      for (int k = 0; k < 3; ++k) v0[k] = u(-2, 2);
+      for (int k = 0; k < 3; ++k) a0[k] = u(-2, 2);
+      pf[0] = u(-2, 2);
+      pf[1] = u(-2, 2);
+      pf[2] = u(1, 3);
+      for (int k = 0; k < 3; ++k) vf[k] = u(-2, 2);
+      for (int k = 0; k < 3; ++k) af[k] = u(-2, 2);
+      const double T = u(1, 3);
+      ASSERT_EQ(p.generate(p0, v0, a0, EndState::with_mask(pf, vf, af, e.mask), T), Status::Ok);
+      ++verdicts[static_cast<int>(checker.check_input(p))];
+      cost_sum += p.cost();
+    }
+    for (int v = 0; v < 5; ++v) {
+      EXPECT_EQ(verdicts[v], e.verdicts[v])
+          << "mask " << int(e.mask) << ", verdict " << to_string(static_cast<InputFeasibility>(v));
+    }
+    EXPECT_NEAR(cost_sum, e.cost_sum, 1e-12 * e.cost_sum) << "mask " << int(e.mask);
+  }
+}

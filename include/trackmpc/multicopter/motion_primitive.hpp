@@ -113,6 +113,11 @@ class MotionPrimitive {
   // NaN, never to a silent zero trajectory.
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   void invalidate() noexcept;
+  template <std::uint8_t M>
+  Status generate_uniform(const Vector3& p0, const Vector3& v0, const Vector3& a0,
+                          const EndState& end, double T) noexcept;
+  void store(const Vector3& p0, const Vector3& v0, const Vector3& a0, double T, const double* a,
+             const double* b, const double* c, const double* cost) noexcept;
 
   Vector3 p0_ = Vector3::Constant(kNaN), v0_ = Vector3::Constant(kNaN),
           a0_ = Vector3::Constant(kNaN);
