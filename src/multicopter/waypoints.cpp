@@ -10,21 +10,37 @@
 namespace trackmpc::multicopter {
 namespace {
 
-std::vector<bool> check_free_flags(std::vector<bool> flags, int s, const std::string& name) {
-  if (flags.empty()) return std::vector<bool>(static_cast<std::size_t>(s - 1), false);
+// Free-derivative flags as a bit mask (bit d−1: derivative d free): no allocation.
+std::uint32_t check_free_flags(const std::vector<bool>& flags, int s, const std::string& name) {
+  if (flags.empty()) return 0;
   if (static_cast<int>(flags.size()) != s - 1) {
     throw DimensionError(name, "expected " + std::to_string(s - 1) +
                                    " flags (derivatives 1..s-1) or none, got " +
                                    std::to_string(flags.size()));
   }
-  return flags;
+  std::uint32_t mask = 0;
+  for (std::size_t d = 0; d < flags.size(); ++d) {
+    if (flags[d]) mask |= std::uint32_t{1} << d;
+  }
+  return mask;
 }
 
-bool any(const std::vector<bool>& v) {
-  for (bool b : v)
-    if (b) return true;
-  return false;
-}
+// k!/(k−d)! for 0 ≤ k, d ≤ 2·kMaxOrder, built at compile time by the same products as
+// falling_factorial() (so the same numbers as computing them per solver).
+constexpr int kMaxOrder = 12;
+constexpr int kMaxCoefficients = 2 * kMaxOrder + 1;
+struct FallingFactorials {
+  double v[kMaxCoefficients][kMaxCoefficients] = {};
+  constexpr FallingFactorials() {
+    for (int k = 0; k < kMaxCoefficients; ++k)
+      for (int d = 0; d < kMaxCoefficients; ++d) v[k][d] = falling_factorial(k, d);
+  }
+  constexpr double operator()(int k, int d) const noexcept { return v[k][d]; }
+};
+constexpr FallingFactorials ff_;
+
+// Zero end derivatives for solve() without end states (Dim ≤ 3, s − 1 ≤ 11 columns).
+const double kZeros[3 * kMaxOrder] = {};
 
 }  // namespace
 
@@ -47,32 +63,34 @@ WaypointSolverT<Dim>::WaypointSolverT(int order, int num_segments, std::vector<b
   }
   s_ = order;
   m_ = num_segments;
-  head_free_ = check_free_flags(std::move(head_free), s_, "head_free");
-  tail_free_ = check_free_flags(std::move(tail_free), s_, "tail_free");
+  head_free_ = check_free_flags(head_free, s_, "head_free");
+  tail_free_ = check_free_flags(tail_free, s_, "tail_free");
   const int n = 2 * s_;
-  ff_.resize(n + 1, n + 1);
-  for (int k = 0; k <= n; ++k)
-    for (int d = 0; d <= n; ++d) ff_(k, d) = falling_factorial(k, d);
-  weights_ = Eigen::MatrixXd::Zero(n, n);
+  // The fixed per-solver set-up is small and allocation-light (issue 18: construct + solve at
+  // K = 10 was 1.1-1.2x MINCO's): the factorial table is a compile-time constant, the energy
+  // weights and the powers are fixed-size members, the flags bit masks, the rest state a
+  // static zero; what remains allocated is the band, the trajectory and the adjoint.
   for (int i = s_; i < n; ++i)
-    for (int j = s_; j < n; ++j) weights_(i, j) = ff_(i, s_) * ff_(j, s_) / (i + j - 2 * s_ + 1);
-  powers_.resize(2 * n + 1);
-  lu_.resize(n * m_, n, n, any(head_free_) || any(tail_free_));
-  traj_ = PiecewisePolynomialT<Dim>(n - 1, Vector::Ones(m_));
-  traj_.coefficients_.setConstant(std::numeric_limits<double>::quiet_NaN());  // not solved yet
+    for (int j = s_; j < n; ++j) weight(i, j) = ff_(i, s_) * ff_(j, s_) / (i + j - 2 * s_ + 1);
+  lu_.resize(n * m_, n, n, head_free_ != 0 || tail_free_ != 0);
+  traj_.degree_ = n - 1;
+  traj_.durations_.setOnes(m_);
+  traj_.starts_.resize(m_ + 1);
+  traj_.recompute_starts();
+  traj_.coefficients_.setConstant(static_cast<Index>(n) * m_, Dim,
+                                  std::numeric_limits<double>::quiet_NaN());  // not solved yet
   adjoint_.resize(static_cast<Index>(n) * m_, Dim);
-  rest_ = EndDerivatives::Zero(Dim, s_ - 1);
 }
 
 template <int Dim>
 int WaypointSolverT<Dim>::head_row_derivative(int d) const noexcept {
   // Fixed derivative d: p^(d)(0) = given; free: the natural condition p^(2s−1−d)(0) = 0.
-  return (d > 0 && head_free_[static_cast<std::size_t>(d - 1)]) ? 2 * s_ - 1 - d : d;
+  return (d > 0 && ((head_free_ >> (d - 1)) & 1u)) ? 2 * s_ - 1 - d : d;
 }
 
 template <int Dim>
 int WaypointSolverT<Dim>::tail_row_derivative(int d) const noexcept {
-  return (d > 0 && tail_free_[static_cast<std::size_t>(d - 1)]) ? 2 * s_ - 1 - d : d;
+  return (d > 0 && ((tail_free_ >> (d - 1)) & 1u)) ? 2 * s_ - 1 - d : d;
 }
 
 template <int Dim>
@@ -83,15 +101,16 @@ void WaypointSolverT<Dim>::add_row(int row, int seg, double /*T*/, int derivativ
   const int n = 2 * s_;
   const int col0 = seg * n;
   for (int k = derivative; k < n; ++k) {
-    lu_(row, col0 + k) += sign * ff_(k, derivative) * powers_(k - derivative);
+    lu_(row, col0 + k) += sign * ff_(k, derivative) * powers_[k - derivative];
   }
 }
 
 template <int Dim>
 Status WaypointSolverT<Dim>::solve(const Eigen::Ref<const Points>& waypoints,
                                    VectorCRef durations) noexcept {
-  // Rest at both ends: zero end derivatives (allocated at construction).
-  return solve(waypoints, durations, rest_, rest_);
+  // Rest at both ends: zero end derivatives.
+  const Eigen::Map<const EndDerivatives> rest(kZeros, Dim, s_ - 1);
+  return solve(waypoints, durations, rest, rest);
 }
 
 template <int Dim>
@@ -131,7 +150,7 @@ Status WaypointSolverT<Dim>::solve_system(const Eigen::Ref<const Points>& waypoi
   auto load_powers = [&](double T) {
     double p = 1.0;
     for (int k = 0; k <= n; ++k) {
-      powers_(k) = p;
+      powers_[k] = p;
       p *= T;
     }
   };
@@ -210,10 +229,9 @@ double WaypointSolverT<Dim>::energy() const noexcept {
     pw[0] = 1.0;
     for (int e = 1; e < n && e < 64; ++e) pw[e] = pw[e - 1] * T;
     for (int i = s; i < n; ++i) {
-      total += weights_(i, i) * pw[2 * (i - s) + 1] * c.row(base + i).squaredNorm();
+      total += weight(i, i) * pw[2 * (i - s) + 1] * c.row(base + i).squaredNorm();
       for (int j = i + 1; j < n; ++j) {
-        total +=
-            2.0 * weights_(i, j) * pw[i + j - 2 * s + 1] * c.row(base + i).dot(c.row(base + j));
+        total += 2.0 * weight(i, j) * pw[i + j - 2 * s + 1] * c.row(base + i).dot(c.row(base + j));
       }
     }
   }
@@ -238,7 +256,7 @@ Status WaypointSolverT<Dim>::gradient(VectorRef grad_durations,
     for (int i = s; i < n; ++i) {
       adjoint_.row(base + i).setZero();
       for (int j = s; j < n; ++j) {
-        adjoint_.row(base + i) += (2.0 * weights_(i, j) * pw[i + j - 2 * s + 1]) * c.row(base + j);
+        adjoint_.row(base + i) += (2.0 * weight(i, j) * pw[i + j - 2 * s + 1]) * c.row(base + j);
       }
     }
   }

@@ -602,3 +602,40 @@ TEST(PolyWaypoints, PiecewisePolynomialEvaluationAndScaling) {
   EXPECT_NEAR(scaled.energy(4), pp.energy(4) * std::pow(k, -7), 1e-9 * pp.energy(4));
   (void)factorial;
 }
+
+// The waypoint benchmark (../shared/bench/README.md §2, seed 42: w0 = 0, w_i = w_{i−1} +
+// U[−2,2]³, then T_j ~ U[0.5,1.5]; rest at both ends) replayed for K = 10 and 100: the
+// energies equal the README's (10 significant digits) and, to 1e-12 relative, those of the
+// implementation before issue 18's set-up changes (compile-time factorial table, fixed-size
+// weights and powers), recorded with it; a reused solver gives the same as a new one.
+TEST(PolyWaypoints, BenchmarkEnergiesUnchanged) {
+  struct Case {
+    int K, s;
+    double readme, recorded;
+  };
+  const Case cases[] = {{10, 3, 1575.7295888, 1575.7295888040935},
+                        {10, 4, 27137.8934523, 27137.893452325428},
+                        {100, 3, 17531.3545004, 17531.354500426554},
+                        {100, 4, 172507.184540, 172507.18454008654}};
+  for (const Case& c : cases) {
+    std::mt19937_64 rng(42);
+    auto u = [&](double lo, double hi) {
+      return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+    };
+    Eigen::Matrix3Xd q(3, c.K);
+    q.col(0).setZero();
+    for (int i = 1; i < c.K; ++i)
+      for (int k = 0; k < 3; ++k) q(k, i) = q(k, i - 1) + u(-2, 2);
+    Vector T(c.K - 1);
+    for (int i = 0; i < c.K - 1; ++i) T(i) = u(0.5, 1.5);
+    WaypointSolver reused(c.s, c.K - 1);
+    for (int rep = 0; rep < 2; ++rep) {
+      ASSERT_EQ(reused.solve(q, T), Status::Ok);
+      EXPECT_NEAR(reused.energy(), c.recorded, 1e-12 * c.recorded) << "K " << c.K << " s " << c.s;
+    }
+    EXPECT_NEAR(reused.energy(), c.readme, 5e-11 * c.readme) << "K " << c.K << " s " << c.s;
+    WaypointSolver fresh(c.s, c.K - 1);
+    ASSERT_EQ(fresh.solve(q, T), Status::Ok);
+    EXPECT_EQ(fresh.energy(), reused.energy());
+  }
+}

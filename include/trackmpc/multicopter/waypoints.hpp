@@ -13,6 +13,7 @@
 // p^(2s−1−m) = 0 replaces p^(m) = given. All of 1..s−1 free gives p^(s..2s−2) = 0 at that end
 // (the "natural" spline conditions). Those rows have a zero on the diagonal, so the solver then
 // uses banded LU with partial pivoting (upper bandwidth 4s) instead of the pivot-free one.
+#include <cstdint>
 #include <vector>
 
 #include "trackmpc/core/status.hpp"
@@ -81,15 +82,16 @@ class WaypointSolverT {
 
   int s_ = 0;
   int m_ = 0;
-  std::vector<bool> head_free_, tail_free_;
+  std::uint32_t head_free_ = 0, tail_free_ = 0;  // bit d−1: derivative d free
   bool solved_ = false;
-  Eigen::MatrixXd ff_;       // ff_(k, d) = k!/(k−d)!
-  Eigen::MatrixXd weights_;  // [i!/(i−s)!][j!/(j−s)!]/(i+j−2s+1), i, j ≥ s
-  Eigen::VectorXd powers_;   // T^0..T^(2s)
+  // [i!/(i−s)!][j!/(j−s)!]/(i+j−2s+1) for s ≤ i, j < 2s, row-major in s x s (s ≤ 12)
+  double weights_[144] = {};
+  double powers_[25] = {};  // T^0..T^(2s)
+  double& weight(int i, int j) noexcept { return weights_[(i - s_) * s_ + (j - s_)]; }
+  double weight(int i, int j) const noexcept { return weights_[(i - s_) * s_ + (j - s_)]; }
   detail::BandedLu lu_;
   PiecewisePolynomialT<Dim> traj_;
   typename PiecewisePolynomialT<Dim>::Coefficients adjoint_;
-  EndDerivatives rest_;  // zero end derivatives
 };
 
 using WaypointSolver = WaypointSolverT<3>;

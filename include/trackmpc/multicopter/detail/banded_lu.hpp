@@ -23,7 +23,7 @@ class BandedLu {
     ld_ = kl_ + uoff_ + 1;
     pivoting_ = pivoting;
     data_.assign(static_cast<std::size_t>(n) * ld_, 0.0);
-    ipiv_.assign(static_cast<std::size_t>(n), 0);
+    ipiv_.assign(pivoting ? static_cast<std::size_t>(n) : 0, 0);  // read only when pivoting
   }
   int size() const noexcept { return n_; }
   void set_zero() noexcept {
