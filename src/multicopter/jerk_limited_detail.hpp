@@ -17,6 +17,7 @@ struct Frame {
   double d = 1.0;
   KinematicState s0{}, sf{};
   double v_max = 1.0, v_min = -1.0, A = 1.0, J = 1.0;
+  double inv_J = 1.0;  ///< 1/J (J > 0), for the ramps of up_down_up
 };
 
 inline Frame make_frame(double d, const KinematicState& s0, const KinematicState& sf,
@@ -29,6 +30,7 @@ inline Frame make_frame(double d, const KinematicState& s0, const KinematicState
   f.v_min = d > 0 ? l.v_min : -l.v_max;
   f.A = l.a_max;
   f.J = l.j_max;
+  f.inv_J = l.j_max > 0.0 ? 1.0 / l.j_max : 0.0;
   return f;
 }
 
@@ -61,13 +63,22 @@ inline double snap_hold(double a, double jerk, double h, double a_scale) noexcep
   return jerk == 0.0 && h > 0.0 && std::abs(a) <= 1e-13 * a_scale ? 0.0 : a;
 }
 
+/// 1/6 as a product: a division per phase was the throughput limit of the residuals (the
+/// product differs from h·j/6 by at most an ulp of that term; JerkProfile::integrate, which
+/// the profiles come from, uses the same product).
+constexpr double kSixth = 1.0 / 6.0;
+
 inline KinematicState end_state(const KinematicState& s0, const Shape& s) noexcept {
   double p = s0.p, v = s0.v, a = s0.a, a_scale = 1.0 + std::abs(s0.a);
   for (std::size_t k = 0; k < 7; ++k) {
     const double h = s.t[k], j = s.j[k];
+    // A phase of zero duration changes nothing (snap_hold needs h > 0, and the next phase
+    // takes the same |a| into a_scale): skipped, which is exact and saves the two empty middle
+    // phases of every up_down_up shape.
+    if (h == 0.0) continue;
     a_scale = std::max(a_scale, std::abs(a));
     a = snap_hold(a, j, h, a_scale);
-    p += h * (v + h * (a / 2.0 + h * j / 6.0));
+    p += h * (v + h * (a / 2.0 + h * j * kSixth));
     v += h * (a + h * j / 2.0);
     a += h * j;
   }
@@ -76,15 +87,20 @@ inline KinematicState end_state(const KinematicState& s0, const Shape& s) noexce
 
 /// Up-down-up acceleration without cruise: a0 → a1 (+J), hold a1 for t2, a1 → a3 (−J), hold
 /// a3 for t6, a3 → af (+J).
+/// The ramps' durations are products with f.inv_J (this shape is built for every residual the
+/// root searches evaluate; three divisions were a large part of its cost).
 inline Shape up_down_up(const Frame& f, double a1, double t2, double a3, double t6) noexcept {
   Shape s;
-  ramp(s, 0, f.s0.a, a1, f.J);
+  s.t[0] = (a1 - f.s0.a) * f.inv_J;
+  s.j[0] = f.J;
   hold(s, 1, t2);
-  ramp(s, 2, a1, a3, -f.J);
+  s.t[2] = (a3 - a1) * -f.inv_J;
+  s.j[2] = -f.J;
   hold(s, 3, 0.0);
   hold(s, 4, 0.0);
   hold(s, 5, t6);
-  ramp(s, 6, a3, f.sf.a, f.J);
+  s.t[6] = (f.sf.a - a3) * f.inv_J;
+  s.j[6] = f.J;
   return s;
 }
 

@@ -45,7 +45,7 @@ void JerkProfile::integrate(const KinematicState& start) noexcept {
     a_scale = std::max(a_scale, std::abs(a[k]));
     a[k] = detail::snap_hold(a[k], jk, h, a_scale);
     t0[k + 1] = t0[k] + h;
-    p[k + 1] = p[k] + h * (v[k] + h * (a[k] / 2.0 + h * jk / 6.0));
+    p[k + 1] = p[k] + h * (v[k] + h * (a[k] / 2.0 + h * jk * detail::kSixth));
     v[k + 1] = v[k] + h * (a[k] + h * jk / 2.0);
     a[k + 1] = a[k] + h * jk;
   }
@@ -369,6 +369,7 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
   auto r = [&](double t2) { return end_state(f.s0, both(t2)).p - f.sf.p; };
   // r(x0 + y) = r(x0) + c1 y + A y² with c1 = (3A² + 2J v0 − a0²)/J + 2A x0 (symbolically).
   const double x0 = std::max(0.0, -cc), h = 1.0 + A / J;
+  const double r_small = 1e-13 * (1.0 + std::abs(f.s0.p) + std::abs(f.sf.p));
   const double r0 = r(x0), c2 = A, c1 = (3.0 * A * A + 2.0 * J * v0 - a0 * a0) / J + 2.0 * A * x0;
   const double disc = c1 * c1 - 4.0 * c2 * r0;
   if (c2 == 0.0 || disc < 0.0) return;
@@ -379,7 +380,8 @@ void add_plateaus(const Frame& f, Collector& c) noexcept {
     double xa = x0 + y, ya = r(xa), xb = xa * (1.0 + 1e-9) + 1e-12, yb = r(xb);
     double best = std::abs(ya) <= std::abs(yb) ? xa : xb,
            r_best = std::min(std::abs(ya), std::abs(yb));
-    for (int it = 0; it < 4 && yb != ya && yb != 0.0; ++it) {  // secant on the exact residual
+    // Secant on the exact residual, until it is down to rounding (as polish_root's r_small).
+    for (int it = 0; it < 4 && yb != ya && std::abs(yb) > r_small; ++it) {
       const double xn = xb - yb * (xb - xa) / (yb - ya);
       xa = xb;
       ya = yb;

@@ -4,10 +4,14 @@
 // the real-time contract, bad input.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "support/alloc_counter.hpp"
 #include "trackmpc/multicopter/jerk_limited.hpp"
@@ -539,4 +543,49 @@ TEST(JerkLimitedState, VerdictsForBadOrUnreachableInput) {
   EXPECT_EQ(traj.evaluate(0.0, p, v, a, j), Status::InvalidInput);
   EXPECT_STREQ(to_string(JerkVerdict::DurationBlocked),
                "duration infeasible (too short or blocked)");
+}
+
+// The two full-state instance files of bench_jerk_limited (bench/data, bench/gen_jerk_states.py
+// --seed 1, with and without --outside): every instance is planned, and the sum and the
+// index-weighted sum of the 3-DoF durations equal those recorded with the implementation before
+// issue 18's speed work (zero-length phases skipped in the residuals, products for /6 and /J)
+// to 1e-12 relative (per instance the two agree to 7.2e-16; ruckig's durations agree with them
+// to 8.2e-16 inside and 6.0e-14 with brakes, docs/performance.md).
+TEST(JerkLimitedState, InstanceFileDurationsUnchanged) {
+  struct Case {
+    const char* file;
+    double sum, weighted;
+  };
+  const Case cases[] = {
+      {"jerk_states_seed1_1000.csv", 2266.2042717757527, 1136608.8040748378},
+      {"jerk_states_brake_seed1_1000.csv", 3498.6867344454263, 1766847.6969348171}};
+  const StateLimits l{5, -5, 10, 50};
+  for (const Case& c : cases) {
+    std::ifstream in(std::string(TRACKMPC_SOURCE_DIR) + "/bench/data/" + c.file);
+    ASSERT_TRUE(in.good()) << c.file;
+    std::string line;
+    std::getline(in, line);  // header
+    StateTrajectory traj;
+    double sum = 0.0, weighted = 0.0;
+    int n = 0;
+    while (std::getline(in, line)) {
+      std::stringstream ss(line);
+      std::string cell;
+      std::vector<double> v;
+      while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+      ASSERT_EQ(v.size(), 19u) << c.file << " line " << n + 2;
+      std::array<KinematicState, 3> s0, sf;
+      for (int k = 0; k < 3; ++k) {
+        s0[k] = {v[1 + k], v[4 + k], v[7 + k]};
+        sf[k] = {v[10 + k], v[13 + k], v[16 + k]};
+      }
+      ASSERT_EQ(traj.plan(s0, sf, l), Status::Ok) << c.file << " instance " << n;
+      sum += traj.duration();
+      weighted += (n + 1) * traj.duration();
+      ++n;
+    }
+    EXPECT_EQ(n, 1000) << c.file;
+    EXPECT_NEAR(sum, c.sum, 1e-12 * c.sum) << c.file;
+    EXPECT_NEAR(weighted, c.weighted, 1e-12 * c.weighted) << c.file;
+  }
 }
