@@ -17,7 +17,7 @@ struct Frame {
   double d = 1.0;
   KinematicState s0{}, sf{};
   double v_max = 1.0, v_min = -1.0, A = 1.0, J = 1.0;
-  double inv_J = 1.0;  ///< 1/J (J > 0), for the ramps of up_down_up
+  double inv_J = 1.0;  ///< 1.0 / J, for the ramps and velocity changes
 };
 
 inline Frame make_frame(double d, const KinematicState& s0, const KinematicState& sf,
@@ -30,7 +30,7 @@ inline Frame make_frame(double d, const KinematicState& s0, const KinematicState
   f.v_min = d > 0 ? l.v_min : -l.v_max;
   f.A = l.a_max;
   f.J = l.j_max;
-  f.inv_J = l.j_max > 0.0 ? 1.0 / l.j_max : 0.0;
+  f.inv_J = 1.0 / l.j_max;  // inf for J = 0, as the divisions it replaces
   return f;
 }
 
@@ -115,6 +115,10 @@ inline double sum(const std::array<double, 7>& t) noexcept {
 /// ab). Writes phases k, k+1, k+2 and returns their duration, or NaN if no such change exists.
 double velocity_change(double va, double aa, double vb, double ab, double A, double J, Shape& s,
                        int k) noexcept;
+/// The same with 1/J given (Frame::inv_J, the same number as 1.0 / J): no division per call,
+/// for the residuals of the cruise families.
+double velocity_change(double va, double aa, double vb, double ab, double A, double J, double inv_J,
+                       Shape& s, int k) noexcept;
 
 /// Illinois (modified regula falsi) refinement of a bracketed root of f on [x0, x1]. Safeguarded
 /// (for cheap f): a bisection whenever two steps have not halved the bracket, since values that

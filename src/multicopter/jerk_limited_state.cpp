@@ -96,10 +96,14 @@ static double velocity_change_dir(double sgn, double va, double aa, double vb, d
 
 double velocity_change(double va, double aa, double vb, double ab, double A, double J, Shape& s,
                        int k) noexcept {
+  return velocity_change(va, aa, vb, ab, A, J, 1.0 / J, s, k);
+}
+
+double velocity_change(double va, double aa, double vb, double ab, double A, double J, double inv_J,
+                       Shape& s, int k) noexcept {
   // The single ramp aa → ab changes the velocity by (aa + ab) |ab − aa| / (2J); a larger change
   // needs the peak above both (up), a smaller one below both (down). Near the border both
   // exist and are the same ramp: the other direction only if rounding rejected the first.
-  const double inv_J = 1.0 / J;
   const double direct = (aa + ab) * std::abs(ab - aa) * (0.5 * inv_J);
   const double sgn = vb - va >= direct ? 1.0 : -1.0;
   const double t = velocity_change_dir(sgn, va, aa, vb, ab, A, J, inv_J, s, k);
@@ -174,8 +178,10 @@ struct Collector {
 void add_cruise(const Frame& f, Collector& c) noexcept {
   if (!(f.v_max > 0.0)) return;
   Shape s;
-  if (std::isnan(detail::velocity_change(f.s0.v, f.s0.a, f.v_max, 0.0, f.A, f.J, s, 0))) return;
-  if (std::isnan(detail::velocity_change(f.v_max, 0.0, f.sf.v, f.sf.a, f.A, f.J, s, 4))) return;
+  if (std::isnan(detail::velocity_change(f.s0.v, f.s0.a, f.v_max, 0.0, f.A, f.J, f.inv_J, s, 0)))
+    return;
+  if (std::isnan(detail::velocity_change(f.v_max, 0.0, f.sf.v, f.sf.a, f.A, f.J, f.inv_J, s, 4)))
+    return;
   hold(s, 3, 0.0);
   hold(s, 3, (f.sf.p - end_state(f.s0, s).p) / f.v_max);
   c.add(f, s);

@@ -56,8 +56,8 @@ bool first_root(const Frame& f, const Target& g, MakeShape make, double lo, doub
 bool cruise_family(const Frame& f, const Target& g, bool fine) noexcept {
   auto make = [&](double vc) {
     Shape s;
-    const double t1 = velocity_change(f.s0.v, f.s0.a, vc, 0.0, f.A, f.J, s, 0);
-    const double t2 = velocity_change(vc, 0.0, f.sf.v, f.sf.a, f.A, f.J, s, 4);
+    const double t1 = velocity_change(f.s0.v, f.s0.a, vc, 0.0, f.A, f.J, f.inv_J, s, 0);
+    const double t2 = velocity_change(vc, 0.0, f.sf.v, f.sf.a, f.A, f.J, f.inv_J, s, 4);
     hold(s, 3, g.T - t1 - t2);  // NaN if a change does not exist: the residual is NaN too
     return s;
   };
