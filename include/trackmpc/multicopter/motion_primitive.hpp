@@ -80,7 +80,8 @@ class MotionPrimitive {
   const Vector3& gamma() const noexcept { return gamma_; }
 
   /// J = (1/T)∫₀ᵀ‖j‖²dt = Σ_k (γ² + βγT + β²T²/3 + αγT²/3 + αβT³/4 + α²T⁴/20) (F.1; the
-  /// reference implementations' extra /20 is wrong). Units m²/s⁶.
+  /// reference implementation computes the same since October 2015, commit 89e4d3f included:
+  /// the extra /20 was only in its first version). Units m²/s⁶.
   double cost() const noexcept { return cost_[0] + cost_[1] + cost_[2]; }
   /// J_k of one axis (k = 0, 1, 2).
   double axis_cost(int k) const noexcept { return cost_[k]; }
