@@ -91,14 +91,35 @@ struct MpcForTracking::Impl {
       throw InvalidArgument("settings.epigraph_regularisation", "expected a value > 0");
     }
     if (settings.terminal == TerminalKind::InvariantSet) {
-      inv = reuse_or_build_invariant_set(settings.invariant_set, model, par, Z, settings.K,
-                                         settings.lambda, dist, settings.max_set_iterations,
-                                         "settings.invariant_set");
+      inv = reuse_or_build_invariant_set(settings.invariant_set, model, par, terminal_set_of_z(),
+                                         settings.K, settings.lambda, dist,
+                                         settings.max_set_iterations, "settings.invariant_set");
     }
     ne = settings.offset == OffsetCost::StateOneNorm   ? n
          : settings.offset == OffsetCost::StateInfNorm ? 1
                                                        : 0;
     ke = settings.horizon - 1;
+  }
+
+  // The constraint set Γ is built for: Z, or settings.terminal_constraints after checking
+  // Z_f ⊆ Z (then Γ ⊆ the maximal invariant set for tracking of Z, still admissible).
+  const Constraints& terminal_set_of_z() const {
+    const Constraints& zf = settings.terminal_constraints;
+    if (zf.x_min.size() == 0) return Z;
+    const char* name = "settings.terminal_constraints";
+    try {
+      zf.validate(model.n(), model.m());
+    } catch (const Error& e) {
+      throw InvalidArgument(name, std::string("expected a valid constraint set Z_f: ") + e.what());
+    }
+    Matrix Hf, Hz;
+    Vector hf, hz;
+    zf.stacked(Hf, hf);
+    Z.stacked(Hz, hz);
+    if (!sets::Polyhedron(Hf, hf).is_subset_of(sets::Polyhedron(Hz, hz))) {
+      throw InvalidArgument(name, "expected Z_f ⊆ Z (every (x, u) of Z_f inside the constraints)");
+    }
+    return zf;
   }
 
   // Variable layout of each stage: state [x; θ (k >= 1)], input [u; θ (k = 0); t (k = N−1)].

@@ -363,6 +363,30 @@ TEST(SharedInvariantSet, ReusedAcrossHorizonsAndControllersAndChecked) {
       "settings.invariant_set");
 }
 
+// settings.terminal_constraints: Γ built for Z_f ⊆ Z is inside the maximal Γ of Z (an admissible
+// invariant set for tracking, not the maximal one) and the controller stays feasible in closed
+// loop; a Z_f that leaves Z is rejected.
+TEST(TerminalConstraints, GammaOfASubsetIsInsideTheMaximalOneAndChecked) {
+  MpcForTrackingSettings s;
+  const MpcForTracking full(di(), Z(), s);
+  s.terminal_constraints = Z();
+  s.terminal_constraints.x_max *= 0.5;
+  s.terminal_constraints.x_min *= 0.5;
+  MpcForTracking inner(di(), Z(), s);
+  const sets::Polyhedron& g_full = full.invariant_set().gamma;
+  const sets::Polyhedron& g_inner = inner.invariant_set().gamma;
+  EXPECT_TRUE(g_inner.is_subset_of(g_full));
+  EXPECT_FALSE(g_full.is_subset_of(g_inner));
+  Vector x = v2(2.91, -1.83);
+  for (int k = 0; k < 40; ++k) {
+    const auto& r = inner.control(x, v1(k < 20 ? 4.5 : -2.0));
+    ASSERT_EQ(r.status, Status::Optimal) << k;
+    x = di().A() * x + di().B() * r.u;
+  }
+  s.terminal_constraints = Constraints::symmetric_box(2, 6.0, 2, 0.3);  // beyond Z's x bounds
+  expect_throw_naming([&] { MpcForTracking bad(di(), Z(), s); }, "settings.terminal_constraints");
+}
+
 // The controllers added with the interface are allocation-free in control() too.
 TEST(RealTime, TargetLqrAndRedesignBankDoNotAllocate) {
   const Vector x0 = v2(2.91, -1.83);

@@ -80,6 +80,12 @@ struct MpcForTrackingSettings {
   /// shared_invariant_set(), e.g. of another horizon or setpoint) to reuse instead of running
   /// Gilbert–Tan again; checked at set-up (A_w and W_λ must match). Empty: computed here.
   std::shared_ptr<const InvariantSetForTracking> invariant_set;
+  /// Z_f ⊆ Z for Γ only (W_λ and the Gilbert–Tan run use Z_f instead of Z): Γ is then an
+  /// admissible invariant set for tracking of Z — not the maximal one — with fewer rows when
+  /// Z_f has a simpler description (e.g. a coarser polygon inscribed in Z's). Empty (no
+  /// x_min): Z. Set-up checks Z_f ⊆ Z (LPs) and throws InvalidArgument naming
+  /// settings.terminal_constraints otherwise.
+  Constraints terminal_constraints;
   int max_set_iterations = 200;
   double tol_state = 1e-9;
 };
