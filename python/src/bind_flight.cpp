@@ -51,6 +51,8 @@ void bind_settings(py::module_& m) {
       .def_readwrite("thrust_fraction", &multicopter::TranslationalSettings::thrust_fraction)
       .def_readwrite("body_rate_fraction", &multicopter::TranslationalSettings::body_rate_fraction)
       .def_readwrite("cone_facets", &multicopter::TranslationalSettings::cone_facets)
+      .def_readwrite("terminal_cone_facets",
+                     &multicopter::TranslationalSettings::terminal_cone_facets)
       .def_readwrite("velocity_max", &multicopter::TranslationalSettings::velocity_max)
       .def_readwrite("disturbance_max", &multicopter::TranslationalSettings::disturbance_max);
 
@@ -64,7 +66,11 @@ void bind_settings(py::module_& m) {
       .def_readwrite("input_weight", &FlightControllerSettings::input_weight)
       .def_readwrite("offset_weight", &FlightControllerSettings::offset_weight)
       .def_readwrite("preview", &FlightControllerSettings::preview)
-      .def_readwrite("preview_weight", &FlightControllerSettings::preview_weight);
+      .def_readwrite("preview_weight", &FlightControllerSettings::preview_weight)
+      .def_readwrite("terminal", &FlightControllerSettings::terminal)
+      .def_readwrite("lam", &FlightControllerSettings::lambda)
+      .def_readwrite("terminal_state_weight", &FlightControllerSettings::terminal_state_weight)
+      .def_readwrite("terminal_input_weight", &FlightControllerSettings::terminal_input_weight);
 
   py::class_<FlightSettings>(m, "FlightSettings")
       .def(py::init<>())

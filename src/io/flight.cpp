@@ -201,7 +201,8 @@ FlightPlannerSpec parse_planner(const YamlReader& in, const YAML::Node& node,
 void parse_translational(const YamlReader& in, const YAML::Node& node, const std::string& path,
                          multicopter::TranslationalSettings& t) {
   in.expect_map(node, path,
-                {"tilt_max", "thrust_fraction", "velocity_max", "cone_facets", "sample_time"});
+                {"tilt_max", "thrust_fraction", "velocity_max", "cone_facets",
+                 "terminal_cone_facets", "sample_time"});
   auto key = [&](const char* k) { return YamlReader::join(path, k); };
   if (node["tilt_max"].IsDefined()) t.tilt_max = positive(in, node["tilt_max"], key("tilt_max"));
   if (node["thrust_fraction"].IsDefined()) {
@@ -214,6 +215,13 @@ void parse_translational(const YamlReader& in, const YAML::Node& node, const std
     t.cone_facets = in.integer(node["cone_facets"], key("cone_facets"));
     if (t.cone_facets < 3)
       in.fail(node["cone_facets"], key("cone_facets"), "expected an integer >= 3");
+  }
+  if (node["terminal_cone_facets"].IsDefined()) {
+    t.terminal_cone_facets = in.integer(node["terminal_cone_facets"], key("terminal_cone_facets"));
+    if (t.terminal_cone_facets != 0 && t.terminal_cone_facets < 3) {
+      in.fail(node["terminal_cone_facets"], key("terminal_cone_facets"),
+              "expected 0 (the stage polygon) or an integer >= 3");
+    }
   }
   if (node["sample_time"].IsDefined()) {
     t.sample_time = positive(in, node["sample_time"], key("sample_time"));
@@ -243,6 +251,35 @@ void parse_pid(const YamlReader& in, const YAML::Node& node, const std::string& 
   }
 }
 
+// The MPCs' terminal ingredients: terminal (invariant_set | equality), lambda, the terminal law's
+// LQR weights (both or neither).
+void parse_terminal_keys(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                         sim::FlightControllerSettings& c) {
+  auto key = [&](const char* k) { return YamlReader::join(path, k); };
+  if (node["terminal"].IsDefined()) {
+    const std::string t =
+        in.choice(node["terminal"], key("terminal"), {"invariant_set", "equality"});
+    c.terminal = t == "equality" ? mpc::TerminalKind::Equality : mpc::TerminalKind::InvariantSet;
+  }
+  if (node["lambda"].IsDefined()) {
+    c.lambda = in.number(node["lambda"], key("lambda"));
+    if (!(c.lambda > 0.0 && c.lambda < 1.0)) {
+      in.fail(node["lambda"], key("lambda"), "expected a number in (0, 1)");
+    }
+  }
+  const YAML::Node qf = node["terminal_state_weight"], rf = node["terminal_input_weight"];
+  if (qf.IsDefined() != rf.IsDefined()) {
+    const YAML::Node& given = qf.IsDefined() ? qf : rf;
+    in.fail(given, key(qf.IsDefined() ? "terminal_state_weight" : "terminal_input_weight"),
+            "expected both terminal_state_weight and terminal_input_weight (the terminal law's "
+            "LQR weights), or neither (the stage weights)");
+  }
+  if (qf.IsDefined()) {
+    c.terminal_state_weight = per_axis(in, qf, key("terminal_state_weight"), true);
+    c.terminal_input_weight = positive(in, rf, key("terminal_input_weight"));
+  }
+}
+
 void parse_mpc_keys(const YamlReader& in, const YAML::Node& node, const std::string& path,
                     sim::FlightControllerSettings& c) {
   auto key = [&](const char* k) { return YamlReader::join(path, k); };
@@ -268,6 +305,7 @@ void parse_mpc_keys(const YamlReader& in, const YAML::Node& node, const std::str
   if (node["offset_weight"].IsDefined()) {
     c.offset_weight = positive(in, node["offset_weight"], key("offset_weight"));
   }
+  parse_terminal_keys(in, node, path, c);
 }
 
 sim::FlightControllerSettings parse_flight_controller(const YamlReader& in, const YAML::Node& node,
@@ -276,7 +314,8 @@ sim::FlightControllerSettings parse_flight_controller(const YamlReader& in, cons
   if (!node.IsDefined()) return c;
   in.expect_map(node, path,
                 {"kind", "horizon", "disturbance_model", "preview", "state_weight",
-                 "preview_weight", "input_weight", "offset_weight", "translational", "pid"});
+                 "preview_weight", "input_weight", "offset_weight", "terminal", "lambda",
+                 "terminal_state_weight", "terminal_input_weight", "translational", "pid"});
   if (node["kind"].IsDefined()) {
     const std::string kp = YamlReader::join(path, "kind");
     c.kind = sim::flight_controller_kind(
@@ -289,11 +328,13 @@ sim::FlightControllerSettings parse_flight_controller(const YamlReader& in, cons
     // No artificial reference: no offset cost.
     forbid_others(in, node, path, what,
                   {"kind", "horizon", "disturbance_model", "preview", "state_weight",
-                   "preview_weight", "input_weight", "translational"});
+                   "preview_weight", "input_weight", "terminal", "lambda", "terminal_state_weight",
+                   "terminal_input_weight", "translational"});
   } else {
     forbid_others(in, node, path, what,
                   {"kind", "horizon", "disturbance_model", "preview", "state_weight",
-                   "preview_weight", "input_weight", "offset_weight", "translational"});
+                   "preview_weight", "input_weight", "offset_weight", "terminal", "lambda",
+                   "terminal_state_weight", "terminal_input_weight", "translational"});
   }
   parse_mpc_keys(in, node, path, c);
   if (node["translational"].IsDefined()) {

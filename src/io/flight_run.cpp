@@ -186,6 +186,7 @@ json flight_scenario_json(const FlightScenario& s, const sim::FlightSettings& fs
                        {"thrust_fraction", t.thrust_fraction},
                        {"velocity_max", t.velocity_max},
                        {"cone_facets", t.cone_facets},
+                       {"terminal_cone_facets", t.terminal_cone_facets},
                        {"sample_time", t.sample_time}}}};
   if (c.kind == sim::FlightControllerKind::Pid) {
     controller["pid"] = {{"position_gain", vec3_json(c.pid.position_gain)},
@@ -195,13 +196,18 @@ json flight_scenario_json(const FlightScenario& s, const sim::FlightSettings& fs
                          {"integral_max", c.pid.integral_max},
                          {"feed_forward", c.pid.feed_forward}};
   } else {
-    controller.update({{"horizon", c.horizon},
-                       {"disturbance_model", c.disturbance_model},
-                       {"preview", c.preview},
-                       {"state_weight", vec3_json(c.state_weight)},
-                       {"preview_weight", vec3_json(c.preview_weight)},
-                       {"input_weight", c.input_weight},
-                       {"offset_weight", c.offset_weight}});
+    controller.update(
+        {{"horizon", c.horizon},
+         {"disturbance_model", c.disturbance_model},
+         {"preview", c.preview},
+         {"state_weight", vec3_json(c.state_weight)},
+         {"preview_weight", vec3_json(c.preview_weight)},
+         {"input_weight", c.input_weight},
+         {"offset_weight", c.offset_weight},
+         {"terminal", c.terminal == mpc::TerminalKind::Equality ? "equality" : "invariant_set"},
+         {"lambda", c.lambda},
+         {"terminal_state_weight", vec3_json(c.terminal_state_weight)},
+         {"terminal_input_weight", c.terminal_input_weight}});
     if (c.kind == sim::FlightControllerKind::TrackingMpc) controller.erase("offset_weight");
   }
   const sim::MulticopterPlantSettings& v = fs.vehicle;

@@ -45,6 +45,48 @@ model::LinearModel triple_integrator(double Ts) {
   return model::LinearModel(A, B, Matrix::Identity(9, 9), Matrix(), Ts);
 }
 
+/// The tilt polygon's rows on a⁺ = a + T_s j (see translational_design): K sides with normals
+/// at φ_k = φ_0 + 2πk/K and apothem `radius` per unit height a⁺_z + g.
+void set_tilt_rows(mpc::Constraints& z, Index K, double radius, double Ts, double g,
+                   double phi0 = 0.0) {
+  z.H_x = Matrix::Zero(K, 9);
+  z.H_u = Matrix::Zero(K, 3);
+  z.h = Vector::Constant(K, radius * g);
+  for (Index k = 0; k < K; ++k) {
+    const double phi = phi0 + 2.0 * kPi * static_cast<double>(k) / static_cast<double>(K);
+    const Vector3 row(std::cos(phi), std::sin(phi), -radius);
+    z.H_x.block<1, 3>(k, 6) = row.transpose();
+    z.H_u.row(k) = Ts * row.transpose();
+  }
+}
+
+/// The apothem of the regular K_f-gon with normals at φ_0 + 2πj/K_f inscribed in the K-gon of
+/// apothem r (normals at 2πk/K): its vertices (angle ψ, radius ρ/cos(π/K_f)) satisfy every row
+/// of the K-gon.
+double inscribed_apothem(int K, double r, int K_f, double phi0) {
+  double worst = 0.0;
+  for (int j = 0; j < K_f; ++j) {
+    const double psi = phi0 + 2.0 * kPi * (j + 0.5) / K_f;
+    for (int k = 0; k < K; ++k) {
+      worst = std::max(worst, std::cos(psi - 2.0 * kPi * k / K) / std::cos(kPi / K_f));
+    }
+  }
+  return r / worst;
+}
+
+/// Z_f = Z with its tilt K-gon replaced by the larger of the inscribed K_f-gons with normals at
+/// 2πj/K_f or π/K + 2πj/K_f (the latter puts its vertices on the K-gon's when K_f divides K).
+void set_terminal_tilt_rows(mpc::Constraints& zf, int K, double r, int K_f, double Ts, double g) {
+  const double rotated = kPi / K;
+  const double r0 = inscribed_apothem(K, r, K_f, 0.0);
+  const double r1 = inscribed_apothem(K, r, K_f, rotated);
+  if (r1 > r0) {
+    set_tilt_rows(zf, K_f, r1, Ts, g, rotated);
+  } else {
+    set_tilt_rows(zf, K_f, r0, Ts, g);
+  }
+}
+
 }  // namespace
 
 void TranslationalSettings::validate() const {
@@ -61,6 +103,10 @@ void TranslationalSettings::validate() const {
       "settings.body_rate_fraction", "expected a value in (0, 1], got " + num(body_rate_fraction));
   require(cone_facets >= 3 && cone_facets <= 64, "settings.cone_facets",
           "expected 3..64 sides of the tilt polygon, got " + std::to_string(cone_facets));
+  require(terminal_cone_facets == 0 || (terminal_cone_facets >= 3 && terminal_cone_facets <= 64),
+          "settings.terminal_cone_facets",
+          "expected 0 (the stage polygon) or 3..64 sides of the terminal set's tilt polygon, got " +
+              std::to_string(terminal_cone_facets));
   require(position_min.allFinite() && position_max.allFinite() &&
               (position_min.array() < position_max.array()).all(),
           "settings.position_min",
@@ -110,21 +156,18 @@ TranslationalDesign translational_design(const Vehicle& vehicle, const Translati
   // rows of stage 0 dependent on u(0): a measured a(0) a hair outside the cone (estimator
   // round-off) is steered back instead of making the QP infeasible, while a(1..N) — every
   // acceleration flown — stays inside (a(t) between two of them lies inside too: convexity).
-  const Index K = s.cone_facets;
-  d.constraints.H_x = Matrix::Zero(K, 9);
-  d.constraints.H_u = Matrix::Zero(K, 3);
-  d.constraints.h = Vector::Constant(K, radius * g);
-  for (Index k = 0; k < K; ++k) {
-    const double phi = 2.0 * kPi * static_cast<double>(k) / static_cast<double>(K);
-    const Vector3 row(std::cos(phi), std::sin(phi), -radius);
-    d.constraints.H_x.block<1, 3>(k, 6) = row.transpose();
-    d.constraints.H_u.row(k) = s.sample_time * row.transpose();
-  }
+  set_tilt_rows(d.constraints, s.cone_facets, radius, s.sample_time, g);
   // The centre (middle of the volume, at rest, hovering) proves a non-empty interior.
   Vector centre = Vector::Zero(12);
   centre.head<3>() = 0.5 * (s.position_min + s.position_max);
   d.constraints.center = centre;
   d.constraints.validate(9, 3);
+  if (s.terminal_cone_facets > 0) {
+    d.terminal_constraints = d.constraints;
+    set_terminal_tilt_rows(d.terminal_constraints, s.cone_facets, radius, s.terminal_cone_facets,
+                           s.sample_time, g);
+    d.terminal_constraints.validate(9, 3);
+  }
 
   d.disturbance.Bd = Matrix::Zero(9, 3);
   const double Ts = s.sample_time;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/model/riccati.hpp"
 
 namespace trackmpc::sim {
 
@@ -52,13 +53,41 @@ estimation::KalmanSettings flight_kalman(const estimation::KalmanSettings& given
   return k;
 }
 
-/// The settings both MPC kinds share: horizon, stage weights, QP, Gilbert–Tan cap, preview.
+/// The terminal law K = LQR(Q_f, R_f) and P = (A+BK)ᵀP(A+BK) + Q + KᵀRK (the stage weights Q,
+/// R): V_f(x⁺) − V_f(x) = −ℓ(x, Kx) under the terminal law (Limon et al. 2008, Assumption 1).
+/// Left empty (the MPCs' own LQR(Q, R)) when the terminal weights are zero.
+void terminal_law(const FlightControllerSettings& s, const model::LinearModel& model,
+                  const Matrix& Q, const Matrix& R, Matrix& K, Matrix& P) {
+  const bool stage = s.terminal_state_weight.isZero(0.0) && s.terminal_input_weight == 0.0;
+  if (stage) return;
+  if (!s.terminal_state_weight.allFinite() || (s.terminal_state_weight.array() <= 0.0).any()) {
+    throw InvalidArgument("settings.terminal_state_weight",
+                          "expected three finite weights > 0 (or all zero with "
+                          "terminal_input_weight = 0: the stage weights)");
+  }
+  if (!(s.terminal_input_weight > 0.0) || !std::isfinite(s.terminal_input_weight)) {
+    throw InvalidArgument("settings.terminal_input_weight",
+                          "expected a finite weight > 0 with terminal_state_weight given");
+  }
+  const Matrix Qf = diagonal9(s.terminal_state_weight);
+  const Matrix Rf = s.terminal_input_weight * Matrix::Identity(3, 3);
+  K = model::lqr(model.A(), model.B(), Qf, Rf).K;
+  const Matrix A_cl = model.A() + model.B() * K;
+  P = model::solve_discrete_lyapunov(A_cl, Q + K.transpose() * R * K);
+}
+
+/// The settings both MPC kinds share: horizon, stage weights, terminal ingredient, QP,
+/// Gilbert–Tan cap, preview.
 template <class MpcSettings>
-MpcSettings common_mpc_settings(const FlightControllerSettings& s) {
+MpcSettings common_mpc_settings(const FlightControllerSettings& s,
+                                const model::LinearModel& model) {
   MpcSettings m;
   m.horizon = s.horizon;
   m.Q = diagonal9(s.state_weight);
   m.R = s.input_weight * Matrix::Identity(3, 3);
+  m.terminal = s.terminal;
+  m.lambda = s.lambda;
+  terminal_law(s, model, m.Q, m.R, m.K, m.P);
   m.qp = s.qp;
   m.max_set_iterations = s.max_set_iterations;
   if (s.preview) {
@@ -80,17 +109,18 @@ std::unique_ptr<mpc::Controller> make_mpc(
   corrected.Dd.block(6, 0, 3, 3).setIdentity();
   const estimation::DisturbanceModel& dist = s.disturbance_model ? corrected : none;
   if (s.kind == FlightControllerKind::MpcForTracking) {
-    mpc::MpcForTrackingSettings m = common_mpc_settings<mpc::MpcForTrackingSettings>(s);
+    mpc::MpcForTrackingSettings m = common_mpc_settings<mpc::MpcForTrackingSettings>(s, d.model);
     m.offset = mpc::OffsetCost::OutputQuadratic;
     Vector qs(9);
     qs << Vector3::Constant(s.offset_weight), Vector::Constant(6, 1e-2);
     m.Q_s = qs.asDiagonal();
     m.invariant_set = std::move(gamma);
+    m.terminal_constraints = d.terminal_constraints;
     auto c = std::make_unique<mpc::MpcForTracking>(d.model, d.constraints, m, dist);
     out = c->shared_invariant_set();
     return c;
   }
-  mpc::TrackingMpcSettings t = common_mpc_settings<mpc::TrackingMpcSettings>(s);
+  mpc::TrackingMpcSettings t = common_mpc_settings<mpc::TrackingMpcSettings>(s, d.model);
   t.invariant_set = std::move(gamma);
   auto c = std::make_unique<mpc::TrackingMpc>(d.model, d.constraints, t, dist);
   out = c->shared_invariant_set();

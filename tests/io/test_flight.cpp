@@ -184,6 +184,35 @@ TEST(Flight, ParseErrorsAtTheKey) {
       "square", "planner.goal.square", "unknown key (expected one of: circle)");
 }
 
+// The MPCs' terminal ingredients (docs/flight.md "Terminal ingredients"), parsed only (no set-up).
+TEST(Flight, TerminalKeysAreReadAndCheckedAtTheKey) {
+  const std::string mpc =
+      replace(kPid,
+              "  kind: pid\n  translational: {tilt_max: 0.5}\n  pid: {position_gain: 1.0, "
+              "feed_forward: true}",
+              "  kind: mpc_for_tracking\n  terminal: equality\n  lambda: 0.6\n"
+              "  terminal_state_weight: [100, 10, 1]\n  terminal_input_weight: 0.02");
+  const io::FlightScenario s = io::parse_flight_scenario(mpc, "mpc.yaml");
+  EXPECT_EQ(s.controller.terminal, mpc::TerminalKind::Equality);
+  EXPECT_DOUBLE_EQ(s.controller.lambda, 0.6);
+  EXPECT_DOUBLE_EQ(s.controller.terminal_state_weight.y(), 10.0);
+  EXPECT_DOUBLE_EQ(s.controller.terminal_input_weight, 0.02);
+  const io::FlightScenario d = io::parse_flight_scenario(kPid, "pid.yaml");
+  EXPECT_EQ(d.controller.terminal, mpc::TerminalKind::InvariantSet);
+  EXPECT_TRUE(d.controller.terminal_state_weight.isZero(0.0));  // the stage weights
+  expect_parse_error(replace(mpc, "terminal: equality", "terminal: none"), "none",
+                     "controller.terminal", "expected one of invariant_set, equality");
+  expect_parse_error(replace(mpc, "lambda: 0.6", "lambda: 1.5"), "1.5", "controller.lambda",
+                     "expected a number in (0, 1)");
+  expect_parse_error(replace(mpc, "  terminal_input_weight: 0.02", ""), "[100, 10, 1]",
+                     "controller.terminal_state_weight",
+                     "expected both terminal_state_weight and terminal_input_weight");
+  expect_parse_error(replace(mpc, "[100, 10, 1]", "[100, 0, 1]"), "[100, 0, 1]",
+                     "controller.terminal_state_weight", "expected positive numbers");
+  expect_parse_error(replace(kPid, "kind: pid", "kind: pid\n  lambda: 0.5"), "lambda",
+                     "controller.lambda", "not a key of a 'pid' controller");
+}
+
 TEST(Flight, SetUpErrorsAtTheKeyInCheckAndRun) {
   const std::string b = kPid;
   // The airframe's tilt limit is 45 degrees.

@@ -8,6 +8,7 @@
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/multicopter/flatness.hpp"
 #include "trackmpc/multicopter/outer_loop.hpp"
+#include "trackmpc/sets/polyhedron.hpp"
 
 using namespace trackmpc;
 using multicopter::TranslationalSettings;
@@ -119,6 +120,46 @@ TEST(TranslationalDesign, RejectsLimitsThatLeaveNoRoom) {
   s.position_min = Vector3(1, 0, 0);
   s.position_max = Vector3(0, 1, 1);
   EXPECT_THROW(multicopter::translational_design(vehicle(), s), InvalidArgument);
+}
+
+// Z_f of the terminal set: Z with its tilt polygon replaced by the largest inscribed regular
+// K_f-gon of the two orientations: Z_f ⊆ Z, and it touches Z's polygon (not needlessly small).
+TEST(TranslationalDesign, TheTerminalTiltPolygonIsInscribedInTheStagePolygon) {
+  const multicopter::Vehicle veh = vehicle();
+  for (const int K_f : {3, 4, 6, 8}) {
+    SCOPED_TRACE(K_f);
+    TranslationalSettings s;
+    s.terminal_cone_facets = K_f;
+    const auto d = multicopter::translational_design(veh, s);
+    const mpc::Constraints& zf = d.terminal_constraints;
+    ASSERT_EQ(zf.h.size(), K_f);
+    EXPECT_EQ(zf.x_min, d.constraints.x_min);
+    EXPECT_EQ(zf.u_max, d.constraints.u_max);
+    Matrix Hf, Hz;
+    Vector hf, hz;
+    zf.stacked(Hf, hf);
+    d.constraints.stacked(Hz, hz);
+    const sets::Polyhedron Pf(Hf, hf), Pz(Hz, hz);
+    EXPECT_TRUE(Pf.is_subset_of(Pz));
+    // The tightest tilt row of Z over Z_f: active (to LP tolerance).
+    double tightest = -1e9;
+    const Index first_tilt = Hz.rows() - d.constraints.h.size();
+    for (Index i = first_tilt; i < Hz.rows(); ++i) {
+      tightest = std::max(tightest, Pf.support(Hz.row(i).transpose()) - hz(i));
+    }
+    EXPECT_NEAR(tightest, 0.0, 1e-6);
+  }
+  TranslationalSettings s;
+  EXPECT_EQ(s.terminal_cone_facets, 6);
+  s.terminal_cone_facets = 0;
+  EXPECT_EQ(multicopter::translational_design(veh, s).terminal_constraints.x_min.size(), 0);
+  s.terminal_cone_facets = 2;
+  try {
+    multicopter::translational_design(veh, s);
+    FAIL() << "expected an error";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "settings.terminal_cone_facets");
+  }
 }
 
 // The PID on the outer model itself (a perfect inner loop): it reaches a set-point, and its

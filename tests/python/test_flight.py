@@ -63,3 +63,31 @@ def test_bad_flight_settings_are_rejected():
     plan = tm.Reference.constant(np.zeros(9))
     with pytest.raises(tm.InvalidArgument, match="duration"):
         tm.Flight(air, _pid_stack(), plan, fs)
+
+
+def test_terminal_ingredients_are_set_from_python():
+    # The defaults (docs/flight.md "Terminal ingredients") and the terminal equality, which
+    # needs no Γ (set-up in milliseconds): a wind hover stays offset-free and feasible.
+    s = tm.FlightControllerSettings()
+    assert s.terminal == tm.TerminalKind.InvariantSet
+    assert s.lam == pytest.approx(0.7)
+    assert s.translational.terminal_cone_facets == 6
+    assert np.all(np.asarray(s.terminal_state_weight) == 0.0) and s.terminal_input_weight == 0.0
+    s.terminal = tm.TerminalKind.Equality
+    air = tm.Airframe.quadrotor_1kg()
+    stack = tm.make_flight_stack(air, s)
+    plan = tm.Reference.constant(np.array([0.0, 0.0, 1.0, 0, 0, 0, 0, 0, 0]))
+    fs = tm.FlightSettings()
+    fs.duration = 10.0
+    fs.start = np.array([0.0, 0.0, 1.0])
+    fs.wind_mean = np.array([3.0, 0.0, 0.0])
+    f = tm.Flight(air, stack, plan, fs)
+    f.run()
+    m = f.metrics()
+    assert m["failed_steps"] == 0
+    assert m["final_position_error"] < 1e-4
+    # A terminal state weight without its input weight is rejected, naming the field.
+    s = tm.FlightControllerSettings()
+    s.terminal_state_weight = np.array([1000.0, 10.0, 0.1])
+    with pytest.raises(tm.InvalidArgument, match="terminal_input_weight"):
+        tm.make_flight_stack(air, s)

@@ -9,6 +9,7 @@
 
 #include "support/alloc_counter.hpp"
 #include "trackmpc/core/error.hpp"
+#include "trackmpc/model/riccati.hpp"
 #include "trackmpc/multicopter/courses.hpp"
 #include "trackmpc/sim/flight.hpp"
 #include "trackmpc/sim/flight_reference.hpp"
@@ -90,6 +91,26 @@ TEST(Flight, MpcForTrackingFliesOffsetFreeFeasiblyAndBeatsThePid) {
   // Drag 0.16 N/(m/s) · 3 m/s / 1 kg = 0.48 m/s² along x.
   EXPECT_NEAR(d_hat.x(), 0.48, 5e-3);
   EXPECT_LT(hover.rms_disturbance_error, 0.02);
+
+  // Γ at the defaults (docs/flight.md "Terminal ingredients": λ = 0.7, Γ built for the hexagon
+  // inscribed in Z's octagon) serves the estimates d̂ of the box |d_i| <= 3 m/s² whose steady
+  // state lies in λZ_f: every face centre of the box, lateral |d_xy| <= 3.79 m/s² at d_z = 0,
+  // more for d_z < 0 (a heavier vehicle), but not the corners (3, 3, 0) and (3, 3, 3) that
+  // Γ of Z at λ = 0.99 (1128 rows) still served.
+  {
+    const auto& mft = dynamic_cast<const mpc::MpcForTracking&>(*mpc.controller);
+    EXPECT_LT(mft.invariant_set().gamma.num_constraints(), 650);  // measured 604
+    Vector x = hover_at(Vector3(0.0, 0.0, 1.0));
+    for (const Vector3& d : {Vector3(3, 0, 0), Vector3(0, -3, 0), Vector3(0, 0, 3),
+                             Vector3(0, 0, -3), Vector3(2.5, 2.5, 0), Vector3(-3, 3, -3)}) {
+      x.tail<3>() = -d;  // hovering against d: a = −d
+      EXPECT_TRUE(mft.is_feasible(x, d)) << d.transpose();
+    }
+    for (const Vector3& d : {Vector3(3, 3, 0), Vector3(3, 3, 3)}) {
+      x.tail<3>() = -d;
+      EXPECT_FALSE(mft.is_feasible(x, d)) << d.transpose();
+    }
+  }
 
   // The figure-eight (3 m x 1.5 m, minimum snap at the design's limits) on the nominal
   // vehicle: within 0.35 m everywhere, no rotor saturated, every QP solved.
@@ -209,6 +230,56 @@ TEST(Flight, TrackingMpcLosesFeasibilityOnATooAggressivePlan) {
   const sim::FlightMetrics aggressive = fly_eight(tracking, 2.0, 1.0, 0.0);
   print("eight, 2x too fast, tracking MPC", aggressive);
   EXPECT_GT(aggressive.failed_steps, 10);
+}
+
+// The terminal equality x(N) = x_s (no Γ): the QP keeps only the stage rows and stays feasible,
+// but at N = 20 (0.4 s) every predicted trajectory must come to rest, so the eight is flown far
+// behind the plan (measured RMS 1.56 m against 0.09 m with Γ): not the default.
+TEST(Flight, TerminalEqualityDropsGammaButCannotKeepUpWithTheEight) {
+  sim::FlightControllerSettings cs;
+  cs.terminal = mpc::TerminalKind::Equality;
+  sim::FlightStack eq = sim::make_flight_stack(kAirframe, cs);
+  EXPECT_EQ(eq.invariant_set, nullptr);
+  const auto& mft = dynamic_cast<const mpc::MpcForTracking&>(*eq.controller);
+  EXPECT_LT(mft.qp_constraints(), 400);  // measured 369 (with Γ 944)
+  Vector3 d_hat = Vector3::Zero();
+  const sim::FlightMetrics hover = hover_in_wind(eq, Vector3(3.0, 0.0, 0.0), &d_hat);
+  print("hover, wind 3 m/s, terminal equality", hover);
+  EXPECT_EQ(hover.failed_steps, 0);
+  EXPECT_LT(hover.final_position_error, 1e-6);
+  const sim::FlightMetrics eight = fly_eight(eq, 1.0, 1.0, 0.0);
+  print("eight, nominal, terminal equality", eight);
+  EXPECT_EQ(eight.failed_steps, 0);
+  EXPECT_GT(eight.rms_position_error, 0.5);
+}
+
+// A faster terminal law K = LQR(Q_f, R_f): P solves the Lyapunov equation of A + BK with the
+// stage weights (so V_f decreases by the stage cost) and Γ has fewer rows, but Γ is smaller in
+// the velocity directions and the eight is tracked worse (at λ = 0.99 and Z: 505 rows against
+// 1128, RMS 0.19 m and max 0.59 m against 0.09 / 0.30 m): an option, not the default.
+TEST(Flight, AFasterTerminalLawGivesFewerRowsAndAValidTerminalCost) {
+  sim::FlightControllerSettings cs;
+  cs.terminal_state_weight = Vector3(1000.0, 10.0, 0.1);
+  cs.terminal_input_weight = 0.01;
+  sim::FlightStack fast = sim::make_flight_stack(kAirframe, cs);
+  const auto& mft = dynamic_cast<const mpc::MpcForTracking&>(*fast.controller);
+  const model::LinearModel& m = fast.design.model;
+  Vector qf(9), q(9);
+  qf << Vector3::Constant(1000.0), Vector3::Constant(10.0), Vector3::Constant(0.1);
+  q << Vector3::Constant(10.0), Vector3::Constant(1.0), Vector3::Constant(0.1);
+  const Matrix K = model::lqr(m.A(), m.B(), qf.asDiagonal(), 0.01 * Matrix::Identity(3, 3)).K;
+  EXPECT_LT((mft.K() - K).norm(), 1e-9 * K.norm());
+  const Matrix A_K = m.A() + m.B() * K;
+  const Matrix Q = q.asDiagonal(), R = 0.01 * Matrix::Identity(3, 3);
+  const Matrix residual = A_K.transpose() * mft.P() * A_K - mft.P() + Q + K.transpose() * R * K;
+  EXPECT_LT(residual.norm(), 1e-8 * mft.P().norm());
+  EXPECT_LT(mft.invariant_set().gamma.num_constraints(), 450);  // the defaults' Γ: 604
+  const sim::FlightMetrics eight = fly_eight(fast, 1.0, 1.0, 0.0);
+  print("eight, nominal, terminal LQR (1000, 10, 0.1)", eight);
+  EXPECT_EQ(eight.failed_steps, 0);
+  EXPECT_LT(eight.rms_position_error, 0.3);
+  cs.terminal_input_weight = 0.0;  // a state weight without an input weight
+  EXPECT_THROW(sim::make_flight_stack(kAirframe, cs), InvalidArgument);
 }
 
 TEST(Flight, BadSetUpIsRejectedWithTheArgumentNamed) {

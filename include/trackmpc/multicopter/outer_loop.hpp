@@ -47,7 +47,13 @@ struct TranslationalSettings {
   /// ω_max given to the jerk bound = body_rate_fraction · Vehicle::omega_max (the rest is the
   /// attitude feedback's).
   double body_rate_fraction = 0.8;
-  int cone_facets = 8;                                  ///< K >= 3 sides of each tilt polygon
+  int cone_facets = 8;  ///< K >= 3 sides of each tilt polygon
+  /// The MPC for tracking's terminal set Γ is built for Z_f: Z with its tilt polygon replaced by
+  /// the largest regular polygon of `terminal_cone_facets` sides (normals at 2πj/K_f or
+  /// π/K + 2πj/K_f) inscribed in it, so Z_f ⊆ Z and Γ has fewer rows (docs/flight.md
+  /// "Terminal ingredients"). 0: Γ for Z itself. 6 (a hexagon in the octagon): 604 rows
+  /// instead of 708 at λ = 0.7, the same flights.
+  int terminal_cone_facets = 6;
   Vector3 position_min = Vector3(-50.0, -50.0, -50.0);  ///< flight volume, m
   Vector3 position_max = Vector3(50.0, 50.0, 50.0);
   double velocity_max = 5.0;     ///< |v_i| <= v_max, m/s
@@ -60,8 +66,10 @@ struct TranslationalSettings {
 /// The outer loop's model, constraints and disturbance model (see the header comment).
 struct TranslationalDesign {
   explicit TranslationalDesign(model::LinearModel m) : model(std::move(m)) {}
-  model::LinearModel model;                  ///< n = 9 (p, v, a), m = 3 (j), p = 9 (C = I)
-  mpc::Constraints constraints;              ///< boxes on p, v, a, j and the thrust-cone rows
+  model::LinearModel model;      ///< n = 9 (p, v, a), m = 3 (j), p = 9 (C = I)
+  mpc::Constraints constraints;  ///< boxes on p, v, a, j and the thrust-cone rows
+  /// Z_f ⊆ Z for the terminal set (terminal_cone_facets > 0; else empty: Γ for Z).
+  mpc::Constraints terminal_constraints;
   estimation::DisturbanceModel disturbance;  ///< d ∈ R³ in v̇ (and p), |d_i| <= d_max
   double thrust_low = 0.0;                   ///< f_lo, m/s²
   double thrust_high = 0.0;                  ///< f_hi, m/s²

@@ -53,6 +53,22 @@ struct FlightControllerSettings {
   /// r(k+N). The terminal ingredients are unchanged, so the QP stays feasible whatever the plan.
   bool preview = true;
   Vector3 preview_weight = Vector3(1000.0, 100.0, 1.0);
+  /// The MPC for tracking's terminal ingredient (8e): InvariantSet (Γ = O^w_{∞,λ} for the
+  /// terminal law u = K(x − x_s) + u_s) or Equality (x(N) = x_s, V_f = 0; Γ is not built).
+  mpc::TerminalKind terminal = mpc::TerminalKind::InvariantSet;
+  /// λ of both MPCs: the artificial (or target) steady states lie in λZ (theory.md A.2); with the
+  /// disturbance model Γ then holds for the estimates d̂ of the box |d| <= d_max whose steady
+  /// state lies in λZ. In (0, 1). 0.7 instead of the library's 0.99: Γ has 708 rows instead
+  /// of 1128, the same flights (docs/flight.md "Terminal ingredients").
+  double lambda = 0.7;
+  /// The terminal law K = LQR(terminal_state_weight per (p, v, a), terminal_input_weight · I);
+  /// the terminal cost P then solves the Lyapunov equation of A + BK with the stage weights,
+  /// P = (A+BK)ᵀP(A+BK) + Q + KᵀRK, so V_f still decreases by the stage cost (Limon et al.
+  /// 2008, Assumption 1). A faster K gives a Γ of fewer rows but a smaller one (docs/flight.md,
+  /// "Terminal ingredients"). Zero (the default): the stage weights, K = LQR(Q, R) and P its
+  /// Riccati solution.
+  Vector3 terminal_state_weight = Vector3::Zero();
+  double terminal_input_weight = 0.0;
   qp::QpSettings qp;
   /// Gilbert–Tan iterations for Γ / O_∞ (the 50 Hz triple integrator's slow LQR modes need
   /// a few hundred).
