@@ -6,6 +6,9 @@
 //                  `reps` times from a reset controller and estimator; per sample the median
 //                  over the repetitions, then the median and the worst sample are printed (as
 //                  in ../shared/bench/README.md)
+//                  (and the estimator update alone); `bench_flight REPS variants` also times
+//                  the terminal ingredients of docs/flight.md (λ, a faster terminal law, the
+//                  terminal equality), each with its QP size
 //   inner step   = AttitudeController::control + Mixer::allocate (500 Hz), median and worst
 //   plant        = MulticopterPlant::step at 500 Hz with RK4 at 1 ms: simulated s per wall s
 // Timed with steady_clock around the calls. Not a peer comparison (no peer flies this stack).
@@ -13,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "trackmpc/multicopter/courses.hpp"
@@ -61,13 +65,16 @@ Recorded record(const multicopter::Airframe& air, sim::FlightStack& stack) {
   return rec;
 }
 
-void outer_step(const multicopter::Airframe& air, Index horizon, int reps) {
-  sim::FlightControllerSettings cs;
-  cs.horizon = horizon;
-  sim::FlightStack stack = sim::make_flight_stack(air, cs);
+struct Variant {
+  const char* name;
+  sim::FlightControllerSettings settings;
+};
+
+void outer_step(const multicopter::Airframe& air, const Variant& v, int reps) {
+  sim::FlightStack stack = sim::make_flight_stack(air, v.settings);
   const Recorded rec = record(air, stack);
   const std::size_t K = rec.y.size();
-  std::vector<std::vector<double>> per_sample(K);
+  std::vector<std::vector<double>> per_sample(K), per_sample_est(K);
   int failed = 0;
   for (int rep = 0; rep < reps; ++rep) {
     stack.controller->reset();
@@ -77,21 +84,26 @@ void outer_step(const multicopter::Airframe& air, Index horizon, int reps) {
     for (std::size_t k = 0; k < K; ++k) {
       const auto t0 = Clock::now();
       stack.estimator->update(rec.u_prev[k], rec.y[k]);
+      const auto t_est = Clock::now();
       const mpc::ControlResult& r = stack.controller->control(
           stack.estimator->x_hat(), rec.window[k], stack.estimator->d_hat());
       const auto t1 = Clock::now();
       if (!is_success(r.status)) ++failed;
       per_sample[k].push_back(us(t0, t1));
+      per_sample_est[k].push_back(us(t0, t_est));
     }
   }
-  std::vector<double> med;
-  for (auto& v : per_sample) med.push_back(median(v));
+  std::vector<double> med, med_est;
+  for (auto& s : per_sample) med.push_back(median(s));
+  for (auto& s : per_sample_est) med_est.push_back(median(s));
   const auto& mft = dynamic_cast<const mpc::MpcForTracking&>(*stack.controller);
   std::printf(
-      "outer step (estimator + MPC for tracking, N = %ld, preview): median %.1f us, "
-      "worst %.1f us over %zu samples x %d reps; QP %ld variables, %ld rows; %d failed\n",
-      static_cast<long>(horizon), median(med), *std::max_element(med.begin(), med.end()), K, reps,
-      static_cast<long>(mft.qp_variables()), static_cast<long>(mft.qp_constraints()), failed);
+      "outer step [%s] (estimator + MPC for tracking, N = %ld, preview): median %.1f us "
+      "(estimator %.1f us), worst %.1f us over %zu samples x %d reps; QP %ld variables, %ld rows; "
+      "%d failed\n",
+      v.name, static_cast<long>(v.settings.horizon), median(med), median(med_est),
+      *std::max_element(med.begin(), med.end()), K, reps, static_cast<long>(mft.qp_variables()),
+      static_cast<long>(mft.qp_constraints()), failed);
 }
 
 void inner_step(const multicopter::Airframe& air) {
@@ -129,10 +141,30 @@ void plant_speed(const multicopter::Airframe& air) {
 
 int main(int argc, char** argv) {
   const int reps = argc > 1 ? std::atoi(argv[1]) : 5;
+  // "variants": also the terminal ingredients of docs/flight.md ("Terminal ingredients").
+  const bool variants = argc > 2 && std::string(argv[2]) == "variants";
   const multicopter::Airframe air = multicopter::Airframe::quadrotor_1kg();
   std::printf("multicopter flight stack (RotorS Pelican preset, 50 Hz outer loop)\n");
-  outer_step(air, 20, reps);
-  outer_step(air, 10, reps);
+  sim::FlightControllerSettings cs;
+  outer_step(air, {"default", cs}, reps);
+  sim::FlightControllerSettings n10 = cs;
+  n10.horizon = 10;
+  outer_step(air, {"default", n10}, reps);
+  if (variants) {
+    sim::FlightControllerSettings v = cs;
+    v.translational.terminal_cone_facets = 0;  // Γ of Z itself
+    v.lambda = 0.99;
+    outer_step(air, {"Gamma of Z, lambda 0.99", v}, reps);
+    v.lambda = 0.7;
+    outer_step(air, {"Gamma of Z, lambda 0.7", v}, reps);
+    v = cs;
+    v.terminal_state_weight = Vector3(1000.0, 10.0, 0.1);
+    v.terminal_input_weight = 0.01;
+    outer_step(air, {"terminal LQR (1000, 10, 0.1)", v}, reps);
+    v = cs;
+    v.terminal = mpc::TerminalKind::Equality;
+    outer_step(air, {"terminal equality", v}, reps);
+  }
   inner_step(air);
   plant_speed(air);
   return 0;

@@ -273,7 +273,8 @@ TEST(Flight, AFasterTerminalLawGivesFewerRowsAndAValidTerminalCost) {
   const Matrix Q = q.asDiagonal(), R = 0.01 * Matrix::Identity(3, 3);
   const Matrix residual = A_K.transpose() * mft.P() * A_K - mft.P() + Q + K.transpose() * R * K;
   EXPECT_LT(residual.norm(), 1e-8 * mft.P().norm());
-  EXPECT_LT(mft.invariant_set().gamma.num_constraints(), 450);  // the defaults' Γ: 604
+  EXPECT_LT(mft.invariant_set().gamma.num_constraints(),
+            450);  // measured 333; the defaults' Γ: 604
   const sim::FlightMetrics eight = fly_eight(fast, 1.0, 1.0, 0.0);
   print("eight, nominal, terminal LQR (1000, 10, 0.1)", eight);
   EXPECT_EQ(eight.failed_steps, 0);
