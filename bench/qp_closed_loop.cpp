@@ -49,7 +49,7 @@ double median(std::vector<double> v) {
 
 struct Row {
   std::string problem, solver;
-  double median_us = 0, worst_us = 0, setup_us = 0, accuracy = 0;
+  double median_us = 0, worst_us = 0, setup_us = 0, update_us = -1, accuracy = 0;
   double mean_it = 0;
   int max_it = 0, failures = 0, reference_failures = 0, worst_step = 0;
   long nz = 0, rows = 0;
@@ -89,6 +89,18 @@ Row run_active_set(bench::ClosedLoopProblem p, int reps, bool prestabilised) {
   row.nz = static_cast<long>(dense.nz());
   row.rows = static_cast<long>(dense.n_ineq());
   row.setup_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  if (!prestabilised) {
+    // The update path for new model data or weights (here the same data): the condensed
+    // matrices and the solver's factorisations recomputed in place, median of 5.
+    std::vector<double> t;
+    for (int i = 0; i < 5; ++i) {
+      const auto a = Clock::now();
+      condenser.update_matrices(p.ocp, dense);
+      solver.update_matrices(dense);
+      t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - a).count());
+    }
+    row.update_us = median(t);
+  }
   qp::QpSettings tight;
   tight.tol_primal = 1e-12;
   tight.tol_dual = 1e-12;
@@ -165,17 +177,19 @@ int main(int argc, char** argv) {
   if (names.empty()) names = bench::closed_loop_problem_names();
   std::printf("Closed-loop MPC QPs (shared/bench/qp), %d repetitions, times of solve() only\n",
               reps);
-  std::printf("%-15s %-22s %6s %5s %9s %9s %5s %9s %9s %8s %10s %10s\n", "problem", "solver", "nz",
-              "rows", "median_us", "worst_us", "@step", "mean_it", "max_it", "fails", "accuracy",
-              "setup_us");
+  std::printf("%-15s %-22s %6s %5s %9s %9s %5s %9s %9s %8s %10s %10s %10s\n", "problem", "solver",
+              "nz", "rows", "median_us", "worst_us", "@step", "mean_it", "max_it", "fails",
+              "accuracy", "setup_us", "update_us");
   for (const auto& name : names) {
     bench::ClosedLoopProblem p =
         bench::load_closed_loop_problem(bench::closed_loop_problem_path(name));
     for (const bool pre : {false, true}) {
       const Row r = run_active_set(p, reps, pre);
-      std::printf("%-15s %-22s %6ld %5ld %9.2f %9.2f %5d %9.2f %9d %8d %10.1e %10.0f%s\n",
+      char update[32] = "-";
+      if (r.update_us >= 0) std::snprintf(update, sizeof update, "%.0f", r.update_us);
+      std::printf("%-15s %-22s %6ld %5ld %9.2f %9.2f %5d %9.2f %9d %8d %10.1e %10.0f %10s%s\n",
                   r.problem.c_str(), r.solver.c_str(), r.nz, r.rows, r.median_us, r.worst_us,
-                  r.worst_step, r.mean_it, r.max_it, r.failures, r.accuracy, r.setup_us,
+                  r.worst_step, r.mean_it, r.max_it, r.failures, r.accuracy, r.setup_us, update,
                   r.reference_failures ? "  (reference failed at some steps)" : "");
     }
     const Peer peer = daqp(name);

@@ -1,5 +1,6 @@
 #include "trackmpc/qp/condensing.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -19,35 +20,21 @@ Condenser::Condenser(const OcpQp& ocp, DenseQp& dense) {
 void Condenser::setup(const OcpQp& ocp) {
   ocp.validate();
   const std::size_t n_stages = ocp.dims.size();
-  const std::size_t N = n_stages - 1;
   u_offset_.assign(n_stages, 0);
   nz_ = 0;
   for (std::size_t k = 0; k < n_stages; ++k) {
     u_offset_[k] = nz_;
     nz_ += ocp.dims[k].nu;
   }
-  // Prediction matrices (Borrelli et al. 2017, eq. 8.8): Γ_0 = 0,
-  // Γ_{k+1} = A_k Γ_k + B_k E_k, with E_k the selector of u_k in z.
+  Index max_nu = 0;
+  for (const StageDims& d : ocp.dims) max_nu = std::max(max_nu, d.nu);
   gamma_.resize(n_stages);
-  gamma_[0] = Matrix::Zero(ocp.dims[0].nx, nz_);
-  for (std::size_t k = 0; k < N; ++k) {
-    gamma_[k + 1] = ocp.A[k] * gamma_[k];
-    gamma_[k + 1].middleCols(u_offset_[k], ocp.dims[k].nu) += ocp.B[k];
-  }
-  // Condensed Hessian: Σ_k Γ_kᵀQ_kΓ_k + E_kᵀS_kΓ_k + Γ_kᵀS_kᵀE_k + E_kᵀR_kE_k.
-  H_ = Matrix::Zero(nz_, nz_);
+  adj_blocks_.resize(n_stages);
   for (std::size_t k = 0; k < n_stages; ++k) {
-    const Index nu = ocp.dims[k].nu, off = u_offset_[k];
-    H_.noalias() += gamma_[k].transpose() * (ocp.Q[k] * gamma_[k]);
-    if (nu > 0) {
-      const Matrix SG = ocp.S[k] * gamma_[k];
-      H_.middleRows(off, nu) += SG;
-      H_.middleCols(off, nu) += SG.transpose();
-      H_.block(off, off, nu, nu) += ocp.R[k];
-    }
+    gamma_[k] = Matrix::Zero(ocp.dims[k].nx, nz_);
+    adj_blocks_[k] = Matrix::Zero(ocp.dims[k].nx, max_nu);
   }
-  H_ = 0.5 * (H_ + H_.transpose()).eval();
-
+  H_ = Matrix::Zero(nz_, nz_);
   // Constraint rows: per stage, general constraints, then bounded state components (k >= 1;
   // the stage-0 state is x0, so its bounds are not constraints).
   g_row_.assign(n_stages, 0);
@@ -67,17 +54,6 @@ void Condenser::setup(const OcpQp& ocp) {
     n_rows_ += static_cast<Index>(x_index_[k].size());
   }
   C_ = Matrix::Zero(n_rows_, nz_);
-  for (std::size_t k = 0; k < n_stages; ++k) {
-    const Index ng = ocp.dims[k].ng, nu = ocp.dims[k].nu;
-    if (ng > 0) {
-      C_.middleRows(g_row_[k], ng).noalias() = ocp.D[k] * gamma_[k];
-      if (nu > 0) C_.block(g_row_[k], u_offset_[k], ng, nu) += ocp.E[k];
-    }
-    for (std::size_t j = 0; j < x_index_[k].size(); ++j) {
-      C_.row(x_row_[k] + static_cast<Index>(j)) = gamma_[k].row(x_index_[k][j]);
-    }
-  }
-
   xbar_.resize(n_stages);
   adj_.resize(n_stages);
   dx_.resize(n_stages);
@@ -86,6 +62,110 @@ void Condenser::setup(const OcpQp& ocp) {
     adj_[k] = Vector::Zero(ocp.dims[k].nx);
     dx_[k] = Vector::Zero(ocp.dims[k].nx);
   }
+  compute_predictions(ocp);
+  compute_hessian(ocp);
+  compute_rows(ocp);
+}
+
+// Prediction matrices (Borrelli et al. 2017, eq. 8.8) by column blocks: the block of u_j in
+// Γ_k is zero for k <= j, B_j at k = j + 1 and A_{k-1}·(block in Γ_{k-1}) after, so only the
+// nonzero blocks are computed (O(N²·n²·m) instead of the O(N²·n²·m·N) of full-width products).
+void Condenser::compute_predictions(const OcpQp& ocp) {
+  const std::size_t N = u_offset_.size() - 1;
+  for (std::size_t j = 0; j < N; ++j) {
+    const Index nu = ocp.dims[j].nu, off = u_offset_[j];
+    if (nu == 0) continue;
+    gamma_[j + 1].middleCols(off, nu) = ocp.B[j];
+    for (std::size_t k = j + 1; k < N; ++k) {
+      gamma_[k + 1].middleCols(off, nu).noalias() =
+          ocp.A[k].lazyProduct(gamma_[k].middleCols(off, nu));
+    }
+  }
+}
+
+// The condensed Hessian by column blocks with a backward (adjoint) recursion — the Riccati-like
+// structure of the OCP instead of the dense products Σ_k Γ_kᵀQ_kΓ_k — in O(N²·n²·m):
+// with X_k the block of u_j in Γ_k (zero for k <= j),
+//   P_N = Q_N X_N,   P_k = Q_k X_k + A_kᵀP_{k+1},
+//   H_ij = B_iᵀP_{i+1} + S_i X_i  (i > j),   H_jj = R_j + B_jᵀP_{j+1},
+// since H_ij = Σ_{k>i} X_k^{(i)ᵀ}Q_k X_k^{(j)} + S_i X_i^{(j)} and X_k^{(i)} = Φ(k, i+1)B_i.
+// The lower block triangle is computed and mirrored. The blocks are small (n x m): coefficient-
+// wise (lazy) products, without the packing of Eigen's blocked matrix product.
+void Condenser::compute_hessian(const OcpQp& ocp) {
+  const std::size_t N = u_offset_.size() - 1;
+  for (std::size_t j = 0; j <= N; ++j) {
+    const Index nu = ocp.dims[j].nu, off = u_offset_[j];
+    if (nu == 0) continue;
+    auto P = [&](std::size_t k) { return adj_blocks_[k].leftCols(nu); };
+    P(N).noalias() = ocp.Q[N].lazyProduct(gamma_[N].middleCols(off, nu));
+    for (std::size_t i = N; i-- > j;) {
+      const Index nui = ocp.dims[i].nu, offi = u_offset_[i];
+      auto Hij = H_.block(offi, off, nui, nu);
+      Hij.noalias() = ocp.B[i].transpose().lazyProduct(P(i + 1));
+      if (i == j) {
+        Hij += ocp.R[j];
+        break;
+      }
+      Hij.noalias() += ocp.S[i].lazyProduct(gamma_[i].middleCols(off, nu));
+      P(i).noalias() = ocp.Q[i].lazyProduct(gamma_[i].middleCols(off, nu));
+      P(i).noalias() += ocp.A[i].transpose().lazyProduct(P(i + 1));
+    }
+  }
+  for (Index c = 0; c < nz_; ++c) {
+    for (Index r = 0; r < c; ++r) H_(r, c) = H_(c, r);
+  }
+}
+
+// The constraint rows D_kΓ_k (+ E_k on u_k's columns) and the rows of Γ_k of bounded states.
+void Condenser::compute_rows(const OcpQp& ocp) {
+  const std::size_t n_stages = u_offset_.size();
+  for (std::size_t k = 0; k < n_stages; ++k) {
+    const Index ng = ocp.dims[k].ng, nu = ocp.dims[k].nu;
+    if (ng > 0) {
+      // Γ_k is zero beyond the columns of u_0..u_{k−1}; u_k's columns hold E_k only.
+      const Index prefix = u_offset_[k];
+      C_.block(g_row_[k], 0, ng, prefix).noalias() = ocp.D[k] * gamma_[k].leftCols(prefix);
+      if (nu > 0) C_.block(g_row_[k], prefix, ng, nu) = ocp.E[k];
+    }
+    for (std::size_t j = 0; j < x_index_[k].size(); ++j) {
+      C_.row(x_row_[k] + static_cast<Index>(j)) = gamma_[k].row(x_index_[k][j]);
+    }
+  }
+}
+
+void Condenser::check_same_layout(const OcpQp& ocp, const DenseQp& dense) const {
+  const std::size_t n_stages = u_offset_.size();
+  bool same = ocp.dims.size() == n_stages && dense.nz() == nz_ && dense.n_ineq() == n_rows_ &&
+              dense.n_eq() == 0;
+  for (std::size_t k = 0; same && k < n_stages; ++k) {
+    const Index nu = (k + 1 < n_stages ? u_offset_[k + 1] : nz_) - u_offset_[k];
+    same = ocp.dims[k].nu == nu && ocp.dims[k].nx == gamma_[k].rows() &&
+           ocp.dims[k].ng == x_row_[k] - g_row_[k];
+  }
+  if (!same) {
+    throw DimensionError("ocp",
+                         "expected the stage dimensions given at set-up (and `dense` from "
+                         "make_dense() of this Condenser)");
+  }
+}
+
+void Condenser::update_weights(const OcpQp& ocp, DenseQp& dense) {
+  check_same_layout(ocp, dense);
+  ocp.validate();
+  compute_hessian(ocp);
+  dense.H = H_;
+  update(ocp, dense);
+}
+
+void Condenser::update_matrices(const OcpQp& ocp, DenseQp& dense) {
+  check_same_layout(ocp, dense);
+  ocp.validate();
+  compute_predictions(ocp);
+  compute_hessian(ocp);
+  compute_rows(ocp);
+  dense.H = H_;
+  dense.C = C_;
+  update(ocp, dense);
 }
 
 void Condenser::make_dense(const OcpQp& ocp, DenseQp& dense) {

@@ -45,7 +45,9 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   check_square(qp.H, "H");
   check_finite(qp.H, "H");
   check_symmetric(qp.H, "H");
-  qp.validate();
+  // The eigenvalue test of validate() is an O(n³) eigendecomposition; factorize()'s Cholesky
+  // proves H positive definite (the stricter condition this solver needs) at a third of it.
+  qp.validate_except_definiteness();
 
   n_ = qp.nz();
   m_eq_ = qp.n_eq();
@@ -103,7 +105,8 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
        << "; add a small regularisation such as H + 1e-8·max|H_ii|·I";
     throw InvalidArgument("H", os.str());
   }
-  Hinv_ = llt.solve(Matrix::Identity(n_, n_));
+  Hinv_.setIdentity();
+  llt.solveInPlace(Hinv_);
   // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
   // symmetrised inverse is not (G_ is symmetrised below instead).
   L_ = llt.matrixL();
@@ -133,6 +136,9 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // residual H·(H⁻¹a) − a is O(eps·‖H‖‖H⁻¹a‖) instead of O(eps·cond(H)·‖a‖), which keeps the
   // stationarity residual of ill-conditioned condensed Hessians (long horizons) at rounding
   // level, so that solve() rarely needs iterative refinement.
+  // (Forming G's general block as YᵀY with Y = L⁻¹A_genᵀ halves these flops, but its different
+  // rounding turned a degenerate random QP of Condensing.ExpandedSolutionSatisfiesOcpKkt from
+  // Optimal into NumericalFailure; the products below are kept.)
   MT_.noalias() = Hinv_ * A_gen_.transpose();
   G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
   G_.topRightCorner(m_gen_, n_) = MT_.transpose();

@@ -194,8 +194,15 @@ DenseQp::DenseQp(Index nz, Index n_eq, Index n_ineq)
       z_ub(Vector::Constant(nz, kInf)) {}
 
 void DenseQp::validate() const {
-  const Index n = H.rows();
   check_positive_semidefinite(H, "H");
+  validate_except_definiteness();
+}
+
+void DenseQp::validate_except_definiteness() const {
+  const Index n = H.rows();
+  check_square(H, "H");
+  check_finite(H, "H");
+  check_symmetric(H, "H");
   check_size(g, n, "g");
   check_finite(g, "g");
   check_shape(A_eq, A_eq.rows(), n, "A_eq");

@@ -12,10 +12,9 @@ namespace trackmpc::qp {
 
 ReducedDenseSolver::ReducedDenseSolver(const DenseQp& qp, const QpSettings& settings) {
   if (qp.nz() == 0) throw InvalidArgument("qp", "expected at least one variable, got nz = 0");
-  check_square(qp.H, "H");
-  check_finite(qp.H, "H");
-  check_symmetric(qp.H, "H");
-  qp.validate();
+  // Definiteness is proven by the Cholesky factorisation of the reduced Hessian ZᵀHZ (what the
+  // reduced QP needs; H itself may be semidefinite), not by an eigendecomposition of H.
+  qp.validate_except_definiteness();
   n_ = qp.nz();
   m_eq_ = qp.n_eq();
   m_c_ = qp.n_ineq();

@@ -6,8 +6,10 @@
 //   x_k = x̄_k + Γ_k z,   z = (u_0, ..., u_{N-1}),   x̄_0 = x0,  x̄_{k+1} = A_k x̄_k + b_k
 //
 // Γ_k (the prediction matrices) and the Hessian depend only on matrices and are computed once
-// at set-up; x̄_k, the gradient and the constraint bounds depend on x0, q, r, b and the bounds
-// and are refreshed by update() (real-time safe).
+// at set-up, by column blocks and a backward recursion in O(N²·n²·m); x̄_k, the gradient and the
+// constraint bounds depend on x0, q, r, b and the bounds and are refreshed by update() (real-time
+// safe). New weights or model data go through update_weights()/update_matrices(), which
+// recompute only what depends on them, in place.
 #include <vector>
 
 #include "trackmpc/core/types.hpp"
@@ -41,6 +43,17 @@ class Condenser {
   /// the matrices and dimensions given at set-up and `dense` must come from make_dense().
   void update(const OcpQp& ocp, DenseQp& dense) noexcept;
 
+  /// The update path for new weights (Q, S, R changed; A, B, D, E and the dimensions as at
+  /// set-up): recomputes the Hessian only (the prediction matrices and C are kept), writes it into
+  /// `dense` (from make_dense()) and refreshes the vectors as update() does. Set-up cost
+  /// O(N²·n²·m), no reallocation of `dense`; then call the solver's update_matrices(). Throws
+  /// DimensionError("ocp", ...) for other dimensions and what OcpQp::validate() throws.
+  void update_weights(const OcpQp& ocp, DenseQp& dense);
+  /// The update path for new model data (A, B, D, E and/or the weights; same dimensions and the
+  /// same bounded state components as at set-up): recomputes the prediction matrices, H and C in
+  /// place and refreshes the vectors. As update_weights() otherwise.
+  void update_matrices(const OcpQp& ocp, DenseQp& dense);
+
   /// Real-time safe: recovers the states and the OCP multipliers from a dense solution.
   /// `out` must be sized by out.resize(ocp). The dynamics multipliers follow the Lagrangian
   /// L = J + Σ_k pi_kᵀ(A_k x_k + B_k u_k + b_k − x_{k+1}) + Σ (signed bound multipliers)ᵀ(...).
@@ -57,6 +70,10 @@ class Condenser {
 
  private:
   void setup(const OcpQp& ocp);
+  void compute_predictions(const OcpQp& ocp);  // Γ_k by column blocks
+  void compute_hessian(const OcpQp& ocp);      // H by the backward recursion
+  void compute_rows(const OcpQp& ocp);         // C
+  void check_same_layout(const OcpQp& ocp, const DenseQp& dense) const;
 
   Index nz_ = 0;
   Index n_rows_ = 0;
@@ -67,9 +84,10 @@ class Condenser {
   std::vector<std::vector<Index>> x_index_;  // bounded state components of stage k
   Matrix H_;
   Matrix C_;
-  std::vector<Vector> xbar_;  // free response x̄_k
-  std::vector<Vector> adj_;   // adjoint p_k of the gradient recursion / pi in expand
-  std::vector<Vector> dx_;    // workspace nx_k
+  std::vector<Vector> xbar_;        // free response x̄_k
+  std::vector<Vector> adj_;         // adjoint p_k of the gradient recursion / pi in expand
+  std::vector<Vector> dx_;          // workspace nx_k
+  std::vector<Matrix> adj_blocks_;  // nx_k x max nu: the adjoint blocks P_k of compute_hessian()
 };
 
 }  // namespace trackmpc::qp

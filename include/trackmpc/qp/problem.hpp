@@ -81,6 +81,9 @@ struct DenseQp {
 
   /// Set-up check (shapes, finiteness, H symmetric PSD, lb <= ub); throws naming the item.
   void validate() const;
+  /// validate() without the eigenvalue test of H (an O(n³) eigendecomposition): for solvers that
+  /// prove H positive definite by factorising it anyway (the dense active set's Cholesky).
+  void validate_except_definiteness() const;
 };
 
 /// Solver settings. Fields marked (set-up) are read only when the solver is set up.

@@ -33,8 +33,9 @@ class ReducedDenseSolver {
   ReducedDenseSolver() = default;
   /// Validates `qp`, eliminates its equality rows and sets the reduced solver up (allocates).
   /// Throws InvalidArgument("qp", ...) when the equality rows are linearly dependent or leave
-  /// no free variable, InvalidArgument("H", ...) when the reduced Hessian is not positive
-  /// definite, and what DenseActiveSetSolver throws for other invalid data.
+  /// no free variable, InvalidArgument("H", ...) when the reduced Hessian ZᵀHZ is not positive
+  /// definite (H itself need only be positive definite on the equalities' null space), and what
+  /// DenseQp::validate_except_definiteness() throws for other invalid data.
   explicit ReducedDenseSolver(const DenseQp& qp, const QpSettings& settings = {});
 
   /// Real-time safe: solves with the vectors of `qp` and the matrices given at set-up. The rows
