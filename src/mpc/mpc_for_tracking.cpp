@@ -776,7 +776,7 @@ qp::Condensing MpcForTracking::condensing() const noexcept {
   return impl_->solver.condensing();
 }
 Index MpcForTracking::qp_constraints() const noexcept {
-  return impl_->dense.n_ineq();
+  return impl_->solver.solved_rows(impl_->dense);
 }
 
 qp::ParametricQp MpcForTracking::parametric_qp(const Vector& p_min, const Vector& p_max) const {

@@ -138,6 +138,11 @@ class QpBackend {
   const qp::QpInfo& info() const noexcept { return info_; }
   /// What set-up chose: Plain or Prestabilised (DenseActiveSet), None (the OcpQp backends).
   qp::Condensing condensing() const noexcept { return info_.condensing; }
+  /// Inequality rows of the QP this backend solves: the pre-stabilised one's when set-up chose
+  /// it (its bounded inputs are general rows, N·m more), else those of the plain `dense`.
+  Index solved_rows(const qp::DenseQp& dense) const noexcept {
+    return prestabilised_ ? dense_v_.n_ineq() : dense.n_ineq();
+  }
   /// The estimated condition number of the plain condensed Hessian (DenseActiveSet with
   /// Auto; 0 when not estimated).
   double plain_condition() const noexcept { return plain_condition_; }

@@ -83,6 +83,10 @@ TEST(Condensing, SeedLoopSameInputsPlainAndPrestabilised) {
       EXPECT_EQ(fa, 0) << what;
       EXPECT_EQ(fb, 0) << what;
       EXPECT_LT((u_a - u_b).cwiseAbs().maxCoeff(), 1e-7) << what;
+      // The reported size is that of the QP solved: the pre-stabilised QP's bounded inputs are
+      // general rows (N·m more, the seed's box on u), with the same variables.
+      EXPECT_EQ(b.qp_variables(), a.qp_variables()) << what;
+      EXPECT_EQ(b.qp_constraints(), a.qp_constraints() + N * 2) << what;
     }
   }
 }
