@@ -112,6 +112,13 @@ bool finite_inputs(const Vector3& p0, const Vector3& v0, const Vector3& a0, cons
   return check == 0.0 && T > 0.0 && std::isfinite(T);
 }
 
+// 1/T^n for n = 0..5 (one division).
+inline void inverse_powers(double T, double inv[6]) noexcept {
+  inv[0] = 1.0;
+  inv[1] = 1.0 / T;
+  for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
+}
+
 }  // namespace
 
 void MotionPrimitive::invalidate() noexcept {
@@ -138,9 +145,7 @@ Status MotionPrimitive::generate_uniform(const Vector3& p0, const Vector3& v0, c
   }
   const double T2 = T * T;
   double inv[6];
-  inv[0] = 1.0;
-  inv[1] = 1.0 / T;
-  for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
+  inverse_powers(T, inv);
   double a[3], b[3], c[3], cost[3];
   for (int k = 0; k < 3; ++k) {
     const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;
@@ -193,9 +198,7 @@ Status MotionPrimitive::generate(const Vector3& p0, const Vector3& v0, const Vec
   }
   const double T2 = T * T;
   double inv[6];
-  inv[0] = 1.0;
-  inv[1] = 1.0 / T;
-  for (int n = 2; n < 6; ++n) inv[n] = inv[n - 1] * inv[1];
+  inverse_powers(T, inv);
   double a[3], b[3], c[3], cost[3];
   for (int k = 0; k < 3; ++k) {
     const double dp = end.position[k] - p0[k] - v0[k] * T - 0.5 * a0[k] * T2;

@@ -98,6 +98,20 @@ def test_plot_module_draws_closed_loop_and_reports_unknown_kinds(tmp_path):
     assert res.returncode == 2
 
 
+def _read_terminal(leader):
+    """Everything written to a pty until the process holding its other end ends."""
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the terminal closes when the process ends
+            break
+        if not chunk:
+            break
+        seen += chunk
+    return seen
+
+
 def test_plot_shows_a_bar_only_on_a_terminal(tmp_path):
     """Issue 16: the plotter was silent while it drew (a minute for a whole out/). On a terminal
     stderr shows a bar; the written paths still go to stdout; nothing of it on a pipe."""
@@ -110,15 +124,7 @@ def test_plot_shows_a_bar_only_on_a_terminal(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "trackmpc.plot", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=follower, env=env)
     os.close(follower)
-    seen = b""
-    while True:
-        try:
-            chunk = os.read(leader, 4096)
-        except OSError:
-            break
-        if not chunk:
-            break
-        seen += chunk
+    seen = _read_terminal(leader)
     stdout = proc.stdout.read().decode()
     assert proc.wait(timeout=300) == 0
     proc.stdout.close()
@@ -521,15 +527,7 @@ def test_set_up_status_only_on_a_terminal(tmp_path):
                              str(tmp_path / "tty")],
                             stdout=subprocess.DEVNULL, stderr=follower, cwd=tmp_path)
     os.close(follower)
-    seen = b""
-    while True:
-        try:
-            chunk = os.read(leader, 4096)
-        except OSError:  # the terminal closes when the process ends
-            break
-        if not chunk:
-            break
-        seen += chunk
+    seen = _read_terminal(leader)
     assert proc.wait(timeout=300) == 0
     os.close(leader)
     text = seen.decode(errors="replace")
