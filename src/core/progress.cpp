@@ -56,8 +56,13 @@ bool progress_enabled() noexcept {
 ProgressStage::ProgressStage(const std::string& name) {
   if (!progress_enabled()) return;
   current->stages.push_back(name);
+  try {
+    emit(*current, {});
+  } catch (...) {  // a cancelling reporter: no destructor will pop the stage
+    current->stages.pop_back();
+    throw;
+  }
   active_ = true;
-  emit(*current, {});
 }
 
 ProgressStage::~ProgressStage() {

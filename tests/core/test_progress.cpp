@@ -60,3 +60,18 @@ TEST(Progress, AReporterMayCancelByThrowing) {
   const ProgressScope scope([](const std::string&) { throw std::runtime_error("cancelled"); }, 0.0);
   EXPECT_THROW(report_progress("x"), std::runtime_error);
 }
+
+TEST(Progress, AStageWhoseBeginIsCancelledLeavesNoStageBehind) {
+  std::vector<std::string> lines;
+  bool cancel = true;
+  const ProgressScope scope(
+      [&](const std::string& l) {
+        if (cancel) throw std::runtime_error("cancelled");
+        lines.push_back(l);
+      },
+      0.0);
+  EXPECT_THROW(ProgressStage("cancelled stage"), std::runtime_error);
+  cancel = false;
+  report_progress("after");
+  EXPECT_EQ(lines, std::vector<std::string>{"after"});  // not "cancelled stage: after"
+}

@@ -1,9 +1,11 @@
 #pragma once
 // Text shared by the io tests: the smallest valid scenario (the seed's double integrator under
-// the MPC for tracking, N = 3, r = 4.5) and a replace-once helper.
+// the MPC for tracking, N = 3, r = 4.5), a replace-once helper and the checks of a located error.
 #include <gtest/gtest.h>
 
 #include <string>
+
+#include "trackmpc/core/error.hpp"
 
 namespace trackmpc::test {
 
@@ -29,6 +31,14 @@ inline std::string replace(std::string s, const std::string& from, const std::st
   const auto pos = s.find(from);
   EXPECT_NE(pos, std::string::npos) << from;
   return s.replace(pos, from.size(), to);
+}
+
+/// The checks of a located file error: on `line`, naming `key`, saying `words` ("" for any).
+inline void expect_located(const ParseError& e, int line, const std::string& key,
+                           const std::string& words) {
+  EXPECT_EQ(e.line(), line) << e.what();
+  EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
 }
 
 }  // namespace trackmpc::test

@@ -54,9 +54,7 @@ void expect_error_at(const std::string& text, int line, const std::string& key,
     io::check_scenario(s);
     FAIL() << "no ParseError for:\n" << text;
   } catch (const ParseError& e) {
-    EXPECT_EQ(e.line(), line) << e.what();
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    test::expect_located(e, line, key, words);
   }
 }
 

@@ -48,9 +48,7 @@ void expect_parse_error(const std::string& text, int line, const std::string& ke
   } catch (const io::SetUpError& e) {
     FAIL() << "a set-up error, expected a parse error: " << e.what();
   } catch (const ParseError& e) {
-    EXPECT_EQ(e.line(), line) << e.what();
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    test::expect_located(e, line, key, words);
   }
 }
 

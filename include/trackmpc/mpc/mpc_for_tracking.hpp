@@ -152,7 +152,8 @@ class MpcForTracking final : public Controller {
   /// Γ as the immutable shared object (empty without the invariant-set terminal): give it to
   /// other controllers' settings.invariant_set so that Γ is computed once.
   std::shared_ptr<const InvariantSetForTracking> shared_invariant_set() const noexcept;
-  /// Dimensions of the condensed QP (variables, inequality rows).
+  /// Dimensions of the QP solved (variables, inequality rows): the pre-stabilised one when
+  /// set-up chose it (condensing()), whose bounded inputs are general rows.
   Index qp_variables() const noexcept;
   Index qp_constraints() const noexcept;
   /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
