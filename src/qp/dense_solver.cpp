@@ -25,6 +25,15 @@ constexpr int kMaxRepeats = 64;
 // The largest relative residual ‖Aᵀy‖∞ / Σ|y_i|‖a_i‖₂ of an accepted Farkas certificate.
 constexpr double kCertificateResidual = 1e-9;
 
+// The dual Gram matrix G = A H⁻¹ Aᵀ of all m rows is stored when m is at most this; above it
+// its entries are formed on demand (gram()) and the constraint values at every dual point
+// from z (compute_primal()). Stored, G costs m² doubles and an m_gen²·n product at set-up but
+// makes a dual step an m·|W| column update. Measured (docs/performance.md, "Set-up without the
+// stored Gram matrix"): stored is 10–15 % faster per step on di_track (m = 20) and di_track_N10
+// (m = 48), the two are equal per step from quad_hover (m = 70) on, and on demand set-up is
+// 1.2× (quad_hover_N30, m = 210) to 2.6× (random_mpc, m = 560) faster.
+constexpr Index kStoredGramRows = 128;
+
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
 }  // namespace
@@ -61,8 +70,9 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   row_begin_.assign(static_cast<std::size_t>(m_gen_), 0);
   row_end_.assign(static_cast<std::size_t>(m_gen_), 0);
   MT_.resize(n_, m_gen_);
-  G_.resize(m_, m_);
   G_diag_.resize(m_);
+  gram_stored_ = m_ <= kStoredGramRows;
+  if (gram_stored_) G_.resize(m_, m_);
   lb_.resize(m_);
   ub_.resize(m_);
   w_.resize(n_);
@@ -108,7 +118,7 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   Hinv_.setIdentity();
   llt.solveInPlace(Hinv_);
   // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
-  // symmetrised inverse is not (G_ is symmetrised below instead).
+  // symmetrised inverse is not (gram() symmetrises instead).
   L_ = llt.matrixL();
   U_ = L_.transpose();
   L_diag_inv_ = L_.diagonal().cwiseInverse();
@@ -136,16 +146,20 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // residual H·(H⁻¹a) − a is O(eps·‖H‖‖H⁻¹a‖) instead of O(eps·cond(H)·‖a‖), which keeps the
   // stationarity residual of ill-conditioned condensed Hessians (long horizons) at rounding
   // level, so that solve() rarely needs iterative refinement.
-  // (Forming G's general block as YᵀY with Y = L⁻¹A_genᵀ halves these flops, but its different
-  // rounding turned a degenerate random QP of Condensing.ExpandedSolutionSatisfiesOcpKkt from
-  // Optimal into NumericalFailure; the products below are kept.)
   MT_.noalias() = Hinv_ * A_gen_.transpose();
-  G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
-  G_.topRightCorner(m_gen_, n_) = MT_.transpose();
-  G_.bottomLeftCorner(n_, m_gen_) = MT_;
-  G_.bottomRightCorner(n_, n_) = Hinv_;
-  G_ = 0.5 * (G_ + G_.transpose()).eval();
-  G_diag_ = G_.diagonal();
+  if (gram_stored_) {
+    G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
+    G_.topRightCorner(m_gen_, n_) = MT_.transpose();
+    G_.bottomLeftCorner(n_, m_gen_) = MT_;
+    G_.bottomRightCorner(n_, n_) = Hinv_;
+    G_ = 0.5 * (G_ + G_.transpose()).eval();
+    G_diag_ = G_.diagonal();
+  } else {
+    // Above kStoredGramRows rows G is not stored: its entries are formed on demand by gram()
+    // and only its diagonal is kept (see kStoredGramRows).
+    for (Index i = 0; i < m_gen_; ++i) G_diag_(i) = gram(i, i);
+    G_diag_.tail(n_) = Hinv_.diagonal();
+  }
   factor_valid_ = false;  // the working set is kept, its factorisation is rebuilt
 }
 
@@ -188,8 +202,21 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
   factor_valid_ = true;
 }
 
+// out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
+void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
+  if (dense_rows_) {
+    out.head(m_gen_).noalias() = A_gen_ * x;
+    return;
+  }
+  for (Index i = 0; i < m_gen_; ++i) {
+    const Index b = row_begin_[static_cast<std::size_t>(i)];
+    const Index e = row_end_[static_cast<std::size_t>(i)];
+    out(i) = A_gen_.row(i).segment(b, e - b).dot(x.segment(b, e - b).transpose());
+  }
+}
+
 // cz_ -= G_{:,W} y_W, four columns at a time so that cz_ is loaded and stored once per four
-// columns (this product is the main per-iteration cost of the cold first solve).
+// columns (with G stored, this product is the main per-iteration cost of the cold first solve).
 void DenseActiveSetSolver::update_constraint_values() noexcept {
   const Index m = m_;
   double* __restrict cz = cz_.data();
@@ -209,17 +236,30 @@ void DenseActiveSetSolver::update_constraint_values() noexcept {
   }
 }
 
-// out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
-void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
-  if (dense_rows_) {
-    out.head(m_gen_).noalias() = A_gen_ * x;
-    return;
+// G_ij = a_iᵀH⁻¹a_j, symmetrised as ½(a_iᵀ(H⁻¹a_j) + a_jᵀ(H⁻¹a_i)) (bound rows are identity
+// rows, so a bound row's entries are entries of H⁻¹A_genᵀ or H⁻¹): the entries of the Gram
+// matrix of all rows that the working-set updates need, on demand — the idea of DAQP, which keeps
+// M = A R⁻¹ instead of M Mᵀ (Arnström, Bemporad, Axehill, IEEE TAC 67 (2022) 4362–4369).
+// A general pair costs two dot products over the rows' nonzero bands.
+double DenseActiveSetSolver::gram(Index i, Index j) const noexcept {
+  if (gram_stored_) return G_(i, j);
+  if (i >= m_gen_ && j >= m_gen_) {
+    const Index a = i - m_gen_, b = j - m_gen_;
+    return 0.5 * (Hinv_(a, b) + Hinv_(b, a));
   }
-  for (Index i = 0; i < m_gen_; ++i) {
-    const Index b = row_begin_[static_cast<std::size_t>(i)];
-    const Index e = row_end_[static_cast<std::size_t>(i)];
-    out(i) = A_gen_.row(i).segment(b, e - b).dot(x.segment(b, e - b).transpose());
-  }
+  if (i >= m_gen_) return MT_(i - m_gen_, j);
+  if (j >= m_gen_) return MT_(j - m_gen_, i);
+  auto band_dot = [&](Index r, Index c) {
+    const Index b = row_begin_[static_cast<std::size_t>(r)];
+    const Index e = row_end_[static_cast<std::size_t>(r)];
+    const double* __restrict a = A_gen_.row(r).data();
+    const double* __restrict x = MT_.col(c).data();
+    double s = 0.0;
+    for (Index k = b; k < e; ++k) s += a[k] * x[k];
+    return s;
+  };
+  if (i == j) return band_dot(i, i);
+  return 0.5 * (band_dot(i, j) + band_dot(j, i));
 }
 
 // x <- H⁻¹x with the Cholesky factor H = L Lᵀ: two substitutions, blocked by four columns so
@@ -349,8 +389,7 @@ bool DenseActiveSetSolver::rebuild_working_set() noexcept {
   for (Index k = 0; k < n_candidates; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
     const double yk = y_(k);
-    const double* gcol = G_.col(row).data();
-    for (Index j = 0; j < n_w_; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
+    for (Index j = 0; j < n_w_; ++j) f_(j) = gram(row, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < n_w_; ++i) {
       const double* l = Lt_.col(i).data();
       double s = 0.0;
@@ -637,9 +676,10 @@ void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
     w_ = qp.g;
     h_solve(w_.data());
   }
-  // A w of every row is needed only once the solve takes a dual step (the constraint values at
-  // the dual points); a hot start that is already optimal needs the working set's rows only
-  // (compute_multipliers), so the full product is deferred to ensure_aw().
+  // A w of every row is needed only once the solve takes a dual step with G stored (the
+  // constraint values at the dual points); a hot start that is already optimal needs the
+  // working set's rows only (compute_multipliers), so the full product is deferred to
+  // ensure_aw().
   aw_full_ = false;
 }
 
@@ -689,12 +729,11 @@ Index DenseActiveSetSolver::most_violated(int& side, double& violation) const no
 // when no multiplier blocks a dependent row, NumericalFailure when the factor update fails.
 Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) noexcept {
   double tp = 0.0;
-  const double* gcol = G_.col(p).data();
   const double gpp = G_diag_(p);
   for (;;) {
     ++iterations;
     const Index nw = n_w_;
-    for (Index j = 0; j < nw; ++j) f_(j) = gcol[ws_rows_[static_cast<std::size_t>(j)]];
+    for (Index j = 0; j < nw; ++j) f_(j) = gram(p, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < nw; ++i) {
       const double* l = Lt_.col(i).data();
       double acc = 0.0;
@@ -848,9 +887,11 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   bool confirmed = false;  // optimality confirmed on the explicit primal point
   for (;;) {
     if (exact) {
-      compute_primal();  // z and A z from scratch (also the first pass of a hot start)
+      // z and A z from the dual point (GI's primal step): O(n·|W|) plus the rows' bands. The
+      // first pass of every solve, and every pass when G is not stored.
+      compute_primal();
     } else {
-      // Constraint values at the current dual point: A z = −A w − G_{:,W} y_W.
+      // With G stored: the constraint values at the current dual point A z = −A w − G_{:,W} y_W.
       ensure_aw();
       cz_ = -aw_;
       update_constraint_values();
@@ -866,7 +907,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
       exact = true;  // confirm on the explicitly computed primal point
       continue;
     }
-    exact = false;
+    exact = !gram_stored_;
     if (it >= cap) {
       status = Status::MaxIterations;
       break;

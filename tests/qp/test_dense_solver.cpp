@@ -178,6 +178,36 @@ TEST(DenseActiveSet, NoAllocationPerSolve) {
   EXPECT_EQ(optimal, 1000);
 }
 
+// Problems of both storage regimes (the Gram matrix of all rows stored up to 128 rows, its
+// entries formed on demand above): the known solution from a cold start, then hot-started
+// solves with new vectors that reach a KKT point without a heap allocation.
+TEST(DenseActiveSet, BothGramStoragesSolveToKnownSolutionsWithoutAllocating) {
+  Rng rng(41);
+  for (const Index m_c : {Index{40}, Index{150}}) {  // m = 30 + 2 + m_c rows: 72, 182
+    for (int trial = 0; trial < 5; ++trial) {
+      test::KnownQp known = test::random_known_qp(rng, 30, 2, m_c, 1e3, trial % 2 == 1);
+      DenseActiveSetSolver solver(known.qp);
+      ASSERT_EQ(solver.solve(known.qp), Status::Optimal) << m_c << " " << trial;
+      EXPECT_LE((solver.solution().z - known.z_star).lpNorm<Eigen::Infinity>(), 1e-8)
+          << m_c << " " << trial;
+      DenseQp qp = known.qp;
+      std::vector<Vector> gs;
+      for (int i = 0; i < 50; ++i) gs.push_back(known.qp.g + 0.5 * rng.vector(30));
+      int optimal = 0;
+      {
+        trackmpc::test::AllocationCounter counter;
+        for (int i = 0; i < 50; ++i) {
+          qp.g = gs[static_cast<std::size_t>(i)];
+          optimal += solver.solve(qp) == Status::Optimal;
+        }
+        EXPECT_EQ(counter.count(), 0u);
+      }
+      EXPECT_EQ(optimal, 50) << m_c << " " << trial;
+      expect_kkt(qp, solver, 1e-8, "hot-started");
+    }
+  }
+}
+
 TEST(DenseActiveSet, WarmStartFromAGuessAndReset) {
   Rng rng(31);
   for (int trial = 0; trial < 100; ++trial) {

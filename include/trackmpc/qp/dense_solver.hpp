@@ -6,11 +6,11 @@
 //
 //   min ½ zᵀHz + gᵀz  s.t.  A_eq z = b_eq,  c_lb <= C z <= c_ub,  z_lb <= z <= z_ub,   H ≻ 0.
 //
-// Life cycle: the constructor validates the problem, factorises H and precomputes H⁻¹,
-// H⁻¹Aᵀ and G (allocates). solve() reads only the vectors g, b_eq, c_lb, c_ub, z_lb, z_ub of
-// the problem passed to it (call update_matrices() after changing H, A_eq or C), never
-// allocates, never throws and returns a Status. Successive solves hot-start from the previous
-// working set and keep its factorisation.
+// Life cycle: the constructor validates the problem, factorises H and precomputes H⁻¹ and
+// H⁻¹Aᵀ (allocates; G only for small problems, otherwise its entries are formed on demand). solve()
+// reads only the vectors g, b_eq, c_lb, c_ub, z_lb, z_ub of the problem passed to it (call
+// update_matrices() after changing H, A_eq or C), never allocates, never throws and returns a
+// Status. Successive solves hot-start from the previous working set and keep its factorisation.
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -71,8 +71,9 @@ class DenseActiveSetSolver {
   Index most_violated(int& side, double& violation) const noexcept;
   Status add_row(Index p, int side, double violation, int& iterations) noexcept;  // GI step 2
   Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
-  void h_solve(double* x) const noexcept;    // x <- H⁻¹x with the Cholesky factor L_
-  void update_constraint_values() noexcept;  // cz_ -= G_{:,W} y_W
+  void h_solve(double* x) const noexcept;        // x <- H⁻¹x with the Cholesky factor L_
+  double gram(Index i, Index j) const noexcept;  // G_ij = a_iᵀH⁻¹a_j (all rows)
+  void update_constraint_values() noexcept;      // cz_ -= G_{:,W} y_W (G stored)
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
@@ -115,7 +116,10 @@ class DenseActiveSetSolver {
   std::vector<Index> row_end_;
   bool dense_rows_ = false;  // A_gen x as one dense product rather than per-row band dots
   Matrix MT_;                // H⁻¹ A_genᵀ (n x m_gen)
-  Matrix G_;                 // A H⁻¹ Aᵀ over all m rows (bounds = identity rows)
+  // The dual Gram matrix A H⁻¹ Aᵀ over all m rows (bounds = identity rows), stored only for
+  // small m (gram_stored_, see kStoredGramRows in the source); its diagonal always.
+  bool gram_stored_ = false;
+  Matrix G_;
   Vector G_diag_;
 
   // Per-solve data.
