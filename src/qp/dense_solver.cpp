@@ -794,17 +794,22 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
   }
 }
 
-// The residuals of the final point, refinement when they exceed 1% of the (absolute)
-// tolerances — it only runs on ill-conditioned or badly scaled problems; well-conditioned ones
-// land at rounding level — and the acceptance test of an Optimal status. A second pass only
-// follows a first one that at least halved the residual: otherwise the residual is at its
-// rounding floor (e.g. ~1e-10 for ‖H‖ ~ 1e3, n = 120) and another pass costs as much as the
-// rest of the solve for nothing.
+// The residuals of the final point, refinement when they exceed 1% of the tolerances — the
+// primal one absolute, the dual one relative to dual_scale_ = max(1, ‖Hz‖∞, ‖g‖∞) — and the
+// acceptance test of an Optimal status. The dual residual of a well-solved QP sits at its
+// rounding floor O(eps·‖H‖‖z‖): against an absolute 1e-11, di_track_N100 (‖H‖ ~ 1e5, condition
+// number 1.8e9) refined at every step (2n² more multiply-adds, half of its solve time) for a
+// residual it could not lower much. The primal trigger stays absolute: relative to ‖Cz‖∞ it let
+// badly scaled random OCPs (Condensing.ExpandedSolutionSatisfiesOcpKkt) end with a
+// complementarity error of 1e-6. A second pass only follows a first one that at least halved
+// the residual: otherwise the residual is at its rounding floor and another pass costs as much
+// as the rest of the solve for nothing.
 Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   const double tol_p = settings_.tol_primal;
   compute_residuals(qp);
   auto residual = [&] {
-    return std::max(info_.primal_residual / tol_p, info_.dual_residual / settings_.tol_dual);
+    return std::max(info_.primal_residual / tol_p,
+                    info_.dual_residual / (settings_.tol_dual * dual_scale_));
   };
   double before = residual();
   for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2; ++pass) {
