@@ -101,7 +101,10 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
 
 void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   H_ = 0.5 * (qp.H + qp.H.transpose());
-  Eigen::LLT<Matrix> llt(H_);
+  // Factorised in place in L_ (its strict upper triangle keeps H's entries and is never read):
+  // no n² temporary and its fresh pages at every set-up.
+  L_ = H_;
+  Eigen::LLT<Eigen::Ref<Matrix>> llt(L_);
   const double hmax = H_.diagonal().cwiseAbs().maxCoeff();
   const double min_pivot =
       llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().array().square().minCoeff() : 0.0;
@@ -119,8 +122,7 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   llt.solveInPlace(Hinv_);
   // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
   // symmetrised inverse is not (gram() symmetrises instead).
-  L_ = llt.matrixL();
-  U_ = L_.transpose();
+  U_ = L_.transpose();  // its strict lower triangle is never read either
   L_diag_inv_ = L_.diagonal().cwiseInverse();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
