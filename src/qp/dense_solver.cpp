@@ -650,16 +650,24 @@ bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
     return false;
   }
   if (!qp.g.allFinite() || !qp.b_eq.allFinite()) return false;
-  lb_.head(m_eq_) = qp.b_eq;
-  ub_.head(m_eq_) = qp.b_eq;
-  lb_.segment(m_eq_, m_c_) = qp.c_lb;
-  ub_.segment(m_eq_, m_c_) = qp.c_ub;
-  lb_.tail(n_) = qp.z_lb;
-  ub_.tail(n_) = qp.z_ub;
-  for (Index i = 0; i < m_; ++i) {
-    if (!(lb_(i) <= ub_(i)) || lb_(i) == kInf || ub_(i) == -kInf) return false;
-  }
-  return true;
+  // One pass over raw arrays per block (copy and check fused: on di_track the Eigen segment
+  // copies and a separate check loop were 8 % of a hot-started solve).
+  double* __restrict lb = lb_.data();
+  double* __restrict ub = ub_.data();
+  bool ok = true;
+  auto copy = [&](const double* __restrict lo, const double* __restrict hi, Index offset,
+                  Index count) {
+    for (Index i = 0; i < count; ++i) {
+      const double l = lo[i], u = hi[i];
+      lb[offset + i] = l;
+      ub[offset + i] = u;
+      ok &= (l <= u) & (l != kInf) & (u != -kInf);
+    }
+  };
+  copy(qp.b_eq.data(), qp.b_eq.data(), 0, m_eq_);
+  copy(qp.c_lb.data(), qp.c_ub.data(), m_eq_, m_c_);
+  copy(qp.z_lb.data(), qp.z_ub.data(), m_gen_, n_);
+  return ok;
 }
 
 // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
