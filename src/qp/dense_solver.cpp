@@ -29,9 +29,9 @@ constexpr double kCertificateResidual = 1e-9;
 // its entries are formed on demand (gram()) and the constraint values at every dual point
 // from z (compute_primal()). Stored, G costs m² doubles and an m_gen²·n product at set-up but
 // makes a dual step an m·|W| column update. Measured (docs/performance.md, "Set-up without the
-// stored Gram matrix"): stored is 10–15 % faster per step on di_track (m = 20) and di_track_N10
+// stored Gram matrix"): stored is 8–15 % faster per step on di_track (m = 20) and di_track_N10
 // (m = 48), the two are equal per step from quad_hover (m = 70) on, and on demand set-up is
-// 1.2× (quad_hover_N30, m = 210) to 2.6× (random_mpc, m = 560) faster.
+// faster from quad_hover_N30 (m = 210) on (random_mpc, m = 560: 2.8×).
 constexpr Index kStoredGramRows = 128;
 
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
