@@ -651,8 +651,8 @@ def test_ctrl_c_ends_a_long_set_up(kind):
         assert returned - handled[0] > 0.005, returned - handled[0]
         del kept
         signal.signal(signal.SIGALRM, interrupt)
-        signal.setitimer(signal.ITIMER_REAL, 0.002)
-        with pytest.raises(KeyboardInterrupt):
+        with pytest.raises(KeyboardInterrupt):  # armed inside: a loaded machine may pause us
+            signal.setitimer(signal.ITIMER_REAL, 0.002)
             built = getattr(t, kind)(di(), Z(), settings)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
