@@ -60,7 +60,8 @@ inline constexpr double kMaxCondensedBytes = 2.0 * 1024.0 * 1024.0 * 1024.0;
 /// A lower estimate of the bytes the condensed QP of nz variables and n_c general rows takes with
 /// the dense solver: 8·(6 nz² + 4 n_c nz + (n_c + nz)²) (H, H⁻¹ and its factors, the condensed
 /// constraint rows and their H⁻¹ products, the dual Gram matrix of all rows; measured RSS of the
-/// whole run is about 1.7x this, e.g. 270 MB against 162 MB at N = 600 on the seed's system).
+/// whole run is about 1.7x this, e.g. 282 MB against 161 MB at N = 600 on the seed's system; the
+/// Gram matrix is counted although the solver stores it only up to 128 rows).
 double condensed_qp_bytes(double nz, double n_c);
 /// Throws InvalidArgument("settings.horizon") stating the memory the condensed QP would need when
 /// condensed_qp_bytes exceeds kMaxCondensedBytes; nz = N·m + extra_variables and n_c = N·(n +

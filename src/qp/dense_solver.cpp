@@ -144,10 +144,9 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // n > mean band + 32, measured with callgrind: di_track_N10 goes dense, quad_hover_N30 and
   // random_mpc stay banded).
   dense_rows_ = m_gen_ > 0 && n_ * m_gen_ < band + 32 * m_gen_;
-  // Solves with the Cholesky factor rather than products with the explicit inverse: their
-  // residual H·(H⁻¹a) − a is O(eps·‖H‖‖H⁻¹a‖) instead of O(eps·cond(H)·‖a‖), which keeps the
-  // stationarity residual of ill-conditioned condensed Hessians (long horizons) at rounding
-  // level, so that solve() rarely needs iterative refinement.
+  // H⁻¹A_genᵀ as a product with the explicit inverse (itself formed by Cholesky solves above);
+  // triangular solves per column were measured no faster (issue 17, session 8). The per-solve
+  // H⁻¹g is made backward stable separately (unconstrained_minimiser).
   MT_.noalias() = Hinv_ * A_gen_.transpose();
   if (gram_stored_) {
     G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
