@@ -108,11 +108,15 @@ int run_harmonic(Index N, Index T, bool square, int reps) {
 
 int main(int argc, char** argv) {
   const int reps = argc > 1 ? std::atoi(argv[1]) : 100;
+  // Optional second argument "periodic" or "harmonic": only that controller (for profiling).
+  const std::string only = argc > 2 ? argv[2] : "";
   int failures = 0;
   for (const Index T : {Index{20}, Index{40}}) {
     for (const Index N : {Index{3}, Index{10}}) {
-      for (const bool square : {true, false}) failures += run_periodic(N, T, square, reps);
-      failures += run_harmonic(N, T, false, reps);
+      if (only != "harmonic") {
+        for (const bool square : {true, false}) failures += run_periodic(N, T, square, reps);
+      }
+      if (only != "periodic") failures += run_harmonic(N, T, false, reps);
     }
   }
   std::printf("%d non-optimal solves\n", failures);

@@ -416,6 +416,7 @@ void bind_periodic_mpc(py::module_& m) {
       .def_readwrite("K", &PeriodicMpcSettings::K)
       .def_readwrite("lam", &PeriodicMpcSettings::lambda)
       .def_readwrite("shift_warm_start", &PeriodicMpcSettings::shift_warm_start)
+      .def_readwrite("eliminate_equalities", &PeriodicMpcSettings::eliminate_equalities)
       .def_readwrite("regularisation", &PeriodicMpcSettings::regularisation)
       .def_readwrite("qp", &PeriodicMpcSettings::qp)
       .def_readwrite("tol_state", &PeriodicMpcSettings::tol_state);
@@ -466,6 +467,7 @@ void bind_periodic_mpc(py::module_& m) {
       .def_readwrite("facets", &HarmonicMpcSettings::facets,
                      "M, facets of each cone's inner polygon (a multiple of T; 0: >= 16)")
       .def_readwrite("shift_warm_start", &HarmonicMpcSettings::shift_warm_start)
+      .def_readwrite("eliminate_equalities", &HarmonicMpcSettings::eliminate_equalities)
       .def_readwrite("regularisation", &HarmonicMpcSettings::regularisation)
       .def_readwrite("qp", &HarmonicMpcSettings::qp)
       .def_readwrite("tol_state", &HarmonicMpcSettings::tol_state);

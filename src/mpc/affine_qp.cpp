@@ -1,6 +1,7 @@
 #include "mpc/affine_qp.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -20,6 +21,149 @@ void AffineQp::allocate(Index nz, Index np, Index n_eq, Index nc) {
   z_lb = Vector::Constant(nz, -qp::kInf);
   z_ub = Vector::Constant(nz, qp::kInf);
   c_tmp_ = Vector::Zero(nc);
+  n_full_ = nz;
+  pos_.resize(static_cast<std::size_t>(nz));
+  for (Index i = 0; i < nz; ++i) pos_[static_cast<std::size_t>(i)] = i;
+  elim_.clear();
+  elim_row_.clear();
+  Ee_ = Matrix::Zero(0, nz);
+  Fe_ = Matrix::Zero(0, np);
+  z_full_ = Vector::Zero(nz);
+  ze_tmp_ = Vector::Zero(0);
+}
+
+namespace {
+
+// The first columns of A in `order` that are linearly independent of those taken before
+// (Gram–Schmidt, twice, residual > 1e-6 of the column's norm), until rank(A) = A.rows() columns
+// are taken; fewer if A does not have full row rank.
+std::vector<Index> independent_columns(const Matrix& A, const std::vector<Index>& order) {
+  const Index r = A.rows();
+  Matrix Q(r, r);
+  std::vector<Index> taken;
+  for (const Index c : order) {
+    if (static_cast<Index>(taken.size()) == r) break;
+    const Vector a = A.col(c);
+    const double norm = a.norm();
+    if (!(norm > 0.0)) continue;
+    const Index k = static_cast<Index>(taken.size());
+    Vector v = a;
+    for (int pass = 0; pass < 2; ++pass) v -= Q.leftCols(k) * (Q.leftCols(k).transpose() * v);
+    if (!(v.norm() > 1e-6 * norm)) continue;
+    Q.col(k) = v / v.norm();
+    taken.push_back(c);
+  }
+  return taken;
+}
+
+}  // namespace
+
+bool AffineQp::eliminate_equalities(const std::vector<Index>& order) {
+  const Index n_eq = Aeq.rows(), nz = H.cols(), np = Gp.cols(), nc = Cz.rows();
+  if (n_eq == 0) return true;
+  elim_ = independent_columns(Aeq, order);
+  if (static_cast<Index>(elim_.size()) < n_eq) {
+    elim_.clear();
+    return false;
+  }
+  const Index nr = nz - n_eq;
+  std::vector<Index> free;
+  std::vector<bool> is_elim(static_cast<std::size_t>(nz), false);
+  for (const Index e : elim_) is_elim[static_cast<std::size_t>(e)] = true;
+  Matrix Ae(n_eq, n_eq), Af(n_eq, nr);
+  for (Index i = 0; i < nz; ++i) {
+    if (is_elim[static_cast<std::size_t>(i)]) continue;
+    pos_[static_cast<std::size_t>(i)] = static_cast<Index>(free.size());
+    Af.col(static_cast<Index>(free.size())) = Aeq.col(i);
+    free.push_back(i);
+  }
+  for (Index k = 0; k < n_eq; ++k) {
+    pos_[static_cast<std::size_t>(elim_[static_cast<std::size_t>(k)])] = -1 - k;
+    Ae.col(k) = Aeq.col(elim_[static_cast<std::size_t>(k)]);
+  }
+  const Eigen::FullPivLU<Matrix> lu(Ae);
+  Ee_ = -lu.solve(Af);
+  Fe_ = lu.solve(Beq);
+  // E and F of z = Eζ + Fp.
+  Matrix E = Matrix::Zero(nz, nr), F = Matrix::Zero(nz, np);
+  for (Index j = 0; j < nr; ++j) E(free[static_cast<std::size_t>(j)], j) = 1.0;
+  for (Index k = 0; k < n_eq; ++k) {
+    E.row(elim_[static_cast<std::size_t>(k)]) = Ee_.row(k);
+    F.row(elim_[static_cast<std::size_t>(k)]) = Fe_.row(k);
+  }
+  const Matrix HF = H * F;
+  Gp = (E.transpose() * (HF + Gp)).eval();
+  H = (E.transpose() * H * E).eval();
+  H = 0.5 * (H + H.transpose());
+  // Rows: the original ones, then one per eliminated variable with a finite bound.
+  elim_row_.assign(static_cast<std::size_t>(n_eq), -1);
+  Index extra = 0;
+  for (Index k = 0; k < n_eq; ++k) {
+    const Index e = elim_[static_cast<std::size_t>(k)];
+    if (std::isfinite(z_lb(e)) || std::isfinite(z_ub(e))) {
+      elim_row_[static_cast<std::size_t>(k)] = nc + extra++;
+    }
+  }
+  Matrix Cz2(nc + extra, nr), Cp2(nc + extra, np);
+  Vector lb2(nc + extra), ub2(nc + extra), zl(nr), zu(nr);
+  Cz2.topRows(nc) = Cz * E;
+  Cp2.topRows(nc) = Cp + Cz * F;
+  lb2.head(nc) = c_lb0;
+  ub2.head(nc) = c_ub0;
+  for (Index k = 0; k < n_eq; ++k) {
+    const Index row = elim_row_[static_cast<std::size_t>(k)];
+    if (row < 0) continue;
+    const Index e = elim_[static_cast<std::size_t>(k)];
+    Cz2.row(row) = Ee_.row(k);
+    Cp2.row(row) = Fe_.row(k);
+    lb2(row) = z_lb(e);
+    ub2(row) = z_ub(e);
+  }
+  for (Index j = 0; j < nr; ++j) {
+    zl(j) = z_lb(free[static_cast<std::size_t>(j)]);
+    zu(j) = z_ub(free[static_cast<std::size_t>(j)]);
+  }
+  Cz = std::move(Cz2);
+  Cp = std::move(Cp2);
+  c_lb0 = std::move(lb2);
+  c_ub0 = std::move(ub2);
+  z_lb = std::move(zl);
+  z_ub = std::move(zu);
+  Aeq = Matrix::Zero(0, nr);
+  Beq = Matrix::Zero(0, np);
+  c_tmp_ = Vector::Zero(Cz.rows());
+  ze_tmp_ = Vector::Zero(n_eq);
+  return true;
+}
+
+const Vector& AffineQp::expand(const Vector& p) noexcept {
+  const Vector& zeta = solver->solution().z;
+  for (Index i = 0; i < n_full_; ++i) {
+    const Index j = pos_[static_cast<std::size_t>(i)];
+    if (j >= 0) z_full_(i) = zeta(j);
+  }
+  if (elim_.empty()) return z_full_;
+  ze_tmp_.noalias() = Ee_ * zeta;
+  ze_tmp_.noalias() += Fe_ * p;
+  for (std::size_t k = 0; k < elim_.size(); ++k) z_full_(elim_[k]) = ze_tmp_(static_cast<Index>(k));
+  return z_full_;
+}
+
+double AffineQp::bound_multiplier(const qp::DenseQpSolution& s, Index i) const noexcept {
+  const Index j = pos_[static_cast<std::size_t>(i)];
+  if (j >= 0) return s.lam_z(j);
+  const Index row = elim_row_[static_cast<std::size_t>(-1 - j)];
+  return row >= 0 ? s.lam_c(row) : 0.0;
+}
+
+void AffineQp::set_bound_multiplier(qp::DenseQpSolution& s, Index i, double y) const noexcept {
+  const Index j = pos_[static_cast<std::size_t>(i)];
+  if (j >= 0) {
+    s.lam_z(j) = y;
+    return;
+  }
+  const Index row = elim_row_[static_cast<std::size_t>(-1 - j)];
+  if (row >= 0) s.lam_c(row) = y;
 }
 
 void AffineQp::add_cost(const Matrix& Ez, const Matrix& Ep, const Matrix& W) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "mpc/common.hpp"
 #include "trackmpc/core/check.hpp"
@@ -52,6 +53,26 @@ class AffineQp {
   double condition(double min_reg, double null_space_weight = 0.0);
   /// reg·‖V_0ᵀz‖², the regularisation's share of the objective at z. Real-time safe.
   double regularisation_cost(const Vector& z) noexcept;
+  /// Eliminates the equalities A_eq z = B_eq p (after condition(), before setup()): the
+  /// variables are split into free ones ζ and n_eq eliminated ones z_e, chosen greedily in
+  /// `order` (full-variable indices, preferred first) as the first columns of A_eq that are
+  /// linearly independent of those chosen before (relative residual > 1e-6), and
+  ///   z = E ζ + F p,  z_e = −A_e⁻¹A_f ζ + A_e⁻¹B_eq p
+  /// is substituted: H ← EᵀHE, G_p ← Eᵀ(HF + G_p), C_z ← C_zE, C_p ← C_p + C_zF; the bounds of
+  /// each eliminated variable (if any is finite) become a general row appended after the
+  /// others. The objective on the feasible set and the feasible set itself are those of the
+  /// original QP (the exact penalty of condition() vanishes on it), so the minimiser is the
+  /// same. Returns false and leaves the QP as it is if A_eq does not have full row rank.
+  bool eliminate_equalities(const std::vector<Index>& order);
+  /// The number of variables before eliminate_equalities() (the size of expand()'s z).
+  Index full_size() const noexcept { return n_full_; }
+  /// Real-time safe: the full z = E ζ + F p of the solver's solution ζ at parameter p.
+  const Vector& expand(const Vector& p) noexcept;
+  /// The signed multiplier of the bounds of full variable i in a solution of this QP: its bound
+  /// row's, or the general row's that replaced it (0 if it has no finite bound).
+  double bound_multiplier(const qp::DenseQpSolution& s, Index i) const noexcept;
+  /// Sets that multiplier in `s` (no effect if variable i has no finite bound).
+  void set_bound_multiplier(qp::DenseQpSolution& s, Index i, double y) const noexcept;
   /// Builds the DenseQp and the solver (allocates; throws what the solver throws).
   void setup(const qp::QpSettings& settings);
   /// Real-time safe: the vectors of the DenseQp for p.
@@ -73,6 +94,13 @@ class AffineQp {
 
  private:
   Vector c_tmp_, v0_tmp_;
+  // eliminate_equalities(): where full variable i went, pos_[i] = its index in ζ (>= 0) or
+  // −1 − k for the k-th eliminated variable, whose bounds are general row elim_row_[k] (−1:
+  // none); rows Ee_, Fe_ give z_e = Ee_ ζ + Fe_ p.
+  Index n_full_ = 0;
+  std::vector<Index> pos_, elim_, elim_row_;
+  Matrix Ee_, Fe_;
+  Vector z_full_, ze_tmp_;
 };
 
 /// The feasible (x, z) of the periodic or harmonic controller's QP at d̂ (empty: 0): its rows do

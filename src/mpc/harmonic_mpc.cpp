@@ -28,6 +28,7 @@ struct HarmonicMpcForTracking::Impl {
     build_trajectories();
     build_constraints();
     build_cost();
+    if (settings.eliminate_equalities) eliminate_equalities();
     problem.setup(settings.qp);
     guess.resize(problem.dense);
     allocate_workspaces();
@@ -192,6 +193,19 @@ struct HarmonicMpcForTracking::Impl {
     reg = problem.condition(settings.regularisation, 1e-7);
   }
 
+  // (H1) and the terminal equality substituted out of the QP (AffineQp::eliminate_equalities):
+  // preferably the inputs, u(N−1), u(N−2), ... for x(N) = x_h(N) and (u_e, u_sin, u_cos) for
+  // (H1), then the harmonic's states. A rank-deficient A_eq keeps the equality rows.
+  void eliminate_equalities() {
+    std::vector<Index> order;
+    for (Index j = N; j-- > 0;) {
+      for (Index i = 0; i < m; ++i) order.push_back(iu(j) + i);
+    }
+    for (Index i = 0; i < 3 * m; ++i) order.push_back(iuh(0) + i);
+    for (Index i = 0; i < 3 * n; ++i) order.push_back(ix(0) + i);
+    problem.eliminate_equalities(order);
+  }
+
   void allocate_workspaces() {
     pvec = Vector::Zero(np);
     zero_d = Vector::Zero(nd);
@@ -260,7 +274,10 @@ struct HarmonicMpcForTracking::Impl {
     }
     for (Index j = 0; j + 1 < N; ++j) {
       guess.lam_c.segment(pg_row(j), q) = s.lam_c.segment(pg_row(j + 1), q);
-      guess.lam_z.segment(iu(j), m) = s.lam_z.segment(iu(j + 1), m);
+      // (The bounds of an eliminated input are a general row.)
+      for (Index i = 0; i < m; ++i) {
+        problem.set_bound_multiplier(guess, iu(j) + i, problem.bound_multiplier(s, iu(j + 1) + i));
+      }
     }
     const Index step = M / T;
     for (Index l = 0; l < nr; ++l) {
@@ -280,7 +297,7 @@ struct HarmonicMpcForTracking::Impl {
 
   // Predictions, harmonic parameters and the cost from the solution.
   void read_solution(const VectorCRef& x, const MatrixCRef& r, const VectorCRef& d) noexcept {
-    const Vector& z = problem.solver->solution().z;
+    const Vector& z = problem.expand(pvec);
     if (nd > 0) w.noalias() = dist.Bd * d;
     result.x_pred.col(0) = x;
     for (Index j = 0; j < N; ++j) {
@@ -412,13 +429,13 @@ const HarmonicMpcSettings& HarmonicMpcForTracking::settings() const noexcept {
   return impl_->settings;
 }
 Index HarmonicMpcForTracking::qp_variables() const noexcept {
-  return impl_->nz;
+  return impl_->problem.H.rows();
 }
 Index HarmonicMpcForTracking::qp_equalities() const noexcept {
-  return 4 * impl_->n;
+  return impl_->problem.Aeq.rows();
 }
 Index HarmonicMpcForTracking::qp_constraints() const noexcept {
-  return impl_->nc;
+  return impl_->problem.Cz.rows();
 }
 double HarmonicMpcForTracking::regularisation() const noexcept {
   return impl_->reg;

@@ -27,6 +27,7 @@ struct PeriodicMpcForTracking::Impl {
     build_trajectories();
     build_constraints();
     build_cost();
+    if (settings.eliminate_equalities) eliminate_equalities();
     setup_solver();
     allocate_workspaces();
   }
@@ -140,6 +141,22 @@ struct PeriodicMpcForTracking::Impl {
     }
   }
 
+  // The periodicity (P1d) and the terminal equality (P1f) substituted out of the QP
+  // (AffineQp::eliminate_equalities): for each, the last inputs that can satisfy it, u(N−1),
+  // u(N−2), ... for (P1f) and u_r(T−1), u_r(T−2), ... for (P1d), so the rows of x(j) and x_r(j)
+  // keep their column bands. A rank-deficient A_eq keeps the equality rows.
+  void eliminate_equalities() {
+    std::vector<Index> order;
+    for (Index j = N; j-- > 0;) {
+      for (Index i = 0; i < m; ++i) order.push_back(iu(j) + i);
+    }
+    for (Index j = T; j-- > 0;) {
+      for (Index i = 0; i < m; ++i) order.push_back(iur(j) + i);
+    }
+    for (Index i = 0; i < n; ++i) order.push_back(ixr() + i);
+    problem.eliminate_equalities(order);
+  }
+
   void setup_solver() {
     problem.setup(settings.qp);
     guess.resize(problem.dense);
@@ -207,15 +224,21 @@ struct PeriodicMpcForTracking::Impl {
     for (Index j = 1; j + 1 < N; ++j) {
       guess.lam_c.segment(px_row(j), n) = s.lam_c.segment(px_row(j + 1), n);
     }
+    // The bounds of a variable eliminated by eliminate_equalities() are a general row.
+    auto move_bounds = [&](Index to, Index from) {
+      for (Index i = 0; i < m; ++i) {
+        problem.set_bound_multiplier(guess, to + i, problem.bound_multiplier(s, from + i));
+      }
+    };
     for (Index j = 0; j + 1 < N; ++j) {
       guess.lam_c.segment(pg_row(j), q) = s.lam_c.segment(pg_row(j + 1), q);
-      guess.lam_z.segment(iu(j), m) = s.lam_z.segment(iu(j + 1), m);
+      move_bounds(iu(j), iu(j + 1));
     }
     for (Index j = 0; j < T; ++j) {
       const Index jn = (j + 1) % T;
       guess.lam_c.segment(ax_row(j), n) = s.lam_c.segment(ax_row(jn), n);
       guess.lam_c.segment(ag_row(j), q) = s.lam_c.segment(ag_row(jn), q);
-      guess.lam_z.segment(iur(j), m) = s.lam_z.segment(iur(jn), m);
+      move_bounds(iur(j), iur(jn));
     }
     problem.solver->set_warm_start(guess);
   }
@@ -237,7 +260,7 @@ struct PeriodicMpcForTracking::Impl {
 
   // Predictions and artificial trajectory from the solution z, and the cost (P1a)–(P1b).
   void read_solution(const VectorCRef& x, const MatrixCRef& r, const VectorCRef& d) noexcept {
-    const Vector& z = problem.solver->solution().z;
+    const Vector& z = problem.expand(pvec);
     const Matrix& A = model.A();
     const Matrix& B = model.B();
     if (nd > 0) w.noalias() = dist.Bd * d;
@@ -368,13 +391,13 @@ const PeriodicMpcSettings& PeriodicMpcForTracking::settings() const noexcept {
   return impl_->settings;
 }
 Index PeriodicMpcForTracking::qp_variables() const noexcept {
-  return impl_->nz;
+  return impl_->problem.H.rows();
 }
 Index PeriodicMpcForTracking::qp_equalities() const noexcept {
-  return 2 * impl_->n;
+  return impl_->problem.Aeq.rows();
 }
 Index PeriodicMpcForTracking::qp_constraints() const noexcept {
-  return impl_->nc;
+  return impl_->problem.Cz.rows();
 }
 double PeriodicMpcForTracking::regularisation() const noexcept {
   return impl_->reg;

@@ -122,8 +122,8 @@ TEST(Periodic, ExampleConvergesToItsLimitCycles) {
   EXPECT_NEAR(runs.runs[1].periodic->offset_cost, 3168.45, 0.01);
   EXPECT_NEAR(runs.runs[2].periodic->offset_cost, 6274.35, 0.01);
   EXPECT_GE(runs.runs[2].periodic->offset_cost, runs.runs[1].periodic->offset_cost - 1e-6);
-  EXPECT_EQ(runs.runs[0].periodic->qp_variables, 52);  // N m + n + T m = 10 + 2 + 40
-  EXPECT_EQ(runs.runs[2].periodic->qp_variables, 22);  // the harmonic's size is T-free
+  EXPECT_EQ(runs.runs[0].periodic->qp_variables, 48);  // N m + n + T m − 2n = 10 + 2 + 40 − 4
+  EXPECT_EQ(runs.runs[2].periodic->qp_variables, 14);  // T-free: N m + 3(n+m) − 4n
 }
 
 TEST(Periodic, ReachableReferenceIsTrackedExactly) {

@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "mpc_test_systems.hpp"
 #include "support/alloc_counter.hpp"
@@ -206,15 +207,24 @@ TEST(PeriodicMpc, QpSizesAndInterface) {
   EXPECT_EQ(mpc.preview(), 19);
   EXPECT_EQ(mpc.period(), 20);
   EXPECT_EQ(mpc.horizon(), 5);
-  // N·m + n + T·m variables; 2n equalities; (N−1)·n + T·n box rows (no general rows).
-  EXPECT_EQ(mpc.qp_variables(), 5 * 2 + 2 + 20 * 2);
-  EXPECT_EQ(mpc.qp_equalities(), 4);
-  EXPECT_EQ(mpc.qp_constraints(), 4 * 2 + 20 * 2);
+  // N·m + n + T·m − 2n variables (the 2n equalities substituted out: u(N−1) and u_r(T−1),
+  // whose bounds become 2n rows), no equality; (N−1)·n + T·n box rows + 2n.
+  EXPECT_EQ(mpc.qp_variables(), 5 * 2 + 2 + 20 * 2 - 4);
+  EXPECT_EQ(mpc.qp_equalities(), 0);
+  EXPECT_EQ(mpc.qp_constraints(), 4 * 2 + 20 * 2 + 4);
+  PeriodicMpcSettings kept = settings(5, 20);
+  kept.eliminate_equalities = false;
+  PeriodicMpcForTracking rows(m, Z2(), kept);
+  EXPECT_EQ(rows.qp_variables(), 5 * 2 + 2 + 20 * 2);
+  EXPECT_EQ(rows.qp_equalities(), 4);
+  EXPECT_EQ(rows.qp_constraints(), 4 * 2 + 20 * 2);
   EXPECT_EQ(mpc.settings().S(0, 0), 100.0);
   // The 2-input system leaves directions of u_r(j), j >= N, invisible: H is regularised.
   EXPECT_GT(mpc.regularisation(), 0.0);
   PeriodicMpcForTracking single(di1(), Z1(), settings(5, 20));
-  EXPECT_EQ(single.qp_variables(), 5 + 2 + 20);
+  // One input: u(N−1), u(N−2) and u_r(T−1), u_r(T−2) are eliminated.
+  EXPECT_EQ(single.qp_variables(), 5 + 2 + 20 - 4);
+  EXPECT_EQ(single.qp_constraints(), 4 * 2 + 20 * 2 + 4);
   EXPECT_EQ(single.regularisation(), 0.0);
 }
 
@@ -542,6 +552,77 @@ TEST(PeriodicMpc, ShiftedWarmStartGivesTheSameSolution) {
   }
 }
 
+// Substituting the periodicity and terminal equalities out of the QP changes neither the
+// controls nor the reported costs: the two formulations at the same states (the closed loop of
+// the first, each hot-started from its own previous solve) on the seed's two-input double
+// integrator (regularised QP), the one-input double integrator (strictly convex) and seeded random
+// systems, square wave and sinusoid, N = 3 and 10. Printed: the largest differences.
+TEST(PeriodicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
+  const Index T = 20;
+  std::vector<test::RandomCase> systems = {{test::double_integrator(), Z2()}, {di1(), Z1()}};
+  std::mt19937_64 rng(21);
+  while (systems.size() < 6) {
+    test::RandomCase rc = test::random_case(rng);
+    PeriodicMpcSettings probe = settings(3, T);
+    probe.eliminate_equalities = false;
+    if (PeriodicMpcForTracking(rc.model, rc.Z, probe).regularisation() == 0.0) {
+      systems.push_back(rc);
+    }
+  }
+  double worst_u = 0.0, worst_v = 0.0, seed_u = 0.0, seed_ur = 0.0;
+  for (std::size_t c = 0; c < systems.size(); ++c) {
+    const model::LinearModel& m = systems[c].model;
+    const Constraints& Z = systems[c].Z;
+    Matrix refs[2] = {square_wave(T, 4.5, -2.0), sinusoid(T, 7.0)};
+    if (c >= 2) {
+      for (Matrix& r : refs) r = (Matrix::Ones(m.p(), 1) * r.row(0)) * 0.5;
+    }
+    for (const Index N : {Index{3}, Index{10}}) {
+      for (int w = 0; w < 2; ++w) {
+        PeriodicMpcSettings s = settings(N, T), s_rows = settings(N, T);
+        s_rows.eliminate_equalities = false;
+        PeriodicMpcForTracking a(m, Z, s), b(m, Z, s_rows);
+        EXPECT_EQ(a.qp_variables(), b.qp_variables() - 2 * m.n());
+        Vector x = Vector::Zero(m.n());  // random systems from the origin
+        if (c < 2) x = test::vec({2.91, -1.4});
+        double du = 0.0, dur = 0.0, dv = 0.0;
+        for (Index k = 0; k < 150; ++k) {
+          const Matrix window = rotate(refs[w], k);
+          const PeriodicMpcResult& ra = a.control(x, window);
+          const PeriodicMpcResult& rb = b.control(x, window);
+          ASSERT_EQ(ra.status, Status::Optimal) << "system " << c << " sample " << k;
+          ASSERT_EQ(rb.status, Status::Optimal) << "system " << c << " sample " << k;
+          du = std::max(du, (ra.u - rb.u).cwiseAbs().maxCoeff());
+          dur = std::max(dur, (ra.u_r - rb.u_r).cwiseAbs().maxCoeff());
+          dv = std::max(dv, std::abs(ra.cost - rb.cost) / std::max(1.0, rb.cost));
+          dv = std::max(dv,
+                        std::abs(ra.offset_cost - rb.offset_cost) / std::max(1.0, rb.offset_cost));
+          x = m.A() * x + m.B() * ra.u;
+        }
+        // The seed's two-input system's QP is strictly convex only through its regularisation
+        // (cond(H) ~ 1e12): its inputs agree to the solver's tolerance (the same formulation
+        // with and without the shifted warm start differs by ~3e-6, see above), its costs to
+        // rounding.
+        if (c == 0) {
+          EXPECT_LT(du, 1e-4) << "N " << N << " reference " << w;
+          seed_u = std::max(seed_u, du);
+          seed_ur = std::max(seed_ur, dur);
+        } else {
+          EXPECT_LT(std::max(du, dur), 1e-8) << "system " << c << " N " << N << " reference " << w;
+          worst_u = std::max(worst_u, std::max(du, dur));
+        }
+        EXPECT_LT(dv, 1e-9) << "system " << c << " N " << N << " reference " << w;
+        worst_v = std::max(worst_v, dv);
+      }
+    }
+  }
+  std::printf(
+      "[periodic] equalities substituted out vs kept as rows, 6 systems x N = 3, 10 x 2 "
+      "references, 150 samples: strictly convex QPs max |Δu|, |Δu_r| = %.1e (the seed's "
+      "regularised two-input QP: |Δu| %.1e, |Δu_r| %.1e), max relative ΔV, ΔV_p = %.1e\n",
+      worst_u, seed_u, seed_ur, worst_v);
+}
+
 // ---- HarmonicMpcForTracking (Krupa et al., arXiv 2004.07810, 2310.16723) ----
 
 namespace {
@@ -652,12 +733,59 @@ TEST(HarmonicMpc, SettingsAndQpSizes) {
   EXPECT_EQ(h20.facets(), 20);
   EXPECT_EQ(HarmonicMpcForTracking(m, Z2(), hsettings(5, 5)).facets(), 20);
   EXPECT_EQ(HarmonicMpcForTracking(m, Z2(), hsettings(5, 3)).facets(), 18);
-  // N·m + 3(n+m) variables whatever T; 4n equalities; (N−1)n + M·2(n+m) rows.
-  EXPECT_EQ(h20.qp_variables(), 5 * 2 + 3 * 4);
+  // N·m + 3(n+m) − 4n variables whatever T (the 4n equalities substituted out: u(N−1) and
+  // u_e, u_sin, u_cos); (N−1)n + M·2(n+m) rows + the m bound rows of u(N−1).
+  EXPECT_EQ(h20.qp_variables(), 5 * 2 + 3 * 4 - 8);
   EXPECT_EQ(h40.qp_variables(), h20.qp_variables());
-  EXPECT_EQ(h20.qp_equalities(), 8);
-  EXPECT_EQ(h20.qp_constraints(), 4 * 2 + 20 * 8);
-  EXPECT_EQ(h40.qp_constraints(), 4 * 2 + 40 * 8);
+  EXPECT_EQ(h20.qp_equalities(), 0);
+  EXPECT_EQ(h20.qp_constraints(), 4 * 2 + 20 * 8 + 2);
+  EXPECT_EQ(h40.qp_constraints(), 4 * 2 + 40 * 8 + 2);
+  HarmonicMpcSettings kept = hsettings(5, 20);
+  kept.eliminate_equalities = false;
+  HarmonicMpcForTracking rows(m, Z2(), kept);
+  EXPECT_EQ(rows.qp_variables(), 5 * 2 + 3 * 4);
+  EXPECT_EQ(rows.qp_equalities(), 8);
+  EXPECT_EQ(rows.qp_constraints(), 4 * 2 + 20 * 8);
+}
+
+// As PeriodicMpc.EliminatedEqualitiesGiveTheSameClosedLoop for the HMPC: the 4n equalities
+// substituted out or kept as rows, at the same states, on both double integrators.
+TEST(HarmonicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
+  const Index T = 20;
+  const Matrix refs[2] = {square_wave(T, 4.5, -2.0), sinusoid(T, 7.0)};
+  double worst_u = 0.0, worst_v = 0.0;
+  for (int sys = 0; sys < 2; ++sys) {
+    const model::LinearModel m = sys == 0 ? test::double_integrator() : di1();
+    const Constraints Z = sys == 0 ? Z2() : Z1();
+    for (const Index N : {Index{3}, Index{10}}) {
+      for (int w = 0; w < 2; ++w) {
+        HarmonicMpcSettings s_rows = hsettings(N, T);
+        s_rows.eliminate_equalities = false;
+        HarmonicMpcForTracking a(m, Z, hsettings(N, T)), b(m, Z, s_rows);
+        EXPECT_EQ(a.qp_variables(), b.qp_variables() - 4 * m.n());
+        Vector x = test::vec({2.91, -1.4});
+        double du = 0.0, dv = 0.0;
+        for (Index k = 0; k < 150; ++k) {
+          const Matrix window = rotate(refs[w], k);
+          const HarmonicMpcResult& ra = a.control(x, window);
+          const HarmonicMpcResult& rb = b.control(x, window);
+          ASSERT_EQ(ra.status, Status::Optimal) << "system " << sys << " sample " << k;
+          ASSERT_EQ(rb.status, Status::Optimal) << "system " << sys << " sample " << k;
+          du = std::max(du, (ra.u - rb.u).cwiseAbs().maxCoeff());
+          dv = std::max(dv, std::abs(ra.cost - rb.cost) / std::max(1.0, rb.cost));
+          x = m.A() * x + m.B() * ra.u;
+        }
+        EXPECT_LT(du, 1e-8) << "system " << sys << " N " << N << " reference " << w;
+        EXPECT_LT(dv, 1e-9) << "system " << sys << " N " << N << " reference " << w;
+        worst_u = std::max(worst_u, du);
+        worst_v = std::max(worst_v, dv);
+      }
+    }
+  }
+  std::printf(
+      "[harmonic] equalities substituted out vs kept as rows, 2 systems x N = 3, 10 x 2 "
+      "references, 150 samples: max |Δu| = %.1e, max relative ΔV = %.1e\n",
+      worst_u, worst_v);
 }
 
 // Recursive feasibility under random references and phase jumps (as for the periodic MPC):

@@ -495,7 +495,8 @@ def test_periodic_mpc_for_tracking_closed_loop():
         t.PeriodicMpcForTracking(di(), Z(), t.PeriodicMpcSettings())
     mpc = t.PeriodicMpcForTracking(di(), Z(), s)
     assert (mpc.horizon, mpc.period, mpc.preview) == (N, T, T - 1)
-    assert mpc.qp_variables == N * 2 + 2 + T * 2 and mpc.qp_equalities == 4
+    # the periodicity and terminal equalities are substituted out (2n = 4 variables fewer)
+    assert mpc.qp_variables == N * 2 + 2 + T * 2 - 4 and mpc.qp_equalities == 0
     np.testing.assert_allclose(mpc.settings.S, 100 * np.eye(1))
     m = di()
     ref = t.Reference.sampled(square_wave(T), dt=1.0, periodic=True)
@@ -537,7 +538,7 @@ def test_harmonic_mpc_for_tracking_closed_loop():
     hs = t.HarmonicMpcSettings()
     hs.horizon, hs.period = N, T
     h = t.HarmonicMpcForTracking(di(), Z(), hs)
-    assert h.facets == 20 and h.qp_variables == N * 2 + 3 * 4 and h.qp_equalities == 8
+    assert h.facets == 20 and h.qp_variables == N * 2 + 3 * 4 - 8 and h.qp_equalities == 0
     hs40 = t.HarmonicMpcSettings()
     hs40.horizon, hs40.period = N, 40
     assert t.HarmonicMpcForTracking(di(), Z(), hs40).qp_variables == h.qp_variables

@@ -29,7 +29,11 @@
 //        (H1), (H2).
 //
 // QP: N·m + 3(n+m) variables, independent of T (the window only changes the size of the
-// per-sample data); 4n equalities; (N−1)n + N·q + M·(2(n+m) + q) inequality rows.
+// per-sample data) and 4n equalities ((H1) and the terminal equality), which are substituted out
+// (settings.eliminate_equalities, as in the periodic MPC: u(N−1), ... and u_e, u_sin, u_cos
+// become affine functions of the other variables and of p), leaving N·m + 3(n+m) − 4n
+// variables, no equality and (N−1)n + N·q + M·(2(n+m) + q) inequality rows plus one per
+// eliminated input of the horizon (its bounds).
 #include <memory>
 
 #include "trackmpc/core/status.hpp"
@@ -56,6 +60,9 @@ struct HarmonicMpcSettings {
   /// of the circle's radius).
   Index facets = 0;
   bool shift_warm_start = true;  ///< the previous working set shifted by one sample (as periodic)
+  /// Substitute the 4n equalities out of the QP (the same minimiser, 4n fewer variables); false:
+  /// keep them as equality rows (the formulation before, for comparison).
+  bool eliminate_equalities = true;
   /// With the exact equality penalty in H (as the periodic MPC), if the QP is still not strictly
   /// convex, reg·‖V_0ᵀz‖² on the null space V_0 of H only, reg = max(this, 1e-7·λ_max(H)): the
   /// polygon rows make the dual active set fail on an H conditioned worse than about 1e7.
@@ -112,8 +119,9 @@ class HarmonicMpcForTracking final : public Controller {
   Index period() const noexcept;
   Index facets() const noexcept;
   const HarmonicMpcSettings& settings() const noexcept;
-  Index qp_variables() const noexcept;   ///< N·m + 3(n+m)
-  Index qp_equalities() const noexcept;  ///< 4n
+  /// N·m + 3(n+m) − 4n and 0 (settings.eliminate_equalities), else N·m + 3(n+m) and 4n.
+  Index qp_variables() const noexcept;
+  Index qp_equalities() const noexcept;
   Index qp_constraints() const noexcept;
   double regularisation() const noexcept;
 

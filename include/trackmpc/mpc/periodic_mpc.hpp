@@ -14,11 +14,15 @@
 //        (x_r(j), u_r(j)) ∈ λZ, j = 0..T−1                                                 (P1e)
 //        x(N) = x_r(N mod T)                                                               (P1f)
 //
-// (indices of x_r, u_r taken mod T). The QP's variables are z = (u(0..N−1), x_r(0),
-// u_r(0..T−1)): N·m + n + T·m. The states x(j) and x_r(j) are eliminated by the dynamics;
-// the periodicity (P1d) and the terminal equality (P1f) are 2n equality rows. Hessian and
-// constraint matrices are fixed at set-up; per sample only the vectors change, each an affine
-// map of p = (x, r(k..k+T−1), d̂) read off at set-up (one matrix–vector product per vector).
+// (indices of x_r, u_r taken mod T). The variables are z = (u(0..N−1), x_r(0), u_r(0..T−1)):
+// N·m + n + T·m. The states x(j) and x_r(j) are eliminated by the dynamics. The periodicity
+// (P1d) and the terminal equality (P1f), 2n linear equalities in (z, p), are substituted out
+// (settings.eliminate_equalities): 2n of the last inputs (u(N−1), ... for (P1f), u_r(T−1), ...
+// for (P1d)) become affine functions of the others and of p, whose bounds become general rows,
+// so the QP has N·m + n + T·m − 2n variables and no equality; its minimiser is the same.
+// Hessian and constraint matrices are fixed at set-up; per sample only the vectors change, each
+// an affine map of p = (x, r(k..k+T−1), d̂) read off at set-up (one matrix–vector product per
+// vector).
 //
 // Recursive feasibility holds for any reference (and any change of it): the shifted plan,
 // completed with u(N) = u_r(N mod T), and the artificial trajectory shifted by one sample are
@@ -52,6 +56,10 @@ struct PeriodicMpcSettings {
   /// one sample (rows of x(j), u(j) → j−1, rows of x_r(j), u_r(j) → j−1 mod T), the working
   /// set of the shifted candidate; false: the previous working set unchanged.
   bool shift_warm_start = true;
+  /// Substitute the periodicity and terminal equalities out of the QP (2n fewer variables, no
+  /// equality rows, the same minimiser); false: keep them as 2n equality rows of the QP (the
+  /// formulation before, for comparison). If they are linearly dependent they are kept.
+  bool eliminate_equalities = true;
   /// The Hessian carries the exact penalty ρ‖A_eq z − b_eq‖² of the equalities (zero on the
   /// feasible set: the minimiser is unchanged). If it is still singular, i.e. the QP is not
   /// strictly convex (trajectories with the same outputs and costs, e.g. the seed's two-input
@@ -114,7 +122,9 @@ class PeriodicMpcForTracking final : public Controller {
   Index horizon() const noexcept;
   Index period() const noexcept;
   const PeriodicMpcSettings& settings() const noexcept;  ///< with the defaults resolved
-  /// Dimensions of the QP: N·m + n + T·m variables, 2n equalities, inequality rows.
+  /// Dimensions of the QP solved: N·m + n + T·m − 2n variables and no equalities (with
+  /// settings.eliminate_equalities; else N·m + n + T·m and 2n), inequality rows (those of the
+  /// eliminated variables' bounds included).
   Index qp_variables() const noexcept;
   Index qp_equalities() const noexcept;
   Index qp_constraints() const noexcept;
