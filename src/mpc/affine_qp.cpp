@@ -240,12 +240,24 @@ void AffineQp::setup(const qp::QpSettings& settings) {
   dense.z_lb = z_lb;
   dense.z_ub = z_ub;
   solver = std::make_unique<qp::DenseActiveSetSolver>(dense, settings);
+  // The columns of C_p that are not zero (the periodic and harmonic MPC's reference window
+  // enters the cost only): load() multiplies by those alone.
+  cp_cols_.clear();
+  for (Index j = 0; j < Cp.cols(); ++j) {
+    if (!Cp.col(j).isZero(0.0)) cp_cols_.push_back(j);
+  }
+  Cp_used_.resize(Cp.rows(), static_cast<Index>(cp_cols_.size()));
+  for (std::size_t k = 0; k < cp_cols_.size(); ++k) {
+    Cp_used_.col(static_cast<Index>(k)) = Cp.col(cp_cols_[k]);
+  }
+  p_used_ = Vector::Zero(Cp_used_.cols());
 }
 
 void AffineQp::load(const Vector& p) noexcept {
   dense.g.noalias() = Gp * p;
   dense.b_eq.noalias() = Beq * p;
-  c_tmp_.noalias() = Cp * p;
+  for (std::size_t k = 0; k < cp_cols_.size(); ++k) p_used_(static_cast<Index>(k)) = p(cp_cols_[k]);
+  c_tmp_.noalias() = Cp_used_ * p_used_;
   dense.c_lb = c_lb0 - c_tmp_;
   dense.c_ub = c_ub0 - c_tmp_;
 }

@@ -101,6 +101,10 @@ class AffineQp {
   std::vector<Index> pos_, elim_, elim_row_;
   Matrix Ee_, Fe_;
   Vector z_full_, ze_tmp_;
+  // setup(): the nonzero columns of C_p (indices and values) and p's entries there.
+  std::vector<Index> cp_cols_;
+  Matrix Cp_used_;
+  Vector p_used_;
 };
 
 /// The feasible (x, z) of the periodic or harmonic controller's QP at d̂ (empty: 0): its rows do
