@@ -228,7 +228,16 @@ double AffineQp::regularisation_cost(const Vector& z) noexcept {
   return reg * v0_tmp_.squaredNorm();
 }
 
-void AffineQp::setup(const qp::QpSettings& settings) {
+void AffineQp::setup(const qp::QpSettings& settings, bool scale_objective) {
+  if (scale_objective) {
+    // A power of two: exact, so H and G_p only change exponent.
+    const double hmax = H.diagonal().cwiseAbs().maxCoeff();
+    if (hmax > 0.0 && std::isfinite(hmax)) {
+      objective_scale = std::ldexp(1.0, -static_cast<int>(std::lround(std::log2(hmax))));
+      H *= objective_scale;
+      Gp *= objective_scale;
+    }
+  }
   dense = qp::DenseQp(H.rows(), Aeq.rows(), Cz.rows());
   dense.H = H;
   dense.g.setZero();

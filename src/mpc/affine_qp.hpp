@@ -73,8 +73,13 @@ class AffineQp {
   double bound_multiplier(const qp::DenseQpSolution& s, Index i) const noexcept;
   /// Sets that multiplier in `s` (no effect if variable i has no finite bound).
   void set_bound_multiplier(qp::DenseQpSolution& s, Index i, double y) const noexcept;
-  /// Builds the DenseQp and the solver (allocates; throws what the solver throws).
-  void setup(const qp::QpSettings& settings);
+  /// Builds the DenseQp and the solver (allocates; throws what the solver throws). With
+  /// scale_objective, H and G_p are first multiplied by the power of two σ nearest to
+  /// 1/max H_ii (objective_scale; the minimiser is the same, the multipliers are σ times the
+  /// unscaled ones): the solver's refinement trigger and tolerances are absolute, and on the
+  /// periodic MPC's QPs (max H_ii ~ 1e4–1e5 from S = 100·I over T samples) the rounding-level
+  /// dual residual of the unscaled QP set off its iterative refinement on most samples.
+  void setup(const qp::QpSettings& settings, bool scale_objective = false);
   /// Real-time safe: the vectors of the DenseQp for p.
   void load(const Vector& p) noexcept;
   /// The (x, z) for which the QP's rows, equalities and variable bounds hold, with the parameter
@@ -90,6 +95,7 @@ class AffineQp {
   qp::DenseQp dense;
   std::unique_ptr<qp::DenseActiveSetSolver> solver;
   double rho = 0.0, reg = 0.0;
+  double objective_scale = 1.0;  ///< σ of setup(); 1 if not scaled
   Matrix V0;  ///< the regularised null directions of H (null-space variant; else 0 columns)
 
  private:

@@ -29,7 +29,7 @@ struct HarmonicMpcForTracking::Impl {
     build_constraints();
     build_cost();
     if (settings.eliminate_equalities) eliminate_equalities();
-    problem.setup(settings.qp);
+    problem.setup(settings.qp);  // (scaling its objective did not pay: measured, bench_periodic)
     guess.resize(problem.dense);
     allocate_workspaces();
   }

@@ -158,7 +158,7 @@ struct PeriodicMpcForTracking::Impl {
   }
 
   void setup_solver() {
-    problem.setup(settings.qp);
+    problem.setup(settings.qp, settings.eliminate_equalities);
     guess.resize(problem.dense);
   }
 
@@ -169,6 +169,7 @@ struct PeriodicMpcForTracking::Impl {
     e_tmp = Vector::Zero(n);
     u_tmp = Vector::Zero(m);
     y_tmp = Vector::Zero(p);
+    dd_tmp = Vector::Zero(p);
     plan.allocate(result, n, m, N);
     result.x_r = Matrix::Zero(n, T);
     result.u_r = Matrix::Zero(m, T);
@@ -258,34 +259,52 @@ struct PeriodicMpcForTracking::Impl {
     problem.load(pvec);
   }
 
+  // out = M a + N b (+ c): the model's small products as plain loops (Eigen's dynamic-size
+  // matrix–vector kernel costs more in dispatch than in arithmetic at n, m <= 4; read_solution
+  // does 3T of them).
+  static void product2(const Matrix& M, const double* a, const Matrix& Nm, const double* b,
+                       const double* c, double* out) noexcept {
+    const Index rows = M.rows(), na = M.cols(), nb = Nm.cols();
+    for (Index i = 0; i < rows; ++i) {
+      double v = c != nullptr ? c[i] : 0.0;
+      for (Index k = 0; k < na; ++k) v += M(i, k) * a[k];
+      for (Index k = 0; k < nb; ++k) v += Nm(i, k) * b[k];
+      out[i] = v;
+    }
+  }
+
   // Predictions and artificial trajectory from the solution z, and the cost (P1a)–(P1b).
   void read_solution(const VectorCRef& x, const MatrixCRef& r, const VectorCRef& d) noexcept {
     const Vector& z = problem.expand(pvec);
     const Matrix& A = model.A();
     const Matrix& B = model.B();
-    if (nd > 0) w.noalias() = dist.Bd * d;
+    const double* wd = nullptr;
+    const double* vd = nullptr;
+    if (nd > 0) {
+      w.noalias() = dist.Bd * d;
+      dd_tmp.noalias() = dist.Dd * d;
+      wd = w.data();
+      vd = dd_tmp.data();
+    }
     result.x_pred.col(0) = x;
-    double stage = 0.0;
     for (Index j = 0; j < N; ++j) {
       result.u_pred.col(j) = z.segment(iu(j), m);
-      result.x_pred.col(j + 1).noalias() = A * result.x_pred.col(j);
-      result.x_pred.col(j + 1).noalias() += B * result.u_pred.col(j);
-      if (nd > 0) result.x_pred.col(j + 1) += w;
+      product2(A, result.x_pred.col(j).data(), B, result.u_pred.col(j).data(), wd,
+               result.x_pred.col(j + 1).data());
     }
     result.x_r.col(0) = z.segment(ixr(), n);
     double vp = 0.0;
     for (Index j = 0; j < T; ++j) {
       result.u_r.col(j) = z.segment(iur(j), m);
-      result.y_r.col(j).noalias() = model.C() * result.x_r.col(j);
-      result.y_r.col(j).noalias() += model.D() * result.u_r.col(j);
-      if (nd > 0) result.y_r.col(j).noalias() += dist.Dd * d;
+      product2(model.C(), result.x_r.col(j).data(), model.D(), result.u_r.col(j).data(), vd,
+               result.y_r.col(j).data());
       y_tmp = result.y_r.col(j) - r.col(j);
       vp += detail::quadratic(settings.S, y_tmp);
       if (j + 1 == T) break;
-      result.x_r.col(j + 1).noalias() = A * result.x_r.col(j);
-      result.x_r.col(j + 1).noalias() += B * result.u_r.col(j);
-      if (nd > 0) result.x_r.col(j + 1) += w;
+      product2(A, result.x_r.col(j).data(), B, result.u_r.col(j).data(), wd,
+               result.x_r.col(j + 1).data());
     }
+    double stage = 0.0;
     for (Index j = 0; j < N; ++j) {
       e_tmp = result.x_pred.col(j) - result.x_r.col(j % T);
       u_tmp = result.u_pred.col(j) - result.u_r.col(j % T);
@@ -338,7 +357,7 @@ struct PeriodicMpcForTracking::Impl {
   PeriodicMpcResult result;
   detail::PlanMemory plan;
   Matrix xr_tmp, ur_tmp, yr_tmp;
-  Vector pvec, zero_d, w, e_tmp, u_tmp, y_tmp;
+  Vector pvec, zero_d, w, e_tmp, u_tmp, y_tmp, dd_tmp;
 };
 
 PeriodicMpcForTracking::PeriodicMpcForTracking(const model::LinearModel& model,

@@ -57,8 +57,10 @@ struct PeriodicMpcSettings {
   /// set of the shifted candidate; false: the previous working set unchanged.
   bool shift_warm_start = true;
   /// Substitute the periodicity and terminal equalities out of the QP (2n fewer variables, no
-  /// equality rows, the same minimiser); false: keep them as 2n equality rows of the QP (the
-  /// formulation before, for comparison). If they are linearly dependent they are kept.
+  /// equality rows, the same minimiser; if they are linearly dependent they are kept) and scale
+  /// the QP's objective by a power of two to max H_ii ≈ 1 (the same minimiser; see
+  /// detail::AffineQp::setup). false: the QP as before both (2n equality rows, unscaled), for
+  /// comparison.
   bool eliminate_equalities = true;
   /// The Hessian carries the exact penalty ρ‖A_eq z − b_eq‖² of the equalities (zero on the
   /// feasible set: the minimiser is unchanged). If it is still singular, i.e. the QP is not
