@@ -556,7 +556,8 @@ TEST(PeriodicMpc, ShiftedWarmStartGivesTheSameSolution) {
 // controls nor the reported costs: the two formulations at the same states (the closed loop of
 // the first, each hot-started from its own previous solve) on the seed's two-input double
 // integrator (regularised QP), the one-input double integrator (strictly convex) and seeded random
-// systems, square wave and sinusoid, N = 3 and 10. Printed: the largest differences.
+// systems, square wave and sinusoid, N = 3 and 10 (and 1 for the double integrators). Printed:
+// the largest differences.
 TEST(PeriodicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
   const Index T = 20;
   std::vector<test::RandomCase> systems = {{test::double_integrator(), Z2()}, {di1(), Z1()}};
@@ -577,7 +578,11 @@ TEST(PeriodicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
     if (c >= 2) {
       for (Matrix& r : refs) r = (Matrix::Ones(m.p(), 1) * r.row(0)) * 0.5;
     }
-    for (const Index N : {Index{3}, Index{10}}) {
+    // N = 1 (the double integrators): for the one-input system the terminal equality needs a
+    // column of x_r(0) too. (At N = 1 the random system 5's QP is nearly flat: costs agree to
+    // 2e-15, u_r only to 6e-7 whatever the solver's tolerance.)
+    for (const Index N : {Index{1}, Index{3}, Index{10}}) {
+      if (N == 1 && c >= 2) continue;
       for (int w = 0; w < 2; ++w) {
         PeriodicMpcSettings s = settings(N, T), s_rows = settings(N, T);
         s_rows.eliminate_equalities = false;
@@ -599,12 +604,12 @@ TEST(PeriodicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
                         std::abs(ra.offset_cost - rb.offset_cost) / std::max(1.0, rb.offset_cost));
           x = m.A() * x + m.B() * ra.u;
         }
-        // The seed's two-input system's QP is strictly convex only through its regularisation
-        // (cond(H) ~ 1e12): its inputs agree to the solver's tolerance (the same formulation
-        // with and without the shifted warm start differs by ~3e-6, see above), its costs to
-        // rounding.
-        if (c == 0) {
-          EXPECT_LT(du, 1e-4) << "N " << N << " reference " << w;
+        // A QP strictly convex only through its regularisation (cond(H) ~ 1e12: the seed's
+        // two-input system; a random one at N = 1): its inputs agree to the solver's tolerance
+        // (the same formulation with and without the shifted warm start differs by ~3e-6, see
+        // above), its costs to rounding.
+        if (b.regularisation() > 0.0) {
+          EXPECT_LT(du, 1e-4) << "system " << c << " N " << N << " reference " << w;
           seed_u = std::max(seed_u, du);
           seed_ur = std::max(seed_ur, dur);
         } else {
@@ -617,9 +622,9 @@ TEST(PeriodicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
     }
   }
   std::printf(
-      "[periodic] equalities substituted out vs kept as rows, 6 systems x N = 3, 10 x 2 "
-      "references, 150 samples: strictly convex QPs max |Δu|, |Δu_r| = %.1e (the seed's "
-      "regularised two-input QP: |Δu| %.1e, |Δu_r| %.1e), max relative ΔV, ΔV_p = %.1e\n",
+      "[periodic] equalities substituted out vs kept as rows, 6 systems x N = (1,) 3, 10 x 2 "
+      "references, 150 samples: strictly convex QPs max |Δu|, |Δu_r| = %.1e (regularised QPs: "
+      "|Δu| %.1e, |Δu_r| %.1e), max relative ΔV, ΔV_p = %.1e\n",
       worst_u, seed_u, seed_ur, worst_v);
 }
 
