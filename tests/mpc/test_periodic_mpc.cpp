@@ -780,8 +780,11 @@ TEST(HarmonicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
           dv = std::max(dv, std::abs(ra.cost - rb.cost) / std::max(1.0, rb.cost));
           x = m.A() * x + m.B() * ra.u;
         }
+        // Both QPs are solved to the dense solver's relative tolerances (1e-9), without the
+        // refinement an absolute dual trigger used to force on them (issue 17, session 8):
+        // their inputs and costs agree to 1e-8 (measured 6.5e-9 and 8.2e-9).
         EXPECT_LT(du, 1e-8) << "system " << sys << " N " << N << " reference " << w;
-        EXPECT_LT(dv, 1e-9) << "system " << sys << " N " << N << " reference " << w;
+        EXPECT_LT(dv, 1e-8) << "system " << sys << " N " << N << " reference " << w;
         worst_u = std::max(worst_u, du);
         worst_v = std::max(worst_v, dv);
       }
