@@ -99,11 +99,11 @@ void outer_step(const multicopter::Airframe& air, const Variant& v, int reps) {
   const auto& mft = dynamic_cast<const mpc::MpcForTracking&>(*stack.controller);
   std::printf(
       "outer step [%s] (estimator + MPC for tracking, N = %ld, preview): median %.1f us "
-      "(estimator %.1f us), worst %.1f us over %zu samples x %d reps; QP %ld variables, %ld rows; "
-      "%d failed\n",
+      "(estimator %.1f us), worst %.1f us over %zu samples x %d reps; QP %ld variables, %ld rows "
+      "(%s coordinates); %d failed\n",
       v.name, static_cast<long>(v.settings.horizon), median(med), median(med_est),
       *std::max_element(med.begin(), med.end()), K, reps, static_cast<long>(mft.qp_variables()),
-      static_cast<long>(mft.qp_constraints()), failed);
+      static_cast<long>(mft.qp_constraints()), mpc::to_string(mft.qp_coordinates()), failed);
 }
 
 void inner_step(const multicopter::Airframe& air) {

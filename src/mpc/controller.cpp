@@ -11,6 +11,15 @@ const char* to_string(TerminalKind kind) noexcept {
   return "unknown";
 }
 
+const char* to_string(QpCoordinates kind) noexcept {
+  switch (kind) {
+    case QpCoordinates::Auto: return "auto";
+    case QpCoordinates::Inputs: return "inputs";
+    case QpCoordinates::TerminalState: return "terminal state";
+  }
+  return "unknown";
+}
+
 const char* to_string(Fallback fallback) noexcept {
   switch (fallback) {
     case Fallback::None: return "none";

@@ -395,10 +395,12 @@ struct MpcForTracking::Impl {
     if (settings.terminal == TerminalKind::Equality) shift_l = Vector::Zero(Gd_rows.rows());
     const Index nr = ref_vec.size();
     pvec = Vector::Zero(n + nr + nd + n_window);
-    solver.setup(settings.backend, settings.condensing, ocp, condenser, dense, settings.qp,
-                 pvec.size(), [&](const Vector& p) {
-                   fill_ocp(p.head(n), p.segment(n, nr), p.segment(n + nr, nd), p.tail(n_window));
-                 });
+    solver.setup(
+        settings.backend, settings.condensing, ocp, condenser, dense, settings.qp, pvec.size(),
+        [&](const Vector& p) {
+          fill_ocp(p.head(n), p.segment(n, nr), p.segment(n + nr, nd), p.tail(n_window));
+        },
+        settings.qp_coordinates);
   }
 
   void allocate_workspaces() {
@@ -774,6 +776,9 @@ Index MpcForTracking::qp_variables() const noexcept {
 }
 qp::Condensing MpcForTracking::condensing() const noexcept {
   return impl_->solver.condensing();
+}
+QpCoordinates MpcForTracking::qp_coordinates() const noexcept {
+  return impl_->solver.coordinates();
 }
 Index MpcForTracking::qp_constraints() const noexcept {
   return impl_->solver.solved_rows(impl_->dense);

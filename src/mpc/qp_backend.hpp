@@ -19,8 +19,10 @@
 #include <vector>
 
 #include "mpc/parametric.hpp"
+#include "mpc/terminal_coordinates.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/core/timer.hpp"
+#include "trackmpc/mpc/controller.hpp"
 #include "trackmpc/qp/condensing.hpp"
 #include "trackmpc/qp/dense_solver.hpp"
 #include "trackmpc/qp/ocp_solver.hpp"
@@ -61,10 +63,13 @@ class QpBackend {
   /// Set-up (allocates; throws what the chosen solver throws, e.g. H not positive definite).
   /// `ocp` holds the controller's matrices, `condenser`/`dense` its (plain) condensation;
   /// `fill(p)` writes the OcpQp's per-sample data for the parameter p (n_p entries), affine in p.
-  /// `condensing` applies to DenseActiveSet (Auto or Plain for the other backends).
+  /// `condensing` applies to DenseActiveSet (Auto or Plain for the other backends), and so do
+  /// `coordinates` (with plain condensing; TerminalState otherwise, or when the QP has no
+  /// terminal-state coordinates, throws InvalidArgument naming settings.qp_coordinates).
   void setup(qp::Backend kind, qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
              qp::DenseQp& dense, const qp::QpSettings& settings, Index n_p,
-             const std::function<void(const Vector&)>& fill) {
+             const std::function<void(const Vector&)>& fill,
+             QpCoordinates coordinates = QpCoordinates::Inputs) {
     if (kind != qp::Backend::DenseActiveSet && kind != qp::Backend::RiccatiIpm &&
         kind != qp::Backend::OcpSolver) {
       throw InvalidArgument("settings.backend",
@@ -79,9 +84,11 @@ class QpBackend {
       u_offset_[static_cast<std::size_t>(k)] = condenser.input_offset(k);
     z_ = Vector::Zero(condenser.nz());
     if (kind == qp::Backend::DenseActiveSet) {
-      setup_dense(condensing, ocp, condenser, dense, settings, n_p, fill);
+      setup_dense(condensing, ocp, condenser, dense, settings, n_p, fill, coordinates);
       return;
     }
+    if (coordinates == QpCoordinates::TerminalState)
+      not_terminal("needs the dense_active_set backend");
     info_.condensing = qp::Condensing::None;
     ocp_map_.build(ocp, n_p, fill);
     if (kind == qp::Backend::RiccatiIpm) {
@@ -97,6 +104,12 @@ class QpBackend {
     switch (kind_) {
       case qp::Backend::DenseActiveSet:
         if (!active_set_) return Status::NotSetUp;
+        if (terminal_) {
+          terminal_map_.apply(p);
+          st = active_set_->solve(terminal_map_.qp());
+          if (st == Status::Optimal) terminal_map_.recover(active_set_->solution().z, z_);
+          return note(st, active_set_->info());
+        }
         if (!prestabilised_) {
           dense_map_.apply(p, dense);
           return note(active_set_->solve(dense), active_set_->info());
@@ -126,13 +139,16 @@ class QpBackend {
   /// set backend only; false otherwise). For the parametric QP of explicit MPC.
   bool fill_dense(const VectorCRef& p, qp::DenseQp& dense) const {
     if (kind_ != qp::Backend::DenseActiveSet || !active_set_ || prestabilised_) return false;
+    // (with terminal-state coordinates dense_map_ still maps p to the plain QP's vectors)
     dense_map_.apply(p, dense);
     return true;
   }
 
   /// The last solution in the condensed layout (valid after an Optimal solve).
   const Vector& z() const noexcept {
-    return kind_ == qp::Backend::DenseActiveSet && !prestabilised_ ? active_set_->solution().z : z_;
+    return kind_ == qp::Backend::DenseActiveSet && !prestabilised_ && !terminal_
+               ? active_set_->solution().z
+               : z_;
   }
   /// The last solve's info, with the condensing used.
   const qp::QpInfo& info() const noexcept { return info_; }
@@ -141,7 +157,13 @@ class QpBackend {
   /// Inequality rows of the QP this backend solves: the pre-stabilised one's when set-up chose
   /// it (its bounded inputs are general rows, N·m more), else those of the plain `dense`.
   Index solved_rows(const qp::DenseQp& dense) const noexcept {
-    return prestabilised_ ? dense_v_.n_ineq() : dense.n_ineq();
+    return prestabilised_ ? dense_v_.n_ineq()
+           : terminal_    ? terminal_map_.qp().n_ineq()
+                          : dense.n_ineq();
+  }
+  /// The coordinates set-up chose: TerminalState or Inputs.
+  QpCoordinates coordinates() const noexcept {
+    return terminal_ ? QpCoordinates::TerminalState : QpCoordinates::Inputs;
   }
   /// The estimated condition number of the plain condensed Hessian (DenseActiveSet with
   /// Auto; 0 when not estimated).
@@ -209,7 +231,7 @@ class QpBackend {
   // asked or (Auto) when the plain Hessian's estimated condition number exceeds kAutoCondition.
   void setup_dense(qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
                    qp::DenseQp& dense, const qp::QpSettings& settings, Index n_p,
-                   const std::function<void(const Vector&)>& fill) {
+                   const std::function<void(const Vector&)>& fill, QpCoordinates coordinates) {
     if (condensing == qp::Condensing::Auto) {
       plain_condition_ = qp::condition_estimate(dense.H);
       condensing =
@@ -219,9 +241,13 @@ class QpBackend {
     info_.condensing = condensing;
     if (!prestabilised_) {
       dense_map_.build(ocp, condenser, dense, n_p, fill);
-      active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense, settings);
+      terminal_ = coordinates != QpCoordinates::Inputs &&
+                  use_terminal(coordinates, ocp, condenser, dense, n_p, fill);
+      active_set_ = std::make_unique<qp::DenseActiveSetSolver>(
+          terminal_ ? terminal_map_.qp() : dense, settings);
       return;
     }
+    if (coordinates == QpCoordinates::TerminalState) not_terminal("needs plain condensing");
     pre_ = qp::Prestabiliser(ocp, ocp_v_);
     condenser_v_ = qp::Condenser(ocp_v_, dense_v_);
     dense_map_.build(ocp_v_, condenser_v_, dense_v_, n_p, [&](const Vector& p) {
@@ -230,6 +256,34 @@ class QpBackend {
     });
     active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense_v_, settings);
     ocp_map_.build(ocp, n_p, fill);
+  }
+
+  [[noreturn]] static void not_terminal(const std::string& why) {
+    throw InvalidArgument("settings.qp_coordinates", "terminal state coordinates " + why);
+  }
+
+  // Builds the terminal-state coordinates and says whether to use them: always when asked
+  // (TerminalState), for Auto when at least 3·n_N variables (n_N = dim x_N) and the rows' bands
+  // shrink to <= 60 % and the Hessian's
+  // estimated condition number stays below max(100·plain, 1e6) (QpCoordinates::Auto).
+  bool use_terminal(QpCoordinates coordinates, qp::OcpQp& ocp, qp::Condenser& condenser,
+                    qp::DenseQp& dense, Index n_p, const std::function<void(const Vector&)>& fill) {
+    const bool forced = coordinates == QpCoordinates::TerminalState;
+    if (!terminal_map_.build(ocp, condenser, dense, n_p, fill)) {
+      if (forced) not_terminal("need more inputs than terminal states, independent in x(N)");
+      return false;
+    }
+    if (forced) return true;
+    const qp::DenseQp& t = terminal_map_.qp();
+    bool use = t.nz() >= 3 * (t.nz() - terminal_map_.n_kept()) &&
+               10 * TerminalCoordinates::band_width_sum(t.C) <=
+                   6 * TerminalCoordinates::band_width_sum(dense.C);
+    if (use) {
+      if (plain_condition_ == 0.0) plain_condition_ = qp::condition_estimate(dense.H);
+      use = qp::condition_estimate(t.H) <= std::max(100.0 * plain_condition_, 1e6);
+    }
+    if (!use) terminal_map_ = TerminalCoordinates();
+    return use;
   }
 
   Status note(Status st, const qp::QpInfo& solver_info) noexcept {
@@ -246,6 +300,8 @@ class QpBackend {
 
   qp::Backend kind_ = qp::Backend::DenseActiveSet;
   bool prestabilised_ = false;
+  bool terminal_ = false;  // terminal-state coordinates (terminal_map_)
+  TerminalCoordinates terminal_map_;
   double plain_condition_ = 0.0;
   qp::Prestabiliser pre_;
   qp::OcpQp ocp_v_;

@@ -116,6 +116,7 @@ std::unique_ptr<mpc::Controller> make_mpc(
     m.Q_s = qs.asDiagonal();
     m.invariant_set = std::move(gamma);
     m.terminal_constraints = d.terminal_constraints;
+    m.qp_coordinates = s.qp_coordinates;
     auto c = std::make_unique<mpc::MpcForTracking>(d.model, d.constraints, m, dist);
     out = c->shared_invariant_set();
     return c;

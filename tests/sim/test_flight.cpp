@@ -208,6 +208,57 @@ TEST(Flight, MpcForTrackingFliesOffsetFreeFeasiblyAndBeatsThePid) {
   }
 }
 
+// Terminal-state coordinates (docs/mpc.md): Auto chooses them for the default flight QP (its
+// rows: Γ's 604 then touch 12 variables), and they solve the same QP as the inputs' coordinates:
+// fed the same estimates and reference windows over the nominal figure-eight, both controllers
+// give the same commands, artificial steady states and costs (to 1e-8), every QP solved.
+TEST(Flight, TerminalStateCoordinatesSolveTheSameQpAsTheInputs) {
+  sim::FlightControllerSettings cs;
+  sim::FlightStack a = sim::make_flight_stack(kAirframe, cs);
+  cs.qp_coordinates = mpc::QpCoordinates::Inputs;
+  sim::FlightStack b = sim::make_flight_stack(kAirframe, cs, a.invariant_set);
+  auto& ma = dynamic_cast<mpc::MpcForTracking&>(*a.controller);
+  auto& mb = dynamic_cast<mpc::MpcForTracking&>(*b.controller);
+  ASSERT_EQ(ma.qp_coordinates(), mpc::QpCoordinates::TerminalState);
+  ASSERT_EQ(mb.qp_coordinates(), mpc::QpCoordinates::Inputs);
+  EXPECT_EQ(ma.qp_variables(), mb.qp_variables());
+
+  const Matrix w = multicopter::figure_eight(Vector3(0.0, 0.0, 1.5), 3.0, 1.5);
+  const auto plan = multicopter::minimum_snap_plan(w, a.design.limits);
+  sim::FlightSettings fs;
+  fs.duration = plan.trajectory.total_duration() + 1.0;
+  fs.start = w.col(0);
+  const mpc::Reference ref = sim::flat_reference(plan.trajectory, 0.02, fs.duration);
+  sim::Flight f(kAirframe, a, ref, fs);
+  f.run();
+  const sim::Trace& tr = f.trace();
+  ma.reset();
+  Vector x0 = Vector::Zero(9);
+  x0.head<3>() = tr.y.row(0).head<3>().transpose();
+  a.estimator->reset(x0, Vector::Zero(3));
+  Matrix win(9, ma.preview() + 1);
+  double du = 0.0, dtheta = 0.0, dcost = 0.0;
+  int failed = 0;
+  for (Index k = 0; k < tr.size(); ++k) {
+    const Vector u_prev = k > 0 ? Vector(tr.u.row(k - 1).transpose()) : Vector::Zero(3);
+    a.estimator->update(u_prev, tr.y.row(k).transpose());
+    ref.window(tr.time(k), 0.02, win);
+    const auto& ra = ma.control(a.estimator->x_hat(), win, a.estimator->d_hat());
+    const auto& rb = mb.control(a.estimator->x_hat(), win, a.estimator->d_hat());
+    if (!is_success(ra.status) || !is_success(rb.status)) ++failed;
+    du = std::max(du, (ra.u - rb.u).cwiseAbs().maxCoeff());
+    dtheta = std::max(dtheta, (ra.theta - rb.theta).cwiseAbs().maxCoeff());
+    dcost = std::max(dcost, std::abs(ra.cost - rb.cost) / std::max(1.0, std::abs(rb.cost)));
+  }
+  std::printf("%ld samples: max |du| %.2e, max |dtheta| %.2e, max relative dcost %.2e\n",
+              static_cast<long>(tr.size()), du, dtheta, dcost);
+  EXPECT_GT(tr.size(), 400);
+  EXPECT_EQ(failed, 0);
+  EXPECT_LT(du, 1e-8);
+  EXPECT_LT(dtheta, 1e-8);
+  EXPECT_LT(dcost, 1e-8);
+}
+
 // Without the disturbance model the same hover keeps a clear offset (measured 0.0495 m, held
 // constant from t ≈ 5 s on; with the model it is 4e-11 m).
 TEST(Flight, WithoutTheDisturbanceModelTheHoverKeepsAnOffset) {

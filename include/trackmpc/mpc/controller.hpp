@@ -27,6 +27,20 @@ enum class TerminalKind : std::uint8_t {
 };
 const char* to_string(TerminalKind kind) noexcept;
 
+/// The decision variables of the condensed QP (DenseActiveSet with plain condensing, set-up;
+/// docs/mpc.md "Terminal-state coordinates"). The QP and its solution are the same in both.
+enum class QpCoordinates : std::uint8_t {
+  /// TerminalState when the QP has at least 3·n_N variables (n_N = dim x(N), with θ), the rows'
+  /// nonzero column bands shrink to <= 60 % (many terminal rows, e.g. the invariant set Γ) and
+  /// the Hessian's estimated condition number stays below max(100·plain, 1e6); else Inputs.
+  Auto,
+  Inputs,  ///< z = the condensed inputs (u(0), θ, u(1), ..., u(N−1))
+  /// n_N of the inputs (chosen by pivoted QR on the columns of x(N)'s prediction matrix)
+  /// replaced by the scaled terminal state (x(N), θ): the terminal rows touch only those.
+  TerminalState,
+};
+const char* to_string(QpCoordinates kind) noexcept;
+
 /// What control() applied when the QP could not be solved.
 enum class Fallback : std::uint8_t {
   None,         ///< the optimal u*(0) was applied

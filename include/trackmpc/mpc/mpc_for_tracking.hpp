@@ -67,6 +67,11 @@ struct MpcForTrackingSettings {
   /// Condensing for DenseActiveSet (set-up): Auto pre-stabilises long, ill-conditioned horizons
   /// (docs/qp.md "Condensing"); result().qp.condensing says which was used.
   qp::Condensing condensing = qp::Condensing::Auto;
+  /// The condensed QP's variables (DenseActiveSet with plain condensing, set-up; docs/mpc.md
+  /// "Terminal-state coordinates"): Auto replaces the last inputs by (x(N), θ) when that narrows
+  /// the rows (Γ's rows then touch only those n + n_θ variables); the QP and its solution are
+  /// the same. qp_coordinates() says which was used.
+  QpCoordinates qp_coordinates = QpCoordinates::Auto;
   /// Previewed references (docs/mpc.md): 0 = set-point (r(k) only, the cost above); N = the
   /// horizon: control() reads r(k..k+N) and the cost gains
   ///   Σ_{j<N} ‖C x(j) + D u(j) + D_d d̂ − r(k+j)‖²_{Q_preview}
@@ -159,6 +164,8 @@ class MpcForTracking final : public Controller {
   /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
   /// (the OcpQp backends); also in every result's qp.condensing.
   qp::Condensing condensing() const noexcept;
+  /// What set-up chose for settings.qp_coordinates: Inputs or TerminalState.
+  QpCoordinates qp_coordinates() const noexcept;
   /// The condensed QP as a parametric QP over the parameter control() builds, p = (x, r, d̂)
   /// (OutputQuadratic offset cost, no preview), over the box [p_min, p_max]: for explicit MPC
   /// (mpc::ExplicitMpcForTracking, qp::ExplicitQp). Its variables start with u(0), then θ.

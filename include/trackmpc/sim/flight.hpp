@@ -70,6 +70,9 @@ struct FlightControllerSettings {
   Vector3 terminal_state_weight = Vector3::Zero();
   double terminal_input_weight = 0.0;
   qp::QpSettings qp;
+  /// The MPC for tracking's QP variables (mpc::MpcForTrackingSettings::qp_coordinates): Auto
+  /// chooses the terminal-state coordinates for the default flight QP (docs/mpc.md).
+  mpc::QpCoordinates qp_coordinates = mpc::QpCoordinates::Auto;
   /// Gilbert–Tan iterations for Γ / O_∞ (the 50 Hz triple integrator's slow LQR modes need
   /// a few hundred).
   int max_set_iterations = 1000;
