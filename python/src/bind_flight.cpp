@@ -70,7 +70,8 @@ void bind_settings(py::module_& m) {
       .def_readwrite("terminal", &FlightControllerSettings::terminal)
       .def_readwrite("lam", &FlightControllerSettings::lambda)
       .def_readwrite("terminal_state_weight", &FlightControllerSettings::terminal_state_weight)
-      .def_readwrite("terminal_input_weight", &FlightControllerSettings::terminal_input_weight);
+      .def_readwrite("terminal_input_weight", &FlightControllerSettings::terminal_input_weight)
+      .def_readwrite("qp_coordinates", &FlightControllerSettings::qp_coordinates);
 
   py::class_<FlightSettings>(m, "FlightSettings")
       .def(py::init<>())

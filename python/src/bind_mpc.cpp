@@ -171,6 +171,13 @@ void bind_mpc_enums(py::module_& m) {
       .value("Equality", TerminalKind::Equality)
       .value("NoTerminal", TerminalKind::None)
       .def_property_readonly("text", [](TerminalKind k) { return std::string(to_string(k)); });
+  py::enum_<QpCoordinates>(m, "QpCoordinates",
+                           "The condensed QP's decision variables (docs/mpc.md \"Terminal-state "
+                           "coordinates\"); the QP and its solution are the same in both.")
+      .value("Auto", QpCoordinates::Auto)
+      .value("Inputs", QpCoordinates::Inputs)
+      .value("TerminalState", QpCoordinates::TerminalState)
+      .def_property_readonly("text", [](QpCoordinates k) { return std::string(to_string(k)); });
   py::enum_<Fallback>(m, "Fallback", "What control() applied when the QP could not be solved.")
       .value("NoFallback", Fallback::None)
       .value("ShiftedPlan", Fallback::ShiftedPlan)
@@ -343,6 +350,7 @@ void bind_mpc_for_tracking(py::module_& m) {
       .def_readwrite("qp", &MpcForTrackingSettings::qp)
       .def_readwrite("backend", &MpcForTrackingSettings::backend)
       .def_readwrite("condensing", &MpcForTrackingSettings::condensing)
+      .def_readwrite("qp_coordinates", &MpcForTrackingSettings::qp_coordinates)
       .def_readwrite("preview", &MpcForTrackingSettings::preview,
                      "0 (set-point) or the horizon N: control() reads r(k..k+N), V_O and x_t use "
                      "r(k+N) and the cost gains the preview terms (docs/mpc.md)")
@@ -395,6 +403,7 @@ void bind_mpc_for_tracking(py::module_& m) {
       .def_property_readonly("qp_variables", &MpcForTracking::qp_variables)
       .def_property_readonly("qp_constraints", &MpcForTracking::qp_constraints)
       .def_property_readonly("condensing", &MpcForTracking::condensing)
+      .def_property_readonly("qp_coordinates", &MpcForTracking::qp_coordinates)
       .def_property_readonly("gamma_iterations",
                              [](const MpcForTracking& c) { return c.invariant_set().iterations; })
       .def_property_readonly("gamma_facets", [](const MpcForTracking& c) {

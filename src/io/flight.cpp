@@ -278,6 +278,13 @@ void parse_terminal_keys(const YamlReader& in, const YAML::Node& node, const std
     c.terminal_state_weight = per_axis(in, qf, key("terminal_state_weight"), true);
     c.terminal_input_weight = positive(in, rf, key("terminal_input_weight"));
   }
+  if (node["qp_coordinates"].IsDefined()) {
+    const std::string q = in.choice(node["qp_coordinates"], key("qp_coordinates"),
+                                    {"auto", "inputs", "terminal_state"});
+    c.qp_coordinates = q == "auto"     ? mpc::QpCoordinates::Auto
+                       : q == "inputs" ? mpc::QpCoordinates::Inputs
+                                       : mpc::QpCoordinates::TerminalState;
+  }
 }
 
 void parse_mpc_keys(const YamlReader& in, const YAML::Node& node, const std::string& path,
@@ -312,10 +319,11 @@ sim::FlightControllerSettings parse_flight_controller(const YamlReader& in, cons
                                                       const std::string& path) {
   sim::FlightControllerSettings c;
   if (!node.IsDefined()) return c;
-  in.expect_map(node, path,
-                {"kind", "horizon", "disturbance_model", "preview", "state_weight",
-                 "preview_weight", "input_weight", "offset_weight", "terminal", "lambda",
-                 "terminal_state_weight", "terminal_input_weight", "translational", "pid"});
+  in.expect_map(
+      node, path,
+      {"kind", "horizon", "disturbance_model", "preview", "state_weight", "preview_weight",
+       "input_weight", "offset_weight", "terminal", "lambda", "terminal_state_weight",
+       "terminal_input_weight", "qp_coordinates", "translational", "pid"});
   if (node["kind"].IsDefined()) {
     const std::string kp = YamlReader::join(path, "kind");
     c.kind = sim::flight_controller_kind(
@@ -331,10 +339,11 @@ sim::FlightControllerSettings parse_flight_controller(const YamlReader& in, cons
                    "preview_weight", "input_weight", "terminal", "lambda", "terminal_state_weight",
                    "terminal_input_weight", "translational"});
   } else {
-    forbid_others(in, node, path, what,
-                  {"kind", "horizon", "disturbance_model", "preview", "state_weight",
-                   "preview_weight", "input_weight", "offset_weight", "terminal", "lambda",
-                   "terminal_state_weight", "terminal_input_weight", "translational"});
+    forbid_others(
+        in, node, path, what,
+        {"kind", "horizon", "disturbance_model", "preview", "state_weight", "preview_weight",
+         "input_weight", "offset_weight", "terminal", "lambda", "terminal_state_weight",
+         "terminal_input_weight", "qp_coordinates", "translational"});
   }
   parse_mpc_keys(in, node, path, c);
   if (node["translational"].IsDefined()) {

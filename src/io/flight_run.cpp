@@ -207,8 +207,12 @@ json flight_scenario_json(const FlightScenario& s, const sim::FlightSettings& fs
          {"terminal", c.terminal == mpc::TerminalKind::Equality ? "equality" : "invariant_set"},
          {"lambda", c.lambda},
          {"terminal_state_weight", vec3_json(c.terminal_state_weight)},
-         {"terminal_input_weight", c.terminal_input_weight}});
-    if (c.kind == sim::FlightControllerKind::TrackingMpc) controller.erase("offset_weight");
+         {"terminal_input_weight", c.terminal_input_weight},
+         {"qp_coordinates", file_name(c.qp_coordinates)}});
+    if (c.kind == sim::FlightControllerKind::TrackingMpc) {
+      controller.erase("offset_weight");
+      controller.erase("qp_coordinates");
+    }
   }
   const sim::MulticopterPlantSettings& v = fs.vehicle;
   json vehicle = {{"preset", s.preset},

@@ -313,6 +313,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   facts["qp_variables"] = ctl->qp_variables();
   facts["qp_constraints"] = ctl->qp_constraints();
   facts["condensing"] = qp::to_string(ctl->condensing());
+  facts["qp_coordinates"] = file_name(ctl->qp_coordinates());
   add_invariant_set_facts(*ctl, facts);
   return ctl;
 }

@@ -35,7 +35,7 @@ void parse_common(const YamlReader& in, const YAML::Node& node, const std::strin
   if (!node["solver"].IsDefined()) return;
   const std::string sp = YamlReader::join(path, "solver");
   const YAML::Node s = node["solver"];
-  in.expect_map(s, sp, {"kind", "max_iterations", "tolerance", "condensing"});
+  in.expect_map(s, sp, {"kind", "max_iterations", "tolerance", "condensing", "coordinates"});
   if (s["kind"].IsDefined()) {
     const std::string kp = YamlReader::join(sp, "kind");
     solver = in.text(s["kind"], kp);
@@ -147,6 +147,22 @@ void set_condensing(const YamlReader& in, const YAML::Node& node, const std::str
   }
 }
 
+// controller.solver.coordinates into settings.qp_coordinates (the MPC for tracking; nullptr:
+// the other kinds, whose condensed QP has no terminal-state coordinates).
+void set_coordinates(const YamlReader& in, const YAML::Node& node, const std::string& path,
+                     mpc::QpCoordinates* coordinates) {
+  if (!node["solver"].IsDefined()) return;
+  const YAML::Node c = node["solver"]["coordinates"];
+  if (!c.IsDefined()) return;
+  const std::string cp = YamlReader::join(YamlReader::join(path, "solver"), "coordinates");
+  if (coordinates == nullptr) {
+    in.fail(c, cp, "coordinates is a setting of the mpc_for_tracking controller only");
+  }
+  *coordinates = enum_choice(
+      in, c, cp,
+      {mpc::QpCoordinates::Auto, mpc::QpCoordinates::Inputs, mpc::QpCoordinates::TerminalState});
+}
+
 // controller.preview: true (the horizon N), false (none) or the integer N itself (0: none);
 // controller.Q_preview: the preview weight (p x p; the library checks it at set-up, the error
 // located at this key). Read after N, so that `true` means this file's horizon.
@@ -234,6 +250,7 @@ Settings parse_periodic_controller(const YamlReader& in, const YAML::Node& node,
                 sc.solver + "'");
   }
   set_condensing(in, node, path, qp::Backend::DenseActiveSet, nullptr);
+  set_coordinates(in, node, path, nullptr);
   weight_at(in, node, path, "S", d.ny, s.S);
   if (node["K"].IsDefined()) {
     s.K = in.matrix(node["K"], YamlReader::join(path, "K"), d.nu, d.nx);
@@ -290,6 +307,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
     parse_common(in, node, path, d, s.Q, s.R, s.lambda, s.target, nullptr, sc.solver);
     set_backend(in, node, path, sc.solver, nullptr);
     set_condensing(in, node, path, qp::Backend::DenseActiveSet, nullptr);
+    set_coordinates(in, node, path, nullptr);
     sc.controller = s;
   } else if (kind == "tracking_mpc") {
     forbid_others(in, node, path, what,
@@ -297,6 +315,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
                    "Q_preview", "outputs"});
     mpc::TrackingMpcSettings s;
     parse_mpc(in, node, path, d, s, sc.solver);
+    set_coordinates(in, node, path, nullptr);
     sc.controller = s;
   } else if (kind == "periodic_mpc_for_tracking") {
     sc.controller = parse_periodic_controller<mpc::PeriodicMpcSettings>(in, node, path, d, sc);
@@ -308,6 +327,7 @@ void parse_controller(const YamlReader& in, const YAML::Node& node, const std::s
                    "preview", "Q_preview", "outputs"});
     mpc::MpcForTrackingSettings s;
     parse_mpc(in, node, path, d, s, sc.solver);
+    set_coordinates(in, node, path, &s.qp_coordinates);
     parse_offset_cost(in, node["offset_cost"], YamlReader::join(path, "offset_cost"), d, s,
                       sc.T_scale);
     sc.controller = s;
@@ -342,6 +362,15 @@ const char* file_name(mpc::TerminalKind kind) noexcept {
     case mpc::TerminalKind::InvariantSet: return "invariant_set";
     case mpc::TerminalKind::Equality: return "equality";
     case mpc::TerminalKind::None: return "none";
+  }
+  return "unknown";
+}
+
+const char* file_name(mpc::QpCoordinates kind) noexcept {
+  switch (kind) {
+    case mpc::QpCoordinates::Auto: return "auto";
+    case mpc::QpCoordinates::Inputs: return "inputs";
+    case mpc::QpCoordinates::TerminalState: return "terminal_state";
   }
   return "unknown";
 }

@@ -374,6 +374,7 @@ json controller_json(const Scenario& s) {
     c["target"] = target_json(m.target);
     c["solver"] = qp_json(s.solver, m.qp);
     c["solver"]["condensing"] = qp::to_string(m.condensing);
+    c["solver"]["coordinates"] = file_name(m.qp_coordinates);
   }
   return c;
 }

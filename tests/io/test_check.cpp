@@ -311,3 +311,36 @@ TEST(Check, SolverCondensing) {
                              "kind: target\n  solver: {condensing: plain}\n"),
                      "plain", "controller.solver.condensing", "tracking_mpc and mpc_for_tracking");
 }
+
+// controller.solver.coordinates: parsed into settings.qp_coordinates, echoed in the settings and
+// the choice set-up made in the controller facts, bad values and other kinds rejected at the key.
+TEST(Check, SolverCoordinates) {
+  const std::string text = kBase;
+  const std::tuple<const char*, mpc::QpCoordinates, const char*> given[] = {
+      {"auto", mpc::QpCoordinates::Auto, "inputs"},
+      {"inputs", mpc::QpCoordinates::Inputs, "inputs"},
+      {"terminal_state", mpc::QpCoordinates::TerminalState, "terminal_state"}};
+  RowMatrix u_inputs;
+  for (const auto& [name, value, used] : given) {
+    SCOPED_TRACE(name);
+    const std::string with =
+        replace(text, "  N: 3\n", std::string("  N: 3\n  solver: {coordinates: ") + name + "}\n");
+    const io::Scenario s = io::parse_scenario(with, "coordinates.yaml");
+    EXPECT_EQ(std::get<mpc::MpcForTrackingSettings>(s.controller).qp_coordinates, value);
+    const io::RunResult r = io::run_scenario(s);
+    EXPECT_EQ(r.trace.failed_steps(), 0);
+    // The seed's N = 3 QP has too few variables for Auto to take (x(N), θ); forced, they give
+    // the same closed loop (the same QP in other coordinates).
+    EXPECT_NE(r.controller_json.find(std::string("\"qp_coordinates\":\"") + used + "\""),
+              std::string::npos)
+        << r.controller_json;
+    if (u_inputs.size() == 0) u_inputs = r.trace.u;
+    EXPECT_LT((r.trace.u - u_inputs).cwiseAbs().maxCoeff(), 1e-8);
+  }
+  expect_parse_error(replace(text, "  N: 3\n", "  N: 3\n  solver: {coordinates: states}\n"),
+                     "states", "controller.solver.coordinates",
+                     "expected one of auto, inputs, terminal_state");
+  expect_parse_error(replace(text, "kind: mpc_for_tracking\n  N: 3\n",
+                             "kind: tracking_mpc\n  N: 3\n  solver: {coordinates: inputs}\n"),
+                     "inputs", "controller.solver.coordinates", "mpc_for_tracking controller only");
+}

@@ -197,6 +197,17 @@ TEST(Flight, TerminalKeysAreReadAndCheckedAtTheKey) {
   EXPECT_DOUBLE_EQ(s.controller.lambda, 0.6);
   EXPECT_DOUBLE_EQ(s.controller.terminal_state_weight.y(), 10.0);
   EXPECT_DOUBLE_EQ(s.controller.terminal_input_weight, 0.02);
+  EXPECT_EQ(s.controller.qp_coordinates, mpc::QpCoordinates::Auto);
+  EXPECT_EQ(
+      io::parse_flight_scenario(replace(mpc, "lambda: 0.6", "qp_coordinates: inputs"), "c.yaml")
+          .controller.qp_coordinates,
+      mpc::QpCoordinates::Inputs);
+  expect_parse_error(replace(mpc, "lambda: 0.6", "qp_coordinates: states"), "states",
+                     "controller.qp_coordinates", "expected one of auto, inputs, terminal_state");
+  expect_parse_error(replace(replace(mpc, "lambda: 0.6", "qp_coordinates: inputs"),
+                             "kind: mpc_for_tracking", "kind: tracking_mpc"),
+                     "qp_coordinates", "controller.qp_coordinates",
+                     "not a key of a 'tracking_mpc' controller");
   const io::FlightScenario d = io::parse_flight_scenario(kPid, "pid.yaml");
   EXPECT_EQ(d.controller.terminal, mpc::TerminalKind::InvariantSet);
   EXPECT_TRUE(d.controller.terminal_state_weight.isZero(0.0));  // the stage weights

@@ -72,6 +72,7 @@ def test_terminal_ingredients_are_set_from_python():
     assert s.terminal == tm.TerminalKind.InvariantSet
     assert s.lam == pytest.approx(0.7)
     assert s.translational.terminal_cone_facets == 6
+    assert s.qp_coordinates == tm.QpCoordinates.Auto
     assert np.all(np.asarray(s.terminal_state_weight) == 0.0) and s.terminal_input_weight == 0.0
     s.terminal = tm.TerminalKind.Equality
     air = tm.Airframe.quadrotor_1kg()

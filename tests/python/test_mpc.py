@@ -378,6 +378,25 @@ def test_bad_inputs_raise():
     assert np.all(np.isfinite(res.u))
 
 
+def test_qp_coordinates_setting_and_report():
+    """settings.qp_coordinates: Auto keeps the seed's N = 3 QP in its inputs (too few variables
+    for (x(N), θ)); forced, TerminalState solves the same QP; with pre-stabilised condensing it
+    is refused, naming the setting."""
+    s = t.MpcForTrackingSettings()
+    assert s.qp_coordinates == t.QpCoordinates.Auto
+    plain = t.MpcForTracking(di(), Z(), s)
+    assert plain.qp_coordinates == t.QpCoordinates.Inputs
+    s.qp_coordinates = t.QpCoordinates.TerminalState
+    assert t.QpCoordinates.TerminalState.text == "terminal state"
+    forced = t.MpcForTracking(di(), Z(), s)
+    assert forced.qp_coordinates == t.QpCoordinates.TerminalState
+    x, r = np.array(X0), np.array([4.5])
+    np.testing.assert_allclose(forced.control(x, r).u, plain.control(x, r).u, rtol=0, atol=1e-8)
+    s.condensing = t.QpCondensing.Prestabilised
+    with pytest.raises(t.InvalidArgument, match="settings.qp_coordinates"):
+        t.MpcForTracking(di(), Z(), s)
+
+
 def test_condensing_setting_and_report():
     """settings.condensing: Auto keeps N = 3 plain, Prestabilised gives the same inputs and says so."""
     assert t.MpcForTrackingSettings().condensing == t.QpCondensing.Auto

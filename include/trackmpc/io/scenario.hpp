@@ -90,6 +90,9 @@ const char* file_name(mpc::OffsetCost kind) noexcept;
 /// File names of the terminal ingredients, one per mpc::TerminalKind value: invariant_set,
 /// equality, none.
 const char* file_name(mpc::TerminalKind kind) noexcept;
+/// File names of the condensed QP's coordinates, one per mpc::QpCoordinates value: auto,
+/// inputs, terminal_state.
+const char* file_name(mpc::QpCoordinates kind) noexcept;
 
 /// The QP solver names a file may give (`auto`: the library's default, the dense active set).
 const std::vector<std::string>& solver_names();
