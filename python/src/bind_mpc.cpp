@@ -412,8 +412,29 @@ void bind_mpc_for_tracking(py::module_& m) {
   def_controller(mft);
 }
 
-/// The MPC for tracking periodic references (Limon et al. 2016) and the harmonic MPC (Krupa et
-/// al.): settings, results and controllers.
+/// What the periodic and the harmonic MPC share: sizes, settings, the feasible set, control().
+template <class C>
+void def_periodic_common(py::class_<C, Controller>& cls) {
+  cls.def_property_readonly("horizon", &C::horizon)
+      .def_property_readonly("period", &C::period)
+      .def_property_readonly(
+          "settings", [](const C& c) { return c.settings(); },
+          "a copy of the settings used (defaults resolved)")
+      .def_property_readonly("qp_variables", &C::qp_variables)
+      .def_property_readonly("qp_equalities", &C::qp_equalities)
+      .def_property_readonly("qp_constraints", &C::qp_constraints)
+      .def_property_readonly("regularisation", &C::regularisation)
+      .def(
+          "feasible_set",
+          [](const C& c, Index i, Index j, std::optional<Vector> d) {
+            return Matrix(c.feasible_set(i, j, or_empty(d)).vertices());
+          },
+          py::arg("i") = 0, py::arg("j") = 1, py::arg("d_hat") = py::none(),
+          "Vertices of the feasible set (domain of attraction) projected onto (x_i, x_j).");
+  def_controller(cls);
+}
+
+/// The MPC for tracking periodic references (Limon et al. 2016): settings, result, controller.
 void bind_periodic_mpc(py::module_& m) {
   py::class_<PeriodicMpcSettings>(m, "PeriodicMpcSettings")
       .def(py::init<>())
@@ -445,25 +466,12 @@ void bind_periodic_mpc(py::module_& m) {
                  [&] { return std::make_unique<PeriodicMpcForTracking>(model, z, s, d); });
            }),
            py::arg("model"), py::arg("constraints"), py::arg("settings"),
-           py::arg("disturbance") = DisturbanceModel{})
-      .def_property_readonly("horizon", &PeriodicMpcForTracking::horizon)
-      .def_property_readonly("period", &PeriodicMpcForTracking::period)
-      .def_property_readonly(
-          "settings", [](const PeriodicMpcForTracking& c) { return c.settings(); },
-          "a copy of the settings used (defaults resolved)")
-      .def_property_readonly("qp_variables", &PeriodicMpcForTracking::qp_variables)
-      .def_property_readonly("qp_equalities", &PeriodicMpcForTracking::qp_equalities)
-      .def_property_readonly("qp_constraints", &PeriodicMpcForTracking::qp_constraints)
-      .def_property_readonly("regularisation", &PeriodicMpcForTracking::regularisation)
-      .def(
-          "feasible_set",
-          [](const PeriodicMpcForTracking& c, Index i, Index j, std::optional<Vector> d) {
-            return Matrix(c.feasible_set(i, j, or_empty(d)).vertices());
-          },
-          py::arg("i") = 0, py::arg("j") = 1, py::arg("d_hat") = py::none(),
-          "Vertices of the feasible set (domain of attraction) projected onto (x_i, x_j).");
-  def_controller(pmpc);
+           py::arg("disturbance") = DisturbanceModel{});
+  def_periodic_common(pmpc);
+}
 
+/// The harmonic MPC (Krupa et al.): settings, result and controller.
+void bind_harmonic_mpc(py::module_& m) {
   py::class_<HarmonicMpcSettings>(m, "HarmonicMpcSettings")
       .def(py::init<>())
       .def_readwrite("horizon", &HarmonicMpcSettings::horizon)
@@ -501,24 +509,8 @@ void bind_periodic_mpc(py::module_& m) {
            }),
            py::arg("model"), py::arg("constraints"), py::arg("settings"),
            py::arg("disturbance") = DisturbanceModel{})
-      .def_property_readonly("horizon", &HarmonicMpcForTracking::horizon)
-      .def_property_readonly("period", &HarmonicMpcForTracking::period)
-      .def_property_readonly("facets", &HarmonicMpcForTracking::facets)
-      .def_property_readonly(
-          "settings", [](const HarmonicMpcForTracking& c) { return c.settings(); },
-          "a copy of the settings used (defaults resolved)")
-      .def_property_readonly("qp_variables", &HarmonicMpcForTracking::qp_variables)
-      .def_property_readonly("qp_equalities", &HarmonicMpcForTracking::qp_equalities)
-      .def_property_readonly("qp_constraints", &HarmonicMpcForTracking::qp_constraints)
-      .def_property_readonly("regularisation", &HarmonicMpcForTracking::regularisation)
-      .def(
-          "feasible_set",
-          [](const HarmonicMpcForTracking& c, Index i, Index j, std::optional<Vector> d) {
-            return Matrix(c.feasible_set(i, j, or_empty(d)).vertices());
-          },
-          py::arg("i") = 0, py::arg("j") = 1, py::arg("d_hat") = py::none(),
-          "Vertices of the feasible set (domain of attraction) projected onto (x_i, x_j).");
-  def_controller(hmpc);
+      .def_property_readonly("facets", &HarmonicMpcForTracking::facets);
+  def_periodic_common(hmpc);
 }
 
 /// Target + LQR (the two-layer baseline): settings and controller.
@@ -702,6 +694,7 @@ void bind_mpc(py::module_& m) {
   bind_tracking_mpc(m);
   bind_mpc_for_tracking(m);
   bind_periodic_mpc(m);
+  bind_harmonic_mpc(m);
   bind_explicit_mpc(m);
   bind_target_lqr(m);
   bind_redesigned_tracking_mpc(m);

@@ -7,12 +7,14 @@
 #include <limits>
 #include <sstream>
 
+#include "io/scenario_detail.hpp"
 #include "io/yaml_reader.hpp"
 #include "trackmpc/core/error.hpp"
 
 namespace trackmpc::io {
 namespace {
 
+using detail::forbid_others;
 using detail::YamlReader;
 using Kind = FlightPlannerSpec::Kind;
 
@@ -47,18 +49,6 @@ std::uint64_t seed(const YamlReader& in, const YAML::Node& node, const std::stri
   const int s = in.integer(node, path);
   if (s < 0) in.fail(node, path, "expected an integer >= 0");
   return static_cast<std::uint64_t>(s);
-}
-
-// Keys of `node` (checked by expect_map) that the chosen kind does not use are errors.
-void forbid_others(const YamlReader& in, const YAML::Node& node, const std::string& path,
-                   const std::string& what, std::initializer_list<const char*> mine) {
-  for (auto it = node.begin(); it != node.end(); ++it) {
-    const YAML::Node key = it->first;
-    const std::string& k = key.Scalar();
-    bool ok = false;
-    for (const char* m : mine) ok = ok || k == m;
-    if (!ok) in.fail(key, YamlReader::join(path, k), "not a key of " + what);
-  }
 }
 
 // vehicle: preset, model error, wind, measurement noise (into the FlightSettings).
@@ -279,11 +269,9 @@ void parse_terminal_keys(const YamlReader& in, const YAML::Node& node, const std
     c.terminal_input_weight = positive(in, rf, key("terminal_input_weight"));
   }
   if (node["qp_coordinates"].IsDefined()) {
-    const std::string q = in.choice(node["qp_coordinates"], key("qp_coordinates"),
-                                    {"auto", "inputs", "terminal_state"});
-    c.qp_coordinates = q == "auto"     ? mpc::QpCoordinates::Auto
-                       : q == "inputs" ? mpc::QpCoordinates::Inputs
-                                       : mpc::QpCoordinates::TerminalState;
+    c.qp_coordinates = detail::enum_choice(
+        in, node["qp_coordinates"], key("qp_coordinates"),
+        {mpc::QpCoordinates::Auto, mpc::QpCoordinates::Inputs, mpc::QpCoordinates::TerminalState});
   }
 }
 
