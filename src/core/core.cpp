@@ -1,6 +1,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "trackmpc/core.hpp"
@@ -88,9 +89,31 @@ void check_positive_definite(MatrixCRef M, const std::string& name) {
   }
 }
 
+namespace {
+// A sufficient test for the eigenvalue condition of check_positive_semidefinite() at a
+// fraction of the eigendecomposition's cost: true if the Cholesky factorisation of
+// M + δI, δ = ½·tol·s, s = max(1, max |M_ii|), succeeds. Then M + δI + E = L̂L̂ᵀ is positive
+// semidefinite with ‖E‖₂ ≤ n·γ_{n+1}·(s + δ) (Higham, "Accuracy and Stability of Numerical
+// Algorithms", 2nd ed., Thm. 10.3, with (|L̂||L̂ᵀ|)_ij ≤ max_i (M + δI)_ii), so
+// λ_min(M) ≥ −δ − ‖E‖₂ ≥ −tol·s ≥ −tol·max(1, max |λ|) (|M_ii| ≤ max |λ|) whenever
+// n(n + 1)·eps ≤ ¼·tol, which the size test below ensures. False means "not proven": the
+// caller decides with the eigenvalues, so the accepted set is the same up to this margin.
+bool psd_by_shifted_cholesky(MatrixCRef M, double tol) {
+  const Index n = M.rows();
+  const double nn = static_cast<double>(n) * static_cast<double>(n + 1);
+  if (!(nn * std::numeric_limits<double>::epsilon() <= 0.25 * tol)) return false;
+  const double s = std::max(1.0, M.diagonal().cwiseAbs().maxCoeff());
+  Matrix shifted = M;
+  shifted.diagonal().array() += 0.5 * tol * s;
+  Eigen::LLT<Eigen::Ref<Matrix>> llt(shifted);
+  return llt.info() == Eigen::Success;
+}
+}  // namespace
+
 void check_positive_semidefinite(MatrixCRef M, const std::string& name, double tol) {
   check_symmetric(M, name);
   if (M.size() == 0) return;
+  if (psd_by_shifted_cholesky(M, tol)) return;
   Eigen::SelfAdjointEigenSolver<Matrix> es(M, Eigen::EigenvaluesOnly);
   const double lo = es.eigenvalues().minCoeff();
   const double scale = std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());

@@ -28,6 +28,36 @@ TEST(Core, ShapeErrorNamesArgument) {
   }
 }
 
+// check_positive_semidefinite() proves most matrices by a shifted Cholesky factorisation and
+// decides the rest by the eigenvalues: the accepted set is the eigenvalue test's, λ_min >=
+// −1e-10·max(1, max |λ|), on both sides of the threshold and for singular matrices.
+TEST(Core, SemidefinitenessAtTheTolerance) {
+  // Q = V diag(λ) Vᵀ with a fixed orthogonal V (a rotation in the (0, 2) plane and one in (1, 3)).
+  auto with_eigenvalues = [](double l0, double l1, double l2, double l3) {
+    Matrix V = Matrix::Identity(4, 4);
+    const double c = std::cos(0.7), s = std::sin(0.7);
+    V(0, 0) = c, V(0, 2) = -s, V(2, 0) = s, V(2, 2) = c;
+    V(1, 1) = s, V(1, 3) = c, V(3, 1) = -c, V(3, 3) = s;
+    Vector l(4);
+    l << l0, l1, l2, l3;
+    Matrix M = V * l.asDiagonal() * V.transpose();
+    return Matrix(0.5 * (M + M.transpose()));
+  };
+  EXPECT_NO_THROW(check_positive_semidefinite(with_eigenvalues(3, 1, 0, 0), "M"));  // singular
+  EXPECT_NO_THROW(check_positive_semidefinite(with_eigenvalues(100, 1, 2, -1e-12 * 100), "M"));
+  EXPECT_NO_THROW(check_positive_semidefinite(with_eigenvalues(100, 1, 2, -0.9e-10 * 100), "M"));
+  EXPECT_THROW(check_positive_semidefinite(with_eigenvalues(100, 1, 2, -1.1e-10 * 100), "M"),
+               InvalidArgument);
+  EXPECT_THROW(check_positive_semidefinite(with_eigenvalues(1, 1, 1, -1e-3), "M"), InvalidArgument);
+  EXPECT_THROW(check_positive_semidefinite(with_eigenvalues(-1, 1, 1, 1), "M"), InvalidArgument);
+  // Beyond the size of the Cholesky proof (n(n + 1)·eps > ¼·tol) the eigenvalues decide.
+  Matrix big = Matrix::Identity(400, 400);
+  big(399, 399) = -0.5e-10;
+  EXPECT_NO_THROW(check_positive_semidefinite(big, "big"));
+  big(399, 399) = -1e-6;
+  EXPECT_THROW(check_positive_semidefinite(big, "big"), InvalidArgument);
+}
+
 TEST(Core, FiniteAndDefiniteness) {
   Matrix Q = Matrix::Identity(2, 2);
   EXPECT_NO_THROW(check_positive_definite(Q, "Q"));
