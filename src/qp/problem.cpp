@@ -10,6 +10,24 @@ namespace {
 std::string item(const char* name, std::size_t k) {
   return std::string(name) + "[" + std::to_string(k) + "]";
 }
+
+// The per-stage checks of OcpQp::validate(): a cheap test first, and the check of check.hpp
+// (which throws the error naming "name[k]") only when it fails, so that the names are built
+// for error messages only (building them was a quarter of a small problem's condensing set-up).
+void stage_shape(MatrixCRef M, Index rows, Index cols, const char* name, std::size_t k) {
+  if (M.rows() != rows || M.cols() != cols) check_shape(M, rows, cols, item(name, k));
+}
+void stage_size(VectorCRef v, Index size, const char* name, std::size_t k) {
+  if (v.size() != size) check_size(v, size, item(name, k));
+}
+void stage_finite(MatrixCRef M, const char* name, std::size_t k) {
+  if (!M.allFinite()) check_finite(M, item(name, k));
+}
+void stage_bounds(VectorCRef lower, VectorCRef upper, const char* name, std::size_t k) {
+  bool ok = lower.size() == upper.size();
+  for (Index i = 0; ok && i < lower.size(); ++i) ok = lower[i] <= upper[i];  // false for NaN
+  if (!ok) check_bounds(lower, upper, item(name, k));
+}
 }  // namespace
 
 const char* to_string(Backend backend) noexcept {
@@ -133,39 +151,44 @@ void OcpQp::validate() const {
   count(g_lb.size(), n_stages, "g_lb");
   count(g_ub.size(), n_stages, "g_ub");
   for (std::size_t k = 0; k + 1 < n_stages; ++k) {
-    check_shape(A[k], dims[k + 1].nx, dims[k].nx, item("A", k));
-    check_shape(B[k], dims[k + 1].nx, dims[k].nu, item("B", k));
-    check_size(b[k], dims[k + 1].nx, item("b", k));
-    check_finite(A[k], item("A", k));
-    check_finite(B[k], item("B", k));
-    check_finite(b[k], item("b", k));
+    stage_shape(A[k], dims[k + 1].nx, dims[k].nx, "A", k);
+    stage_shape(B[k], dims[k + 1].nx, dims[k].nu, "B", k);
+    stage_size(b[k], dims[k + 1].nx, "b", k);
+    stage_finite(A[k], "A", k);
+    stage_finite(B[k], "B", k);
+    stage_finite(b[k], "b", k);
   }
   for (std::size_t k = 0; k < n_stages; ++k) {
     const Index nx = dims[k].nx, nu = dims[k].nu, ng = dims[k].ng;
-    check_shape(Q[k], nx, nx, item("Q", k));
-    check_shape(S[k], nu, nx, item("S", k));
-    check_shape(R[k], nu, nu, item("R", k));
-    check_size(q[k], nx, item("q", k));
-    check_size(r[k], nu, item("r", k));
-    check_finite(S[k], item("S", k));
-    check_finite(q[k], item("q", k));
-    check_finite(r[k], item("r", k));
-    Matrix H(nx + nu, nx + nu);
-    H << Q[k], S[k].transpose(), S[k], R[k];
-    check_positive_semidefinite(H, item("[Q S'; S R]", k));
-    check_size(x_lb[k], nx, item("x_lb", k));
-    check_size(x_ub[k], nx, item("x_ub", k));
-    check_bounds(x_lb[k], x_ub[k], item("x bounds", k));
-    check_size(u_lb[k], nu, item("u_lb", k));
-    check_size(u_ub[k], nu, item("u_ub", k));
-    check_bounds(u_lb[k], u_ub[k], item("u bounds", k));
-    check_shape(D[k], ng, nx, item("D", k));
-    check_shape(E[k], ng, nu, item("E", k));
-    check_finite(D[k], item("D", k));
-    check_finite(E[k], item("E", k));
-    check_size(g_lb[k], ng, item("g_lb", k));
-    check_size(g_ub[k], ng, item("g_ub", k));
-    check_bounds(g_lb[k], g_ub[k], item("g bounds", k));
+    stage_shape(Q[k], nx, nx, "Q", k);
+    stage_shape(S[k], nu, nx, "S", k);
+    stage_shape(R[k], nu, nu, "R", k);
+    stage_size(q[k], nx, "q", k);
+    stage_size(r[k], nu, "r", k);
+    stage_finite(S[k], "S", k);
+    stage_finite(q[k], "q", k);
+    stage_finite(r[k], "r", k);
+    // Stages with the previous stage's weights (time-invariant MPC) were tested already.
+    const bool same_weights = k > 0 && Q[k - 1].rows() == nx && R[k - 1].rows() == nu &&
+                              Q[k] == Q[k - 1] && S[k] == S[k - 1] && R[k] == R[k - 1];
+    if (!same_weights) {
+      Matrix H(nx + nu, nx + nu);
+      H << Q[k], S[k].transpose(), S[k], R[k];
+      check_positive_semidefinite(H, item("[Q S'; S R]", k));
+    }
+    stage_size(x_lb[k], nx, "x_lb", k);
+    stage_size(x_ub[k], nx, "x_ub", k);
+    stage_bounds(x_lb[k], x_ub[k], "x bounds", k);
+    stage_size(u_lb[k], nu, "u_lb", k);
+    stage_size(u_ub[k], nu, "u_ub", k);
+    stage_bounds(u_lb[k], u_ub[k], "u bounds", k);
+    stage_shape(D[k], ng, nx, "D", k);
+    stage_shape(E[k], ng, nu, "E", k);
+    stage_finite(D[k], "D", k);
+    stage_finite(E[k], "E", k);
+    stage_size(g_lb[k], ng, "g_lb", k);
+    stage_size(g_ub[k], ng, "g_ub", k);
+    stage_bounds(g_lb[k], g_ub[k], "g bounds", k);
   }
   check_size(x0, dims[0].nx, "x0");
   check_finite(x0, "x0");
@@ -200,9 +223,7 @@ void DenseQp::validate() const {
 
 void DenseQp::validate_except_definiteness() const {
   const Index n = H.rows();
-  check_square(H, "H");
-  check_finite(H, "H");
-  check_symmetric(H, "H");
+  check_symmetric(H, "H");  // square and finite first (check_square, check_finite)
   check_size(g, n, "g");
   check_finite(g, "g");
   check_shape(A_eq, A_eq.rows(), n, "A_eq");

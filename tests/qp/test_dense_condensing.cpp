@@ -212,5 +212,45 @@ TEST(Condensing, BadInput) {
   EXPECT_THROW(DenseActiveSetSolver{dense}, InvalidArgument);
 }
 
+// OcpQp::validate() tests the weights of a stage only when they differ from the previous
+// stage's (time-invariant MPC): an indefinite stage is still found and named, whether it is the
+// first stage, a later one that differs, or the first of several equal ones.
+TEST(Condensing, IndefiniteWeightsAreNamedWhenStagesShareThem) {
+  // A time-invariant double integrator, N = 4: every stage k < N has the same Q, S, R.
+  std::vector<StageDims> dims(5, StageDims{2, 1, 0});
+  dims[4].nu = 0;
+  OcpQp same(dims);
+  for (std::size_t k = 0; k < dims.size(); ++k) {
+    same.Q[k] = Matrix::Identity(2, 2);
+    if (k < 4) {
+      same.R[k] = Matrix::Identity(1, 1);
+      same.A[k] << 1, 1, 0, 1;
+      same.B[k] << 0, 1;
+    }
+  }
+  EXPECT_NO_THROW(Condenser{same});
+  auto argument_of = [](const OcpQp& qp) {
+    try {
+      Condenser c(qp);
+    } catch (const InvalidArgument& e) {
+      return e.argument();
+    }
+    return std::string("none");
+  };
+  OcpQp bad = same;
+  bad.Q[0](0, 0) = -1.0;  // stage 0 indefinite, stages 1.. unchanged (positive semidefinite)
+  EXPECT_EQ(argument_of(bad), "[Q S'; S R][0]");
+  bad = same;
+  bad.R[2](0, 0) = -1.0;  // differs from stage 1
+  EXPECT_EQ(argument_of(bad), "[Q S'; S R][2]");
+  bad = same;
+  bad.R[1](0, 0) = -1.0;  // stages 1 and 2 equal and indefinite
+  bad.R[2] = bad.R[1];
+  EXPECT_EQ(argument_of(bad), "[Q S'; S R][1]");
+  bad = same;
+  bad.Q[3](1, 1) = std::nan("");
+  EXPECT_EQ(argument_of(bad), "[Q S'; S R][3]");
+}
+
 }  // namespace
 }  // namespace trackmpc::qp
