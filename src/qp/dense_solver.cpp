@@ -51,11 +51,9 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   check_positive(settings.tol_primal, "settings.tol_primal");
   check_positive(settings.tol_dual, "settings.tol_dual");
   if (qp.nz() == 0) throw InvalidArgument("qp", "expected at least one variable, got nz = 0");
-  check_square(qp.H, "H");
-  check_finite(qp.H, "H");
-  check_symmetric(qp.H, "H");
-  // The eigenvalue test of validate() is an O(n³) eigendecomposition; factorize()'s Cholesky
-  // proves H positive definite (the stricter condition this solver needs) at a third of it.
+  // H square, finite and symmetric first, then the rest. The eigenvalue test of validate() is
+  // an O(n³) eigendecomposition; factorize()'s Cholesky proves H positive definite (the
+  // stricter condition this solver needs) at a third of it.
   qp.validate_except_definiteness();
 
   n_ = qp.nz();
@@ -153,7 +151,14 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
     G_.topRightCorner(m_gen_, n_) = MT_.transpose();
     G_.bottomLeftCorner(n_, m_gen_) = MT_;
     G_.bottomRightCorner(n_, n_) = Hinv_;
-    G_ = 0.5 * (G_ + G_.transpose()).eval();
+    // Symmetrised in place: ½(G + Gᵀ) without an m² temporary.
+    for (Index j = 0; j < m_; ++j) {
+      for (Index i = j + 1; i < m_; ++i) {
+        const double v = 0.5 * (G_(i, j) + G_(j, i));
+        G_(i, j) = v;
+        G_(j, i) = v;
+      }
+    }
     G_diag_ = G_.diagonal();
   } else {
     // Above kStoredGramRows rows G is not stored: its entries are formed on demand by gram()
@@ -169,8 +174,7 @@ void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
   check_shape(qp.H, n_, n_, "H");
   check_shape(qp.A_eq, m_eq_, n_, "A_eq");
   check_shape(qp.C, m_c_, n_, "C");
-  check_finite(qp.H, "H");
-  check_symmetric(qp.H, "H");
+  check_symmetric(qp.H, "H");  // finite first
   check_finite(qp.A_eq, "A_eq");
   check_finite(qp.C, "C");
   factorize(qp);
