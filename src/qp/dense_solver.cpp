@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "trackmpc/core/check.hpp"
@@ -121,6 +122,14 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
   // symmetrised inverse is not (gram() symmetrises instead).
   U_ = L_.transpose();  // its strict lower triangle is never read either
+  // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
+  // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1).
+  // unconstrained_minimiser() skips its refinement step (two matrix-vector products per solve)
+  // when that bound is below the accept() trigger, 1 % of the relative dual tolerance; the
+  // final residual test still guards every answer.
+  w_residual_bound_ = static_cast<double>(n_) * std::numeric_limits<double>::epsilon() *
+                      H_.cwiseAbs().colwise().sum().maxCoeff() *
+                      Hinv_.cwiseAbs().colwise().sum().maxCoeff();
   L_diag_inv_ = L_.diagonal().cwiseInverse();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
@@ -677,14 +686,17 @@ bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
 // update of these through G (DAQP's least-distance form, see docs/qp.md).
 // Two ways to a backward-stable w (residual O(eps·‖H‖‖w‖), which keeps long condensed
 // horizons out of refinement): up to n = 64 the product with H⁻¹ plus one step of
-// refinement on w (three fast matrix-vector products), above it the two Cholesky
+// refinement on w (three fast matrix-vector products; the step is skipped for a
+// well-conditioned H, see w_residual_bound_ in factorize()), above it the two Cholesky
 // substitutions, which then cost less (measured on the benchmark QPs, native build).
 void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
   if (n_ <= 64) {
     w_.noalias() = Hinv_ * qp.g;
-    rd_ = qp.g;  // rd_ is scratch until compute_residuals()
-    rd_.noalias() -= H_ * w_;
-    w_.noalias() += Hinv_ * rd_;
+    if (w_residual_bound_ > 1e-2 * settings_.tol_dual) {
+      rd_ = qp.g;  // rd_ is scratch until compute_residuals()
+      rd_.noalias() -= H_ * w_;
+      w_.noalias() += Hinv_ * rd_;
+    }
   } else {
     w_ = qp.g;
     h_solve(w_.data());

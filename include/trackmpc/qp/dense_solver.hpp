@@ -111,8 +111,9 @@ class DenseActiveSetSolver {
   Matrix L_;           // Cholesky factor of H = L Lᵀ (lower triangle used)
   Matrix U_;           // Lᵀ (upper triangle used), for the column-oriented back substitution
   Vector L_diag_inv_;  // 1 / L_ii
-  RowMatrix A_gen_;    // general rows [A_eq; C], row-major
-  std::vector<Index> row_begin_;  // nonzero column range of each general row
+  double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
+  RowMatrix A_gen_;                // general rows [A_eq; C], row-major
+  std::vector<Index> row_begin_;   // nonzero column range of each general row
   std::vector<Index> row_end_;
   bool dense_rows_ = false;  // A_gen x as one dense product rather than per-row band dots
   Matrix MT_;                // H⁻¹ A_genᵀ (n x m_gen)
