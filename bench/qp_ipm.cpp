@@ -4,10 +4,11 @@
 // runs); the step's time is the median over the repetitions. Printed: median over steps and
 // worst step (µs), iterations, and accuracy = max over steps of ‖u − u_ref‖∞ against the
 // condensed dual active-set solver run to its default 1e-9 tolerances. Only solve() is timed.
-//   usage: bench_qp_ipm [reps=15]
+//   usage: bench_qp_ipm [reps=15] [problem ...]
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "qp_problems.hpp"
@@ -29,10 +30,12 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 15;
+  std::vector<std::string> names(argv + std::min(argc, 2), argv + argc);
+  if (names.empty()) names = bench::closed_loop_problem_names();
   std::printf("RiccatiIpm, closed loop, cold start per solve, %d repetitions per step\n", reps);
   std::printf("%-16s %8s %10s %10s %6s %10s %10s %s\n", "problem", "setup_us", "median_us",
               "worst_us", "iters", "max|du|", "maxKKT", "failures");
-  for (const std::string& name : bench::closed_loop_problem_names()) {
+  for (const std::string& name : names) {
     bench::ClosedLoopProblem p =
         bench::load_closed_loop_problem(bench::closed_loop_problem_path(name));
     Stopwatch setup_clock;

@@ -73,11 +73,17 @@ inline Vector json_vector(const nlohmann::json& j, double null_value = 0.0) {
 }
 }  // namespace detail
 
-/// Reads one problem file and builds its OcpQp (throws std::runtime_error on a bad file).
-inline ClosedLoopProblem load_closed_loop_problem(const std::string& path) {
+/// Reads one problem file (throws std::runtime_error when it cannot be opened).
+inline nlohmann::json read_problem_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
-  const nlohmann::json j = nlohmann::json::parse(in);
+  return nlohmann::json::parse(in);
+}
+
+/// Builds the OcpQp of one problem's data `j` (as read from `path`, named in errors); a caller
+/// may change j["N"] first to pose the same model at another horizon (bench_qp_crossover).
+inline ClosedLoopProblem build_closed_loop_problem(const nlohmann::json& j,
+                                                   const std::string& path) {
   using detail::json_matrix;
   using detail::json_vector;
   ClosedLoopProblem p;
@@ -191,6 +197,11 @@ inline ClosedLoopProblem load_closed_loop_problem(const std::string& path) {
   }
   p.set_sample(p.x_init, 0);
   return p;
+}
+
+/// Reads one problem file and builds its OcpQp (throws std::runtime_error on a bad file).
+inline ClosedLoopProblem load_closed_loop_problem(const std::string& path) {
+  return build_closed_loop_problem(read_problem_json(path), path);
 }
 
 /// Folder of the benchmark data: TRACKMPC_SHARED_DIR (defined by the build as
