@@ -316,6 +316,7 @@ void bind_tracking_mpc(py::module_& m) {
           py::arg("r"))
       .def_property_readonly("horizon", &TrackingMpc::horizon)
       .def_property_readonly("condensing", &TrackingMpc::condensing)
+      .def_property_readonly("backend", &TrackingMpc::backend)
       .def_property_readonly("K", &TrackingMpc::K)
       .def_property_readonly("P", &TrackingMpc::P)
       .def_property_readonly(
@@ -403,6 +404,7 @@ void bind_mpc_for_tracking(py::module_& m) {
       .def_property_readonly("qp_variables", &MpcForTracking::qp_variables)
       .def_property_readonly("qp_constraints", &MpcForTracking::qp_constraints)
       .def_property_readonly("condensing", &MpcForTracking::condensing)
+      .def_property_readonly("backend", &MpcForTracking::backend)
       .def_property_readonly("qp_coordinates", &MpcForTracking::qp_coordinates)
       .def_property_readonly("gamma_iterations",
                              [](const MpcForTracking& c) { return c.invariant_set().iterations; })

@@ -300,6 +300,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
     facts["P"] = detail::mat_json(ctl->P());
     facts["n_theta"] = ctl->target().parametrisation().n_theta();
     facts["condensing"] = qp::to_string(ctl->condensing());
+    facts["backend"] = qp::to_string(ctl->backend());
     add_invariant_set_facts(*ctl, facts);
     return ctl;
   }
@@ -313,6 +314,7 @@ std::unique_ptr<mpc::Controller> make_controller(const Scenario& s, json& facts)
   facts["qp_variables"] = ctl->qp_variables();
   facts["qp_constraints"] = ctl->qp_constraints();
   facts["condensing"] = qp::to_string(ctl->condensing());
+  facts["backend"] = qp::to_string(ctl->backend());
   facts["qp_coordinates"] = file_name(ctl->qp_coordinates());
   add_invariant_set_facts(*ctl, facts);
   return ctl;

@@ -777,6 +777,9 @@ Index MpcForTracking::qp_variables() const noexcept {
 qp::Condensing MpcForTracking::condensing() const noexcept {
   return impl_->solver.condensing();
 }
+qp::Backend MpcForTracking::backend() const noexcept {
+  return impl_->solver.kind();
+}
 QpCoordinates MpcForTracking::qp_coordinates() const noexcept {
   return impl_->solver.coordinates();
 }

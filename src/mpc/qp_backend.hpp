@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "mpc/auto_choice.hpp"
 #include "mpc/parametric.hpp"
 #include "mpc/terminal_coordinates.hpp"
 #include "trackmpc/core/error.hpp"
@@ -84,8 +85,8 @@ class QpBackend {
       u_offset_[static_cast<std::size_t>(k)] = condenser.input_offset(k);
     z_ = Vector::Zero(condenser.nz());
     if (kind == qp::Backend::DenseActiveSet) {
-      setup_dense(condensing, ocp, condenser, dense, settings, n_p, fill, coordinates);
-      return;
+      if (setup_dense(condensing, ocp, condenser, dense, settings, n_p, fill, coordinates)) return;
+      kind = kind_ = qp::Backend::RiccatiIpm;  // Auto chose the sparse path (auto_sparse_)
     }
     if (coordinates == QpCoordinates::TerminalState)
       not_terminal("needs the dense_active_set backend");
@@ -168,7 +169,10 @@ class QpBackend {
   /// The estimated condition number of the plain condensed Hessian (DenseActiveSet with
   /// Auto; 0 when not estimated).
   double plain_condition() const noexcept { return plain_condition_; }
+  /// Why Auto chose the sparse path (AutoReason::None: it did not, or the condensing was set).
+  AutoReason auto_reason() const noexcept { return auto_reason_; }
   int iterations() const noexcept { return info().iterations; }
+  /// The solver that runs: settings.backend, or RiccatiIpm when Auto chose the sparse path.
   qp::Backend kind() const noexcept { return kind_; }
   /// Real-time safe: the next solve starts cold.
   void reset_warm_start() noexcept {
@@ -229,13 +233,21 @@ class QpBackend {
 
   // The DenseActiveSet backend on the plain condensed QP, or on the pre-stabilised one when
   // asked or (Auto) when the plain Hessian's estimated condition number exceeds kAutoCondition.
-  void setup_dense(qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
+  // With Auto (and coordinates other than TerminalState) the sparse path may be chosen instead
+  // (auto_choice.hpp): then nothing dense is set up and false is returned.
+  bool setup_dense(qp::Condensing condensing, qp::OcpQp& ocp, qp::Condenser& condenser,
                    qp::DenseQp& dense, const qp::QpSettings& settings, Index n_p,
                    const std::function<void(const Vector&)>& fill, QpCoordinates coordinates) {
-    if (condensing == qp::Condensing::Auto) {
+    const bool automatic = condensing == qp::Condensing::Auto;
+    const bool may_go_sparse = automatic && coordinates != QpCoordinates::TerminalState;
+    if (automatic) {
       plain_condition_ = qp::condition_estimate(dense.H);
       condensing =
           plain_condition_ > kAutoCondition ? qp::Condensing::Prestabilised : qp::Condensing::Plain;
+      if (condensing == qp::Condensing::Prestabilised && may_go_sparse &&
+          sparse_by_memory(condensed_sizes(ocp, dense))) {
+        return choose_sparse(AutoReason::Memory);
+      }
     }
     prestabilised_ = condensing == qp::Condensing::Prestabilised;
     info_.condensing = condensing;
@@ -245,17 +257,34 @@ class QpBackend {
                   use_terminal(coordinates, ocp, condenser, dense, n_p, fill);
       active_set_ = std::make_unique<qp::DenseActiveSetSolver>(
           terminal_ ? terminal_map_.qp() : dense, settings);
-      return;
+      return true;
     }
     if (coordinates == QpCoordinates::TerminalState) not_terminal("needs plain condensing");
     pre_ = qp::Prestabiliser(ocp, ocp_v_);
     condenser_v_ = qp::Condenser(ocp_v_, dense_v_);
+    if (automatic) {
+      pre_condition_ = qp::condition_estimate(dense_v_.H);
+      if (may_go_sparse && pre_condition_ > kAutoCondition) {
+        pre_ = qp::Prestabiliser();  // release the pre-stabilised condensation
+        ocp_v_ = qp::OcpQp();
+        condenser_v_ = qp::Condenser();
+        dense_v_ = qp::DenseQp();
+        prestabilised_ = false;
+        return choose_sparse(AutoReason::Conditioning);
+      }
+    }
     dense_map_.build(ocp_v_, condenser_v_, dense_v_, n_p, [&](const Vector& p) {
       fill(p);
       pre_.update(ocp, ocp_v_);
     });
     active_set_ = std::make_unique<qp::DenseActiveSetSolver>(dense_v_, settings);
     ocp_map_.build(ocp, n_p, fill);
+    return true;
+  }
+
+  bool choose_sparse(AutoReason why) noexcept {
+    auto_reason_ = why;
+    return false;
   }
 
   [[noreturn]] static void not_terminal(const std::string& why) {
@@ -303,6 +332,8 @@ class QpBackend {
   bool terminal_ = false;  // terminal-state coordinates (terminal_map_)
   TerminalCoordinates terminal_map_;
   double plain_condition_ = 0.0;
+  double pre_condition_ = 0.0;
+  AutoReason auto_reason_ = AutoReason::None;
   qp::Prestabiliser pre_;
   qp::OcpQp ocp_v_;
   qp::Condenser condenser_v_;

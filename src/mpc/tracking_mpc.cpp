@@ -402,6 +402,9 @@ const Matrix& TrackingMpc::P() const noexcept {
 qp::Condensing TrackingMpc::condensing() const noexcept {
   return impl_->solver.condensing();
 }
+qp::Backend TrackingMpc::backend() const noexcept {
+  return impl_->solver.kind();
+}
 const TrackingMpcSettings& TrackingMpc::settings() const noexcept {
   return impl_->settings;
 }

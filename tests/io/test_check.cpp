@@ -282,7 +282,8 @@ TEST(Check, PreviewKeys) {
 }
 
 // controller.solver.condensing: parsed into settings.condensing, the choice set-up made in the
-// controller facts of summary.json, and the bad values rejected at their key.
+// controller facts of summary.json (condensing and the solver that ran, backend), and the bad
+// values rejected at their key.
 TEST(Check, SolverCondensing) {
   const std::string text = kBase;
   for (const char* c : {"auto", "plain", "prestabilised"}) {
@@ -298,6 +299,18 @@ TEST(Check, SolverCondensing) {
     // N = 3 is well conditioned: auto keeps the plain condensed QP.
     const std::string used = std::string(c) == "prestabilised" ? "prestabilised" : "plain";
     EXPECT_NE(r.controller_json.find("\"condensing\":\"" + used + "\""), std::string::npos)
+        << r.controller_json;
+    // ... and the solver that ran: Auto keeps the dense active set at N = 3.
+    EXPECT_NE(r.controller_json.find("\"backend\":\"dense_active_set\""), std::string::npos)
+        << r.controller_json;
+  }
+  {
+    const io::Scenario s = io::parse_scenario(
+        replace(text, "  N: 3\n", "  N: 3\n  solver: {kind: riccati_ipm}\n"), "ipm.yaml");
+    const io::RunResult r = io::run_scenario(s);
+    EXPECT_NE(r.controller_json.find("\"backend\":\"riccati_ipm\""), std::string::npos)
+        << r.controller_json;
+    EXPECT_NE(r.controller_json.find("\"condensing\":\"none\""), std::string::npos)
         << r.controller_json;
   }
   expect_parse_error(replace(text, "  N: 3\n", "  N: 3\n  solver: {condensing: banana}\n"),

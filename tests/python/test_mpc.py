@@ -423,6 +423,38 @@ def test_condensing_setting_and_report():
         t.MpcForTracking(di(), Z(), s)
 
 
+def test_auto_choice_condensed_or_sparse_is_reported():
+    """Auto (the default) keeps the seed's QP condensed on the dense active set, and goes to the
+    Riccati IPM on the OcpQp where even the pre-stabilised condensed Hessian is ill conditioned
+    (tiny input and terminal weights: the last input moves only x(N)); .backend and
+    result().qp.condensing say which ran, and the loop is that of the IPM chosen by hand."""
+    seed = t.TrackingMpc(di(), Z(), t.TrackingMpcSettings())
+    assert seed.backend == t.QpBackend.DenseActiveSet
+    assert seed.condensing == t.QpCondensing.Plain
+    A = np.array([[1.0, 1.0], [0.0, 1.0]])
+    model = t.LinearModel(A, np.array([[0.5], [1.0]]), np.array([[1.0, 0.0]]))
+    box = t.Constraints.symmetric_box(2, 5.0, 1, 0.3)
+    ctls = []
+    for backend in (t.QpBackend.DenseActiveSet, t.QpBackend.RiccatiIpm):
+        s = t.TrackingMpcSettings()
+        s.horizon = 12
+        s.terminal = t.TerminalKind.NoTerminal
+        s.R = 1e-10 * np.eye(1)
+        s.P = 1e-10 * np.eye(2)
+        s.backend = backend
+        ctls.append(t.TrackingMpc(model, box, s))
+    auto, ipm = ctls
+    assert auto.backend == t.QpBackend.RiccatiIpm
+    assert auto.condensing == getattr(t.QpCondensing, "None")
+    x = np.array([-3.0, 0.5])
+    for _ in range(10):
+        ua = auto.control(x, np.array([2.0])).u.copy()
+        assert auto.result().qp.condensing == ipm.condensing
+        ui = ipm.control(x, np.array([2.0])).u
+        np.testing.assert_array_equal(ua, ui)
+        x = A @ x + np.array([0.5, 1.0]) * ua[0]
+
+
 def test_qp_backends_agree():
     """Each QP backend through both controllers: the seed's loops give the dense inputs (1e-6)."""
     assert t.TrackingMpcSettings().backend == t.QpBackend.DenseActiveSet

@@ -162,8 +162,11 @@ class MpcForTracking final : public Controller {
   Index qp_variables() const noexcept;
   Index qp_constraints() const noexcept;
   /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
-  /// (the OcpQp backends); also in every result's qp.condensing.
+  /// (the OcpQp backends, and Auto's sparse choice); also in every result's qp.condensing.
   qp::Condensing condensing() const noexcept;
+  /// The QP solver that runs: settings.backend, or RiccatiIpm where Auto (settings.condensing,
+  /// with the DenseActiveSet backend) chose the sparse path (docs/qp.md "Automatic choice").
+  qp::Backend backend() const noexcept;
   /// What set-up chose for settings.qp_coordinates: Inputs or TerminalState.
   QpCoordinates qp_coordinates() const noexcept;
   /// The condensed QP as a parametric QP over the parameter control() builds, p = (x, r, d̂)

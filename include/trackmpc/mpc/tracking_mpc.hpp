@@ -114,8 +114,11 @@ class TrackingMpc final : public Controller {
   const Matrix& P() const noexcept;
   const TrackingMpcSettings& settings() const noexcept;
   /// What set-up chose for settings.condensing: Plain or Prestabilised (DenseActiveSet), None
-  /// (the OcpQp backends); also in every result's qp.condensing.
+  /// (the OcpQp backends, and Auto's sparse choice); also in every result's qp.condensing.
   qp::Condensing condensing() const noexcept;
+  /// The QP solver that runs: settings.backend, or RiccatiIpm where Auto (settings.condensing,
+  /// with the DenseActiveSet backend) chose the sparse path (docs/qp.md "Automatic choice").
+  qp::Backend backend() const noexcept;
   SteadyStateTarget& target() noexcept;
   /// Γ (InvariantSet only; throws InvalidArgument otherwise).
   const InvariantSetForTracking& invariant_set() const;
