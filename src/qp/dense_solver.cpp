@@ -34,6 +34,11 @@ constexpr double kCertificateResidual = 1e-9;
 // (m = 48), the two are equal per step from quad_hover (m = 70) on, and on demand set-up is
 // faster from quad_hover_N30 (m = 210) on (random_mpc, m = 560: 2.8×).
 constexpr Index kStoredGramRows = 128;
+// Without a stored G, above this many variables the products with H and H⁻¹ read L_ only
+// (l_solve(), h_times()); at n = 120 (quad_hover_N30) Eigen's triangular and symmetric kernels
+// were slower than h_solve() and the product with H and saved no time when the caches are cold.
+constexpr Index kFactorOnlyVariables = 128;
+constexpr double kEps = 2.220446049250313e-16;  // unit roundoff of double (2⁻⁵²)
 
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
@@ -71,6 +76,7 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   MT_.resize(n_, m_gen_);
   G_diag_.resize(m_);
   gram_stored_ = m_ <= kStoredGramRows;
+  factor_only_ = !gram_stored_ && n_ > kFactorOnlyVariables;
   if (gram_stored_) G_.resize(m_, m_);
   lb_.resize(m_);
   ub_.resize(m_);
@@ -131,6 +137,8 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
                       H_.cwiseAbs().colwise().sum().maxCoeff() *
                       Hinv_.cwiseAbs().colwise().sum().maxCoeff();
   L_diag_inv_ = L_.diagonal().cwiseInverse();
+  h_diag_excess_ = H_.diagonal() - L_.diagonal();
+  h_norm_ = H_.cwiseAbs().rowwise().sum().maxCoeff();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
   A_gen_.bottomRows(m_c_) = qp.C;
@@ -330,6 +338,27 @@ void DenseActiveSetSolver::h_solve(double* __restrict x) const noexcept {
   }
 }
 
+// Without a stored G (long horizons) the cold first solve is bound by memory traffic rather
+// than flops: its first touch of each n² matrix after other work has evicted the caches
+// (performance.md, "Long horizons: the cold solve"). L_ holds the Cholesky factor in its lower
+// triangle and H's strict upper triangle above it (factorize()), so these two read L_ only:
+// n² doubles for w, the products with H of the residual check and the refinement, instead of
+// L_'s and U_'s halves, H_ and H⁻¹ (4n²).
+// x <- H⁻¹x = L⁻ᵀ(L⁻¹x): two triangular solves on L_'s lower triangle (the second one by rows
+// of Lᵀ, i.e. dot products down L_'s columns), backward stable as h_solve().
+void DenseActiveSetSolver::l_solve(Vector& x) const noexcept {
+  const auto lower = L_.triangularView<Eigen::Lower>();
+  lower.solveInPlace(x);
+  lower.transpose().solveInPlace(x);
+}
+
+// out = H x as the symmetric product over L_'s upper triangle (H's entries off the diagonal,
+// L's on it) corrected by (H_ii − L_ii)·x_i.
+void DenseActiveSetSolver::h_times(const Vector& x, Vector& out) const noexcept {
+  out.noalias() = L_.selfadjointView<Eigen::Upper>() * x;
+  out.array() += h_diag_excess_.array() * x.array();
+}
+
 // x <- (L D Lᵀ)⁻¹ x over the first n_w_ entries.
 void DenseActiveSetSolver::factor_solve(double* x) const noexcept {
   const Index nw = n_w_;
@@ -501,7 +530,11 @@ void DenseActiveSetSolver::compute_primal() noexcept {
 }
 
 void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
-  hz_.noalias() = H_ * z_;
+  if (factor_only_) {
+    h_times(z_, hz_);  // half the memory traffic (l_solve())
+  } else {
+    hz_.noalias() = H_ * z_;
+  }
   rd_ = hz_ + qp.g;
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
@@ -626,7 +659,13 @@ bool DenseActiveSetSolver::certify() noexcept {
 void DenseActiveSetSolver::refine() noexcept {
   // A correction step: the product with the explicit inverse is accurate enough here and
   // cheaper than the two substitutions.
-  hz_.noalias() = Hinv_ * rd_;  // hz_ is scratch here
+  // Long horizons without G stored: L_ instead of H⁻¹, what the solve has just read (l_solve()).
+  if (factor_only_) {
+    hz_ = rd_;
+    l_solve(hz_);
+  } else {
+    hz_.noalias() = Hinv_ * rd_;  // hz_ is scratch here
+  }
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
     const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb_(row) : ub_(row);
@@ -699,7 +738,11 @@ void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
     }
   } else {
     w_ = qp.g;
-    h_solve(w_.data());
+    if (factor_only_) {
+      l_solve(w_);  // L_ only (see there)
+    } else {
+      h_solve(w_.data());
+    }
   }
   // A w of every row is needed only once the solve takes a dual step with G stored (the
   // constraint values at the dual points); a hot start that is already optimal needs the
@@ -836,8 +879,17 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
     return std::max(info_.primal_residual / tol_p,
                     info_.dual_residual / (settings_.tol_dual * dual_scale_));
   };
+  // Long horizons without G stored (factor_only_): no refinement when the stationarity
+  // residual is within eps·‖H‖∞‖z‖∞, the rounding of its own computation, and the primal one is
+  // below the trigger — a pass cannot lower it (plain quad_hover_N100, condition number 1.3e11:
+  // the residual sits there at every step and the pass doubled the median solve time).
+  auto at_floor = [&] {
+    return factor_only_ && info_.primal_residual <= 1e-2 * tol_p &&
+           info_.dual_residual <= kEps * h_norm_ * z_.lpNorm<Eigen::Infinity>();
+  };
   double before = residual();
-  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2; ++pass) {
+  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2 && !at_floor();
+       ++pass) {
     refine();
     compute_residuals(qp);
     const double after = residual();

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 #include "qp_test_util.hpp"
 #include "support/alloc_counter.hpp"
@@ -204,6 +206,50 @@ TEST(DenseActiveSet, BothGramStoragesSolveToKnownSolutionsWithoutAllocating) {
       }
       EXPECT_EQ(optimal, 50) << m_c << " " << trial;
       expect_kkt(qp, solver, 1e-8, "hot-started");
+    }
+  }
+}
+
+// Above 128 variables without a stored Gram matrix the solver's products with H and H⁻¹ read
+// the Cholesky factor only and its refinement stops at the stationarity residual's rounding
+// floor (the path of the long condensed horizons). It cannot share a QP with the stored-Gram
+// path (n > 128 means m > 128), so: known solutions from a cold start, well and badly
+// conditioned, and hot-started solves of new vectors that equal fresh cold solves of the same
+// QP, all without a heap allocation.
+TEST(DenseActiveSet, FactorOnlyPathSolvesToKnownSolutionsWithoutAllocating) {
+  Rng rng(2027);
+  constexpr Index n = 140;
+  for (const double cond : {1e2, 1e6}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      test::KnownQp known = test::random_known_qp(rng, n, 3, 60, cond, trial == 1);
+      DenseActiveSetSolver solver(known.qp);
+      ASSERT_EQ(solver.solve(known.qp), Status::Optimal) << cond << " " << trial;
+      const double scale = std::max(1.0, known.z_star.lpNorm<Eigen::Infinity>());
+      EXPECT_LE((solver.solution().z - known.z_star).lpNorm<Eigen::Infinity>(), 1e-8 * scale)
+          << cond << " " << trial;
+      DenseQp qp = known.qp;
+      std::vector<Vector> gs;
+      for (int i = 0; i < 10; ++i) gs.push_back(known.qp.g + 0.3 * rng.vector(n));
+      std::vector<Vector> hot(gs.size(), Vector::Zero(n));  // sized: no allocation below
+      int optimal = 0;
+      {
+        trackmpc::test::AllocationCounter counter;
+        for (std::size_t i = 0; i < gs.size(); ++i) {
+          qp.g = gs[i];
+          optimal += solver.solve(qp) == Status::Optimal;
+          hot[i] = solver.solution().z;
+        }
+        EXPECT_EQ(counter.count(), 0u);
+      }
+      EXPECT_EQ(optimal, 10) << cond << " " << trial;
+      expect_kkt(qp, solver, 1e-8 * scale, "hot-started");
+      for (std::size_t i = 0; i < gs.size(); ++i) {
+        qp.g = gs[i];
+        DenseActiveSetSolver cold(qp);
+        ASSERT_EQ(cold.solve(qp), Status::Optimal) << cond << " " << trial << " " << i;
+        EXPECT_LE((cold.solution().z - hot[i]).lpNorm<Eigen::Infinity>(), 1e-8 * scale)
+            << cond << " " << trial << " " << i;
+      }
     }
   }
 }

@@ -71,9 +71,12 @@ class DenseActiveSetSolver {
   Index most_violated(int& side, double& violation) const noexcept;
   Status add_row(Index p, int side, double violation, int& iterations) noexcept;  // GI step 2
   Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
-  void h_solve(double* x) const noexcept;        // x <- H⁻¹x with the Cholesky factor L_
-  double gram(Index i, Index j) const noexcept;  // G_ij = a_iᵀH⁻¹a_j (all rows)
-  void update_constraint_values() noexcept;      // cz_ -= G_{:,W} y_W (G stored)
+  void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
+  // G not stored (long horizons): products with H and H⁻¹ that read L_ only, see the source.
+  void l_solve(Vector& x) const noexcept;  // x <- H⁻¹x from L_'s lower triangle
+  void h_times(const Vector& x, Vector& out) const noexcept;  // out = H x from L_'s upper one
+  double gram(Index i, Index j) const noexcept;               // G_ij = a_iᵀH⁻¹a_j (all rows)
+  void update_constraint_values() noexcept;                   // cz_ -= G_{:,W} y_W (G stored)
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
@@ -112,8 +115,10 @@ class DenseActiveSetSolver {
   Matrix U_;           // Lᵀ (upper triangle used), for the column-oriented back substitution
   Vector L_diag_inv_;  // 1 / L_ii
   double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
-  RowMatrix A_gen_;                // general rows [A_eq; C], row-major
-  std::vector<Index> row_begin_;   // nonzero column range of each general row
+  Vector h_diag_excess_;  // H_ii − L_ii (h_times() takes H's off-diagonal entries from L_)
+  double h_norm_ = 0.0;   // ‖H‖∞ (accept(): the rounding floor of the stationarity residual)
+  RowMatrix A_gen_;       // general rows [A_eq; C], row-major
+  std::vector<Index> row_begin_;  // nonzero column range of each general row
   std::vector<Index> row_end_;
   bool dense_rows_ = false;  // A_gen x as one dense product rather than per-row band dots
   Matrix MT_;                // H⁻¹ A_genᵀ (n x m_gen)
@@ -122,6 +127,7 @@ class DenseActiveSetSolver {
   bool gram_stored_ = false;
   Matrix G_;
   Vector G_diag_;
+  bool factor_only_ = false;  // G not stored and n large: l_solve()/h_times() (see the source)
 
   // Per-solve data.
   Vector lb_, ub_;  // bounds of all rows
