@@ -38,7 +38,6 @@ constexpr Index kStoredGramRows = 128;
 // (l_solve(), h_times()); at n = 120 (quad_hover_N30) Eigen's triangular and symmetric kernels
 // were slower than h_solve() and the product with H and saved no time when the caches are cold.
 constexpr Index kFactorOnlyVariables = 128;
-constexpr double kEps = 2.220446049250313e-16;  // unit roundoff of double (2⁻⁵²)
 
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
@@ -885,7 +884,8 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   // the residual sits there at every step and the pass doubled the median solve time).
   auto at_floor = [&] {
     return factor_only_ && info_.primal_residual <= 1e-2 * tol_p &&
-           info_.dual_residual <= kEps * h_norm_ * z_.lpNorm<Eigen::Infinity>();
+           info_.dual_residual <=
+               std::numeric_limits<double>::epsilon() * h_norm_ * z_.lpNorm<Eigen::Infinity>();
   };
   double before = residual();
   for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2 && !at_floor();
