@@ -67,7 +67,6 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   m_gen_ = m_eq_ + m_c_;
   m_ = m_gen_ + n_;
 
-  H_.resize(n_, n_);
   Hinv_.resize(n_, n_);
   A_gen_.resize(m_gen_, n_);
   row_begin_.assign(static_cast<std::size_t>(m_gen_), 0);
@@ -104,12 +103,20 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
 }
 
 void DenseActiveSetSolver::factorize(const DenseQp& qp) {
-  H_ = 0.5 * (qp.H + qp.H.transpose());
   // Factorised in place in L_ (its strict upper triangle keeps H's entries and is never read):
-  // no n² temporary and its fresh pages at every set-up.
-  L_ = H_;
+  // no n² temporary and its fresh pages at every set-up. The factor-only path (factor_only_)
+  // reads H through L_ alone (h_times()), so it keeps no separate copy of H, nor Lᵀ: 2n² fewer
+  // doubles to fill at set-up (on quad_hover_N100, 2.6 MB of fresh pages).
+  if (factor_only_) {
+    L_ = 0.5 * (qp.H + qp.H.transpose());
+  } else {
+    H_ = 0.5 * (qp.H + qp.H.transpose());
+    L_ = H_;
+  }
+  h_diag_excess_ = L_.diagonal();  // H's diagonal until the factorisation overwrites it
+  h_norm_ = L_.cwiseAbs().rowwise().sum().maxCoeff();
+  const double hmax = h_diag_excess_.cwiseAbs().maxCoeff();
   Eigen::LLT<Eigen::Ref<Matrix>> llt(L_);
-  const double hmax = H_.diagonal().cwiseAbs().maxCoeff();
   const double min_pivot =
       llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().array().square().minCoeff() : 0.0;
   if (llt.info() != Eigen::Success || !(min_pivot > kMinPivot * hmax)) {
@@ -126,18 +133,17 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   llt.solveInPlace(Hinv_);
   // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
   // symmetrised inverse is not (gram() symmetrises instead).
-  U_ = L_.transpose();  // its strict lower triangle is never read either
+  if (!factor_only_) U_ = L_.transpose();  // its strict lower triangle is never read either
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
   // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1).
   // unconstrained_minimiser() skips its refinement step (two matrix-vector products per solve)
   // when that bound is below the accept() trigger, 1 % of the relative dual tolerance; the
   // final residual test still guards every answer.
-  w_residual_bound_ = static_cast<double>(n_) * std::numeric_limits<double>::epsilon() *
-                      H_.cwiseAbs().colwise().sum().maxCoeff() *
+  // (Only the n ≤ 64 path of unconstrained_minimiser() reads it; H symmetric: ‖H‖₁ = ‖H‖∞.)
+  w_residual_bound_ = static_cast<double>(n_) * std::numeric_limits<double>::epsilon() * h_norm_ *
                       Hinv_.cwiseAbs().colwise().sum().maxCoeff();
   L_diag_inv_ = L_.diagonal().cwiseInverse();
-  h_diag_excess_ = H_.diagonal() - L_.diagonal();
-  h_norm_ = H_.cwiseAbs().rowwise().sum().maxCoeff();
+  h_diag_excess_ -= L_.diagonal();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
   A_gen_.bottomRows(m_c_) = qp.C;

@@ -109,11 +109,11 @@ class DenseActiveSetSolver {
   Index m_gen_ = 0;  // m_eq_ + m_c_
   Index m_ = 0;      // all rows: general rows then one row per variable bound
 
-  Matrix H_;
+  Matrix H_;  // H, symmetrised (empty on the factor-only path: L_ holds it, see factorize())
   Matrix Hinv_;
-  Matrix L_;           // Cholesky factor of H = L Lᵀ (lower triangle used)
-  Matrix U_;           // Lᵀ (upper triangle used), for the column-oriented back substitution
-  Vector L_diag_inv_;  // 1 / L_ii
+  Matrix L_;  // Cholesky factor of H = L Lᵀ (lower triangle used)
+  Matrix U_;  // Lᵀ (upper triangle used), for h_solve()'s back substitution (not factor-only)
+  Vector L_diag_inv_;              // 1 / L_ii
   double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
   Vector h_diag_excess_;  // H_ii − L_ii (h_times() takes H's off-diagonal entries from L_)
   double h_norm_ = 0.0;   // ‖H‖∞ (accept(): the rounding floor of the stationarity residual)
