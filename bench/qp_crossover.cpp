@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "mpc/auto_choice.hpp"
 #include "mpc/common.hpp"
 #include "qp_problems.hpp"
 #include "trackmpc/qp/condensing.hpp"
@@ -66,7 +67,7 @@ struct DensePath {
   explicit DensePath(const qp::OcpQp& ocp) {
     condenser = qp::Condenser(ocp, dense);
     condition = qp::condition_estimate(dense.H);
-    prestabilised = condition > 1e8;
+    prestabilised = condition > mpc::detail::kAutoCondition;  // the controllers' rule
     if (prestabilised) {
       pre = qp::Prestabiliser(ocp, ocp_v);
       condenser = qp::Condenser(ocp_v, dense);

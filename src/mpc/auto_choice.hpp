@@ -11,6 +11,13 @@
 
 namespace trackmpc::mpc::detail {
 
+/// Auto's conditioning threshold (estimated condition number of a condensed Hessian): plain
+/// condensing at or below it, else pre-stabilised, else (pre-stabilised still above it) the
+/// sparse path. On the shared benchmark QPs the dense solver's inputs are within 1e-9 of a
+/// 1e-12 interior-point solution up to 2.3e7 (quad_hover_N30), 2.5e-6 off at 1.3e11
+/// (quad_hover_N100); docs/qp.md "Condensing".
+constexpr double kAutoCondition = 1e8;
+
 /// Why Auto chose the sparse path.
 enum class AutoReason : std::uint8_t {
   None,          ///< it did not (or the condensing was set explicitly)

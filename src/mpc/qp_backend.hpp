@@ -322,11 +322,6 @@ class QpBackend {
     return st;
   }
 
-  // Auto's threshold: plain condensing at or below it. On the shared benchmark QPs the dense
-  // solver's inputs are within 1e-9 of a 1e-12 interior-point solution up to 2.3e7
-  // (quad_hover_N30), 2.5e-6 off at 1.3e11 (quad_hover_N100); docs/qp.md "Condensing".
-  static constexpr double kAutoCondition = 1e8;
-
   qp::Backend kind_ = qp::Backend::DenseActiveSet;
   bool prestabilised_ = false;
   bool terminal_ = false;  // terminal-state coordinates (terminal_map_)

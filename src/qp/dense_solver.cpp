@@ -135,11 +135,11 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // symmetrised inverse is not (gram() symmetrises instead).
   if (!factor_only_) U_ = L_.transpose();  // its strict lower triangle is never read either
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
-  // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1).
-  // unconstrained_minimiser() skips its refinement step (two matrix-vector products per solve)
-  // when that bound is below the accept() trigger, 1 % of the relative dual tolerance; the
-  // final residual test still guards every answer.
-  // (Only the n ≤ 64 path of unconstrained_minimiser() reads it; H symmetric: ‖H‖₁ = ‖H‖∞.)
+  // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1;
+  // H is symmetric, so ‖H‖₁ = h_norm_). unconstrained_minimiser()'s n ≤ 64 path skips its
+  // refinement step (two matrix-vector products per solve) when that bound is below the
+  // accept() trigger, 1 % of the relative dual tolerance; the final residual test still
+  // guards every answer.
   w_residual_bound_ = static_cast<double>(n_) * std::numeric_limits<double>::epsilon() * h_norm_ *
                       Hinv_.cwiseAbs().colwise().sum().maxCoeff();
   L_diag_inv_ = L_.diagonal().cwiseInverse();
