@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "qp/spd_inverse.hpp"
 #include "trackmpc/core/check.hpp"
 #include "trackmpc/core/error.hpp"
 #include "trackmpc/core/timer.hpp"
@@ -129,10 +130,10 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
        << "; add a small regularisation such as H + 1e-8·max|H_ii|·I";
     throw InvalidArgument("H", os.str());
   }
-  Hinv_.setIdentity();
-  llt.solveInPlace(Hinv_);
-  // Not symmetrised: each column of llt.solve(I) is a backward-stable solve, a column of the
-  // symmetrised inverse is not (gram() symmetrises instead).
+  // H⁻¹ = L⁻ᵀL⁻¹ from the factor (dpotri's route, n³/3 multiply-adds; src/qp/spd_inverse.hpp),
+  // exactly symmetric.
+  Hinv_ = L_;
+  detail::spd_inverse_from_factor(Hinv_);
   if (!factor_only_) U_ = L_.transpose();  // its strict lower triangle is never read either
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
   // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1;
@@ -164,23 +165,18 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // n > mean band + 32, measured with callgrind: di_track_N10 goes dense, quad_hover_N30 and
   // random_mpc stay banded).
   dense_rows_ = m_gen_ > 0 && n_ * m_gen_ < band + 32 * m_gen_;
-  // H⁻¹A_genᵀ as a product with the explicit inverse (itself formed by Cholesky solves above);
-  // triangular solves per column were measured no faster (issue 17, session 8). The per-solve
-  // H⁻¹g is made backward stable separately (unconstrained_minimiser).
-  MT_.noalias() = Hinv_ * A_gen_.transpose();
+  // H⁻¹A_genᵀ as a product with the explicit inverse, over the rows' nonzero column ranges
+  // grouped (condensed rows of one stage share theirs); triangular solves per column were
+  // measured no faster (issue 17, session 8). The per-solve H⁻¹g is made backward stable
+  // separately (unconstrained_minimiser).
+  const std::vector<detail::RowGroup> groups = detail::band_groups(row_begin_, row_end_);
+  detail::times_banded_transpose(Hinv_, A_gen_, groups, MT_);
   if (gram_stored_) {
-    G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_;
+    // Every block exactly symmetric: A H⁻¹Aᵀ from its lower triangle, H⁻¹ from dpotri's route.
+    detail::banded_gram(A_gen_, MT_, groups, G_.topLeftCorner(m_gen_, m_gen_));
     G_.topRightCorner(m_gen_, n_) = MT_.transpose();
     G_.bottomLeftCorner(n_, m_gen_) = MT_;
     G_.bottomRightCorner(n_, n_) = Hinv_;
-    // Symmetrised in place: ½(G + Gᵀ) without an m² temporary.
-    for (Index j = 0; j < m_; ++j) {
-      for (Index i = j + 1; i < m_; ++i) {
-        const double v = 0.5 * (G_(i, j) + G_(j, i));
-        G_(i, j) = v;
-        G_(j, i) = v;
-      }
-    }
     G_diag_ = G_.diagonal();
   } else {
     // Above kStoredGramRows rows G is not stored: its entries are formed on demand by gram()
@@ -271,8 +267,7 @@ void DenseActiveSetSolver::update_constraint_values() noexcept {
 double DenseActiveSetSolver::gram(Index i, Index j) const noexcept {
   if (gram_stored_) return G_(i, j);
   if (i >= m_gen_ && j >= m_gen_) {
-    const Index a = i - m_gen_, b = j - m_gen_;
-    return 0.5 * (Hinv_(a, b) + Hinv_(b, a));
+    return Hinv_(i - m_gen_, j - m_gen_);  // exactly symmetric (factorize())
   }
   if (i >= m_gen_) return MT_(i - m_gen_, j);
   if (j >= m_gen_) return MT_(j - m_gen_, i);

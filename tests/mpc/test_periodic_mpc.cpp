@@ -780,11 +780,13 @@ TEST(HarmonicMpc, EliminatedEqualitiesGiveTheSameClosedLoop) {
           dv = std::max(dv, std::abs(ra.cost - rb.cost) / std::max(1.0, rb.cost));
           x = m.A() * x + m.B() * ra.u;
         }
-        // Both QPs are solved to the dense solver's relative tolerances (1e-9), without the
-        // refinement an absolute dual trigger used to force on them (issue 17, session 8):
-        // their inputs and costs agree to 1e-8 (measured 6.5e-9 and 8.2e-9).
-        EXPECT_LT(du, 1e-8) << "system " << sys << " N " << N << " reference " << w;
-        EXPECT_LT(dv, 1e-8) << "system " << sys << " N " << N << " reference " << w;
+        // Two different QPs, each solved to the dense solver's relative residual tolerances
+        // (1e-9): their solutions differ by up to the conditioning times that. Measured: max
+        // |Δu| 2.2e-8 and relative ΔV 2.9e-8 (6.5e-9 and 8.2e-9 with the session-9 solver,
+        // whose H⁻¹ was formed by substitutions; with both tolerances at 1e-10 that solver gave
+        // 2.8e-8 and 3.7e-8, so the spread is the problems' conditioning, not the tolerance).
+        EXPECT_LT(du, 1e-7) << "system " << sys << " N " << N << " reference " << w;
+        EXPECT_LT(dv, 1e-7) << "system " << sys << " N " << N << " reference " << w;
         worst_u = std::max(worst_u, du);
         worst_v = std::max(worst_v, dv);
       }

@@ -1,0 +1,165 @@
+#include "qp/spd_inverse.hpp"
+
+#include <algorithm>
+
+namespace trackmpc::qp::detail {
+namespace {
+
+// Below this order the recursion stops and the unblocked column loops run: at n = 32 the
+// blocks are too small for Eigen's blocked kernels to pay their packing.
+constexpr Index kBaseOrder = 32;
+
+// X <- X⁻¹ for lower-triangular X (dtrti2's column loop): column j of X⁻¹ is −X⁻¹_jj times the
+// already inverted trailing block applied to X's column j below the diagonal.
+void invert_lower_unblocked(Eigen::Ref<Matrix> X) {
+  const Index n = X.rows();
+  for (Index j = n - 1; j >= 0; --j) {
+    X(j, j) = 1.0 / X(j, j);
+    const double scale = -X(j, j);
+    double* __restrict x = X.col(j).data();
+    // x(j+1:n) <- T x(j+1:n), T = X(j+1:n, j+1:n) lower triangular, column by column from
+    // the last so that each x(k) is read before it is overwritten.
+    for (Index k = n - 1; k > j; --k) {
+      const double xk = x[k];
+      const double* __restrict t = X.col(k).data();
+      for (Index i = k + 1; i < n; ++i) x[i] += xk * t[i];
+      x[k] = xk * t[k];
+    }
+    for (Index i = j + 1; i < n; ++i) x[i] *= scale;
+  }
+}
+
+// L = [L11 0; L21 L22]:  L⁻¹ = [L11⁻¹ 0; −L22⁻¹ L21 L11⁻¹  L22⁻¹].
+void invert_lower(Eigen::Ref<Matrix> X) {
+  const Index n = X.rows();
+  if (n <= kBaseOrder) {
+    invert_lower_unblocked(X);
+    return;
+  }
+  const Index h = (n / 2 + 3) / 4 * 4;  // a multiple of the kernels' 4-column panels
+  auto L11 = X.topLeftCorner(h, h);
+  auto L21 = X.bottomLeftCorner(n - h, h);
+  auto L22 = X.bottomRightCorner(n - h, n - h);
+  L11.triangularView<Eigen::Lower>().solveInPlace<Eigen::OnTheRight>(L21);
+  L22.triangularView<Eigen::Lower>().solveInPlace(L21);
+  L21 = -L21;
+  invert_lower(L11);
+  invert_lower(L22);
+}
+
+// The lower triangle of XᵀX in place (dlauu2's row loop): row i of the result needs rows
+// i..n−1 of X, which are still X's own when row i is written.
+void lower_gram_unblocked(Eigen::Ref<Matrix> X) {
+  const Index n = X.rows();
+  for (Index i = 0; i < n; ++i) {
+    const double xii = X(i, i);
+    const Index below = n - 1 - i;
+    X(i, i) = X.col(i).tail(below + 1).squaredNorm();
+    for (Index j = 0; j < i; ++j) {
+      X(i, j) = xii * X(i, j) + X.col(i).tail(below).dot(X.col(j).tail(below));
+    }
+  }
+}
+
+// X = [X11 0; X21 X22]:  XᵀX = [X11ᵀX11 + X21ᵀX21, ·; X22ᵀX21, X22ᵀX22] (lower triangle).
+void lower_gram(Eigen::Ref<Matrix> X) {
+  const Index n = X.rows();
+  if (n <= kBaseOrder) {
+    lower_gram_unblocked(X);
+    return;
+  }
+  const Index h = (n / 2 + 3) / 4 * 4;
+  auto X11 = X.topLeftCorner(h, h);
+  auto X21 = X.bottomLeftCorner(n - h, h);
+  auto X22 = X.bottomRightCorner(n - h, n - h);
+  lower_gram(X11);
+  X11.selfadjointView<Eigen::Lower>().rankUpdate(X21.transpose());
+  X21 = X22.transpose().triangularView<Eigen::Upper>() * X21;  // through a temporary
+  lower_gram(X22);
+}
+
+// Below this many multiply-adds a product runs coefficient-based (lazyProduct): Eigen's
+// blocked product packs both operands first, which costs more than the product itself here.
+bool small_product(Index rows, Index cols, Index depth) {
+  return rows * cols * depth <= 4096;
+}
+
+void mirror_lower(Eigen::Ref<Matrix> X) {
+  const Index n = X.rows();
+  for (Index j = 0; j < n; ++j) {
+    for (Index i = j + 1; i < n; ++i) X(j, i) = X(i, j);
+  }
+}
+
+}  // namespace
+
+void spd_inverse_from_factor(Eigen::Ref<Matrix> X) {
+  invert_lower(X);
+  lower_gram(X);
+  mirror_lower(X);
+}
+
+std::vector<RowGroup> band_groups(const std::vector<Index>& begin, const std::vector<Index>& end) {
+  std::vector<RowGroup> groups;
+  const Index m = static_cast<Index>(begin.size());
+  Index r = 0;
+  while (r < m) {
+    const auto at = [](const std::vector<Index>& v, Index i) {
+      return v[static_cast<std::size_t>(i)];
+    };
+    RowGroup g{r, 1, at(begin, r), at(end, r)};
+    Index own = g.end - g.begin;  // the rows' own multiply-adds per column, summed
+    while (g.row + g.count < m) {
+      const Index next = g.row + g.count;
+      const Index b = std::min(g.begin, at(begin, next));
+      const Index e = std::max(g.end, at(end, next));
+      const Index with = own + at(end, next) - at(begin, next);
+      if (4 * (e - b) * (g.count + 1) > 5 * with) break;
+      g.begin = b;
+      g.end = e;
+      own = with;
+      ++g.count;
+    }
+    groups.push_back(g);
+    r += g.count;
+  }
+  return groups;
+}
+
+void times_banded_transpose(const Matrix& S, const RowMatrix& A,
+                            const std::vector<RowGroup>& groups, Eigen::Ref<Matrix> out) {
+  for (const RowGroup& g : groups) {
+    const Index w = g.end - g.begin;
+    if (w == 0) {
+      out.middleCols(g.row, g.count).setZero();
+      continue;
+    }
+    const auto a = A.block(g.row, g.begin, g.count, w).transpose();
+    if (small_product(S.rows(), g.count, w)) {
+      out.middleCols(g.row, g.count).noalias() = S.middleCols(g.begin, w).lazyProduct(a);
+    } else {
+      out.middleCols(g.row, g.count).noalias() = S.middleCols(g.begin, w) * a;
+    }
+  }
+}
+
+void banded_gram(const RowMatrix& A, const Matrix& M, const std::vector<RowGroup>& groups,
+                 Eigen::Ref<Matrix> G) {
+  for (const RowGroup& g : groups) {
+    const Index w = g.end - g.begin;
+    const Index cols = g.row + g.count;  // columns 0..row+count−1: the lower triangle
+    if (w == 0) {
+      G.block(g.row, 0, g.count, cols).setZero();
+      continue;
+    }
+    const auto a = A.block(g.row, g.begin, g.count, w);
+    if (small_product(g.count, cols, w)) {
+      G.block(g.row, 0, g.count, cols).noalias() = a.lazyProduct(M.block(g.begin, 0, w, cols));
+    } else {
+      G.block(g.row, 0, g.count, cols).noalias() = a * M.block(g.begin, 0, w, cols);
+    }
+  }
+  mirror_lower(G);
+}
+
+}  // namespace trackmpc::qp::detail

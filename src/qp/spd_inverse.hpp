@@ -1,0 +1,40 @@
+#pragma once
+// Set-up kernels of the dense active-set solver (internal): the inverse of a symmetric positive
+// definite H from its Cholesky factor, and products with a row-banded matrix.
+//
+// H⁻¹ = L⁻ᵀL⁻¹ is formed as LAPACK's dpotri does it: the triangular inverse X = L⁻¹ in place
+// (dtrtri), then the lower triangle of XᵀX in place (dlauum), each blocked recursively on
+// Eigen's triangular solve, triangular product and rank-k update (Elmroth, Gustavson, Jonsson,
+// Kågström, "Recursive blocked algorithms and hybrid data structures for dense matrix library
+// software", SIAM Review 46 (2004) 3–45). Each costs n³/6 multiply-adds, against the n³ of n
+// substitution pairs on the columns of the identity; the result is exactly symmetric.
+#include <vector>
+
+#include "trackmpc/core/types.hpp"
+
+namespace trackmpc::qp::detail {
+
+/// X holds a lower-triangular Cholesky factor L of H = L Lᵀ in its lower triangle (its strict
+/// upper triangle is ignored). On return X = H⁻¹, full and exactly symmetric.
+void spd_inverse_from_factor(Eigen::Ref<Matrix> X);
+
+/// Consecutive rows of a row-banded matrix A (row i nonzero in columns [begin[i], end[i]) only)
+/// grouped so that a product over each group's common column range [begin, end) does at most
+/// a quarter more multiply-adds than the rows' own bands.
+struct RowGroup {
+  Index row = 0, count = 0;  // rows [row, row + count)
+  Index begin = 0, end = 0;  // their common column range
+};
+std::vector<RowGroup> band_groups(const std::vector<Index>& begin, const std::vector<Index>& end);
+
+/// out = S Aᵀ for a symmetric n x n matrix S and the banded m x n matrix A, by groups:
+/// out(:, group) = S(:, range) A(group, range)ᵀ.
+void times_banded_transpose(const Matrix& S, const RowMatrix& A,
+                            const std::vector<RowGroup>& groups, Eigen::Ref<Matrix> out);
+
+/// The lower triangle (diagonal blocks of the groups in full) of G = A M for the banded A and
+/// M = S Aᵀ, then mirrored: G is exactly symmetric on return.
+void banded_gram(const RowMatrix& A, const Matrix& M, const std::vector<RowGroup>& groups,
+                 Eigen::Ref<Matrix> G);
+
+}  // namespace trackmpc::qp::detail

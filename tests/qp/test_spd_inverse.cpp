@@ -1,0 +1,108 @@
+// The dense solver's set-up kernels (src/qp/spd_inverse.hpp): H⁻¹ from the Cholesky factor by
+// the triangular inverse and XᵀX (both recursive above order 32), and the banded products.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "qp/spd_inverse.hpp"
+
+using namespace trackmpc;
+using qp::detail::RowGroup;
+
+namespace {
+
+Matrix random_spd(Index n, double condition, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Matrix Q = Matrix::NullaryExpr(n, n, [&]() { return normal(rng); });
+  Eigen::HouseholderQR<Matrix> qr(Q);
+  const Matrix U = qr.householderQ();
+  Vector eig(n);
+  for (Index i = 0; i < n; ++i) {
+    eig(i) = std::pow(condition, n > 1 ? -static_cast<double>(i) / static_cast<double>(n - 1) : 0);
+  }
+  Matrix H = U * eig.asDiagonal() * U.transpose();
+  return 0.5 * (H + H.transpose());
+}
+
+}  // namespace
+
+TEST(SpdInverse, InverseOfTheFactorIsSymmetricAndAccurate) {
+  for (Index n : {1, 2, 5, 31, 32, 33, 64, 97, 150, 257}) {
+    for (double condition : {1.0, 1e4, 1e8}) {
+      const Matrix H = random_spd(n, condition, static_cast<unsigned>(n));
+      Eigen::LLT<Matrix> llt(H);
+      ASSERT_EQ(llt.info(), Eigen::Success);
+      Matrix X = llt.matrixL();
+      X.triangularView<Eigen::StrictlyUpper>().setConstant(123.0);  // must be ignored
+      qp::detail::spd_inverse_from_factor(X);
+      EXPECT_EQ((X - X.transpose()).cwiseAbs().maxCoeff(), 0.0) << "n = " << n;
+      // Explicit inverse: ‖H X − I‖ is O(n·eps·κ(H)) (Higham §14.1); the reference inverse by
+      // substitutions on the identity must agree to the same order.
+      const double bound = 50.0 * static_cast<double>(n) * 2.2e-16 * condition;
+      const Matrix residual = H * X - Matrix::Identity(n, n);
+      EXPECT_LT(residual.cwiseAbs().maxCoeff(), bound) << "n = " << n << ", κ = " << condition;
+      const Matrix reference = llt.solve(Matrix::Identity(n, n));
+      EXPECT_LT((X - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff(), bound)
+          << "n = " << n << ", κ = " << condition;
+    }
+  }
+}
+
+TEST(SpdInverse, BandGroupsCoverEveryRowOnceWithinAQuarterMoreWork) {
+  // Rows of a condensed problem: stage k's three rows span columns [0, 4(k+1)), then rows with
+  // unrelated bands and an all-zero row.
+  std::vector<Index> begin, end;
+  for (Index k = 0; k < 10; ++k) {
+    for (int r = 0; r < 3; ++r) {
+      begin.push_back(0);
+      end.push_back(4 * (k + 1));
+    }
+  }
+  begin.insert(begin.end(), {30, 2, 5, 5});
+  end.insert(end.end(), {40, 3, 5, 40});
+  const std::vector<RowGroup> groups = qp::detail::band_groups(begin, end);
+  Index next = 0;
+  for (const RowGroup& g : groups) {
+    EXPECT_EQ(g.row, next);
+    ASSERT_GE(g.count, 1);
+    Index own = 0;
+    for (Index r = g.row; r < g.row + g.count; ++r) {
+      EXPECT_LE(g.begin, begin[static_cast<std::size_t>(r)]);
+      EXPECT_GE(g.end, end[static_cast<std::size_t>(r)]);
+      own += end[static_cast<std::size_t>(r)] - begin[static_cast<std::size_t>(r)];
+    }
+    EXPECT_LE(4 * (g.end - g.begin) * g.count, 5 * own);
+    next = g.row + g.count;
+  }
+  EXPECT_EQ(next, static_cast<Index>(begin.size()));
+  EXPECT_LT(groups.size(), begin.size());  // stages were merged
+}
+
+TEST(SpdInverse, BandedProductsEqualTheDenseOnes) {
+  const Index n = 48, m = 40;
+  const Matrix S = random_spd(n, 1e3, 7);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  RowMatrix A = RowMatrix::Zero(m, n);
+  std::vector<Index> begin(m), end(m);
+  for (Index i = 0; i < m; ++i) {
+    const Index b = (i % 7 == 6) ? n : (i / 4) % 5, e = (i % 7 == 6) ? n : std::min(n, 6 + i);
+    for (Index j = b; j < e; ++j) A(i, j) = uniform(rng);
+    begin[static_cast<std::size_t>(i)] = b;
+    end[static_cast<std::size_t>(i)] = e;
+  }
+  const std::vector<RowGroup> groups = qp::detail::band_groups(begin, end);
+  Matrix M(n, m), G(m, m);
+  qp::detail::times_banded_transpose(S, A, groups, M);
+  qp::detail::banded_gram(A, M, groups, G);
+  const Matrix M_ref = S * A.transpose();
+  const Matrix G_ref = A * M_ref;
+  EXPECT_LT((M - M_ref).cwiseAbs().maxCoeff(), 1e-12 * M_ref.cwiseAbs().maxCoeff());
+  EXPECT_LT((G - G_ref).cwiseAbs().maxCoeff(), 1e-12 * G_ref.cwiseAbs().maxCoeff());
+  EXPECT_EQ((G - G.transpose()).cwiseAbs().maxCoeff(), 0.0);
+}
