@@ -1,5 +1,7 @@
 #include "trackmpc/qp/problem.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "trackmpc/core/check.hpp"
@@ -221,7 +223,40 @@ void DenseQp::validate() const {
   validate_except_definiteness();
 }
 
+namespace {
+// Every condition of validate_except_definiteness() at once, without building argument names
+// (the named checks cost a tenth of a small problem's solver set-up): true only if each check
+// would pass. H's symmetry uses check_symmetric()'s test, |H_ij − H_ji| <= 1e-9·max(1, max|H|).
+bool dense_qp_plainly_valid(const DenseQp& qp) {
+  const Index n = qp.H.rows();
+  if (qp.H.cols() != n || qp.g.size() != n || qp.A_eq.cols() != n || qp.C.cols() != n ||
+      qp.b_eq.size() != qp.A_eq.rows() || qp.c_lb.size() != qp.C.rows() ||
+      qp.c_ub.size() != qp.C.rows() || qp.z_lb.size() != n || qp.z_ub.size() != n) {
+    return false;
+  }
+  if (!qp.H.allFinite() || !qp.g.allFinite() || !qp.A_eq.allFinite() || !qp.b_eq.allFinite() ||
+      !qp.C.allFinite()) {
+    return false;
+  }
+  const double tol = 1e-9 * std::max(1.0, qp.H.cwiseAbs().maxCoeff());
+  for (Index j = 0; j < n; ++j) {
+    for (Index i = j + 1; i < n; ++i) {
+      if (!(std::abs(qp.H(i, j) - qp.H(j, i)) <= tol)) return false;
+    }
+  }
+  auto ordered = [](const Vector& lo, const Vector& up) {
+    for (Index i = 0; i < lo.size(); ++i) {
+      if (!(lo[i] <= up[i])) return false;  // false for NaN
+    }
+    return true;
+  };
+  return ordered(qp.c_lb, qp.c_ub) && ordered(qp.z_lb, qp.z_ub);
+}
+}  // namespace
+
 void DenseQp::validate_except_definiteness() const {
+  if (dense_qp_plainly_valid(*this)) return;
+  // Something fails: the named checks, in order, throw the error that names it.
   const Index n = H.rows();
   check_symmetric(H, "H");  // square and finite first (check_square, check_finite)
   check_size(g, n, "g");
