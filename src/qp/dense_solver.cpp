@@ -40,6 +40,10 @@ constexpr Index kStoredGramRows = 128;
 // were slower than h_solve() and the product with H and saved no time when the caches are cold.
 constexpr Index kFactorOnlyVariables = 128;
 
+// Up to this many variables w = H⁻¹g is the product with the explicit inverse plus one
+// refinement step, above it two substitutions with the Cholesky factor (unconstrained_minimiser).
+constexpr Index kProductVariables = 64;
+
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
 }  // namespace
@@ -134,7 +138,9 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // exactly symmetric.
   Hinv_ = L_;
   detail::spd_inverse_from_factor(Hinv_);
-  if (!factor_only_) U_ = L_.transpose();  // its strict lower triangle is never read either
+  // Lᵀ for h_solve()'s back substitution, which runs above kProductVariables only (its strict
+  // lower triangle is never read either).
+  if (!factor_only_ && n_ > kProductVariables) U_ = L_.transpose();
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
   // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1;
   // H is symmetric, so ‖H‖₁ = h_norm_). unconstrained_minimiser()'s n ≤ 64 path skips its
@@ -724,12 +730,12 @@ bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
 // Unconstrained minimiser w = H⁻¹g and its constraint values; every later quantity is an
 // update of these through G (DAQP's least-distance form, see docs/qp.md).
 // Two ways to a backward-stable w (residual O(eps·‖H‖‖w‖), which keeps long condensed
-// horizons out of refinement): up to n = 64 the product with H⁻¹ plus one step of
-// refinement on w (three fast matrix-vector products; the step is skipped for a
-// well-conditioned H, see w_residual_bound_ in factorize()), above it the two Cholesky
-// substitutions, which then cost less (measured on the benchmark QPs, native build).
+// horizons out of refinement): up to n = 64 (kProductVariables) the product with H⁻¹ plus one step
+// of refinement on w (three fast matrix-vector products; the step is skipped for a well-conditioned
+// H, see w_residual_bound_ in factorize()), above it the two Cholesky substitutions, which then
+// cost less (measured on the benchmark QPs, native build).
 void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
-  if (n_ <= 64) {
+  if (n_ <= kProductVariables) {
     w_.noalias() = Hinv_ * qp.g;
     if (w_residual_bound_ > 1e-2 * settings_.tol_dual) {
       rd_ = qp.g;  // rd_ is scratch until compute_residuals()
