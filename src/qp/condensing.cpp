@@ -26,15 +26,15 @@ void Condenser::setup(const OcpQp& ocp) {
     u_offset_[k] = nz_;
     nz_ += ocp.dims[k].nu;
   }
-  Index max_nu = 0;
-  for (const StageDims& d : ocp.dims) max_nu = std::max(max_nu, d.nu);
   gamma_.resize(n_stages);
-  adj_blocks_.resize(n_stages);
+  cost_to_go_.resize(n_stages);
   for (std::size_t k = 0; k < n_stages; ++k) {
-    gamma_[k] = Matrix::Zero(ocp.dims[k].nx, nz_);
-    adj_blocks_[k] = Matrix::Zero(ocp.dims[k].nx, max_nu);
+    // u_0..u_{k−1} only (the rest of Γ_k is zero); every block is written by
+    // compute_predictions(), so no zero fill.
+    gamma_[k].resize(ocp.dims[k].nx, u_offset_[k]);
+    cost_to_go_[k] = Matrix::Zero(ocp.dims[k].nx, ocp.dims[k].nx);
   }
-  H_ = Matrix::Zero(nz_, nz_);
+  H_.resize(nz_, nz_);  // every entry written by compute_hessian()
   // Constraint rows: per stage, general constraints, then bounded state components (k >= 1;
   // the stage-0 state is x0, so its bounds are not constraints).
   g_row_.assign(n_stages, 0);
@@ -83,33 +83,37 @@ void Condenser::compute_predictions(const OcpQp& ocp) {
   }
 }
 
-// The condensed Hessian by column blocks with a backward (adjoint) recursion — the Riccati-like
-// structure of the OCP instead of the dense products Σ_k Γ_kᵀQ_kΓ_k — in O(N²·n²·m):
-// with X_k the block of u_j in Γ_k (zero for k <= j),
-//   P_N = Q_N X_N,   P_k = Q_k X_k + A_kᵀP_{k+1},
-//   H_ij = B_iᵀP_{i+1} + S_i X_i  (i > j),   H_jj = R_j + B_jᵀP_{j+1},
-// since H_ij = Σ_{k>i} X_k^{(i)ᵀ}Q_k X_k^{(j)} + S_i X_i^{(j)} and X_k^{(i)} = Φ(k, i+1)B_i.
-// The lower block triangle is computed and mirrored. The blocks are small (n x m): coefficient-
-// wise (lazy) products, without the packing of Eigen's blocked matrix product.
+// The condensed Hessian from the cost-to-go matrices of the OCP (the Riccati-like structure
+// instead of the dense products Σ_k Γ_kᵀQ_kΓ_k; Frison and Jørgensen, "A fast condensing method
+// for solution of linear-quadratic control problems", CDC 2013):
+//   W_N = Q_N,   W_k = Q_k + A_kᵀ W_{k+1} A_k   (k = N−1..1),
+//   H_ii = R_i + B_iᵀW_{i+1}B_i,   H_ij = (B_iᵀW_{i+1}) X_{i+1}^{(j)} + S_i X_i^{(j)}  (j < i),
+// with X_k^{(j)} the block of u_j in Γ_k: Σ_{k>i} X_k^{(i)ᵀ}Q_k X_k^{(j)} =
+// B_iᵀW_{i+1}X_{i+1}^{(j)} since X_k^{(i)} = Φ(k, i+1)B_i and X_k^{(j)} = Φ(k, i+1)X_{i+1}^{(j)}
+// for k > i. The row block of u_i left of the diagonal is one product with Γ_{i+1}'s and Γ_i's
+// leading columns: O(N·n³ + N²·n·m²) multiply-adds instead of the O(N²·n²·m) of one adjoint sweep
+// per column block. The lower block triangle is computed and mirrored.
 void Condenser::compute_hessian(const OcpQp& ocp) {
   const std::size_t N = u_offset_.size() - 1;
-  for (std::size_t j = 0; j <= N; ++j) {
-    const Index nu = ocp.dims[j].nu, off = u_offset_[j];
+  Matrix& W_end = cost_to_go_[N];
+  W_end = ocp.Q[N];
+  Matrix AW, M;  // A_kᵀW_{k+1} and B_iᵀW_{i+1} (set-up scratch)
+  for (std::size_t k = N; k-- > 1;) {
+    AW.noalias() = ocp.A[k].transpose() * cost_to_go_[k + 1];
+    cost_to_go_[k] = ocp.Q[k];
+    cost_to_go_[k].noalias() += AW * ocp.A[k];
+  }
+  for (std::size_t i = 0; i < N; ++i) {
+    const Index nu = ocp.dims[i].nu, off = u_offset_[i];
     if (nu == 0) continue;
-    auto P = [&](std::size_t k) { return adj_blocks_[k].leftCols(nu); };
-    P(N).noalias() = ocp.Q[N].lazyProduct(gamma_[N].middleCols(off, nu));
-    for (std::size_t i = N; i-- > j;) {
-      const Index nui = ocp.dims[i].nu, offi = u_offset_[i];
-      auto Hij = H_.block(offi, off, nui, nu);
-      Hij.noalias() = ocp.B[i].transpose().lazyProduct(P(i + 1));
-      if (i == j) {
-        Hij += ocp.R[j];
-        break;
-      }
-      Hij.noalias() += ocp.S[i].lazyProduct(gamma_[i].middleCols(off, nu));
-      P(i).noalias() = ocp.Q[i].lazyProduct(gamma_[i].middleCols(off, nu));
-      P(i).noalias() += ocp.A[i].transpose().lazyProduct(P(i + 1));
-    }
+    M.noalias() = ocp.B[i].transpose() * cost_to_go_[i + 1];
+    auto Hii = H_.block(off, off, nu, nu);
+    Hii = ocp.R[i];
+    Hii.noalias() += M * ocp.B[i];
+    if (off == 0) continue;
+    auto Hrow = H_.block(off, 0, nu, off);
+    Hrow.noalias() = M * gamma_[i + 1].leftCols(off);
+    Hrow.noalias() += ocp.S[i] * gamma_[i].leftCols(off);
   }
   for (Index c = 0; c < nz_; ++c) {
     for (Index r = 0; r < c; ++r) H_(r, c) = H_(c, r);
@@ -128,7 +132,7 @@ void Condenser::compute_rows(const OcpQp& ocp) {
       if (nu > 0) C_.block(g_row_[k], prefix, ng, nu) = ocp.E[k];
     }
     for (std::size_t j = 0; j < x_index_[k].size(); ++j) {
-      C_.row(x_row_[k] + static_cast<Index>(j)) = gamma_[k].row(x_index_[k][j]);
+      C_.row(x_row_[k] + static_cast<Index>(j)).head(u_offset_[k]) = gamma_[k].row(x_index_[k][j]);
     }
   }
 }
@@ -174,9 +178,17 @@ void Condenser::make_dense(const OcpQp& ocp, DenseQp& dense) {
                                     " stages (as at set-up), got " +
                                     std::to_string(ocp.dims.size()));
   }
-  dense = DenseQp(nz_, 0, n_rows_);
+  // DenseQp(nz_, 0, n_rows_) with H and C copied in without zero-filling them first (on long
+  // horizons that pass over fresh pages was a fifth of the condensing set-up).
   dense.H = H_;
+  dense.g = Vector::Zero(nz_);
+  dense.A_eq = Matrix::Zero(0, nz_);
+  dense.b_eq = Vector::Zero(0);
   dense.C = C_;
+  dense.c_lb = Vector::Constant(n_rows_, -kInf);
+  dense.c_ub = Vector::Constant(n_rows_, kInf);
+  dense.z_lb = Vector::Constant(nz_, -kInf);
+  dense.z_ub = Vector::Constant(nz_, kInf);
   update(ocp, dense);
 }
 

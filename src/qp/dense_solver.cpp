@@ -778,6 +778,30 @@ void DenseActiveSetSolver::hot_start(int& iterations) noexcept {
 
 // The row outside the working set violated most, by more than `violation` on entry (the
 // tolerance); -1 if none. On return `side` is the violated side and `violation` its amount.
+// A bound on the rounding error of row p's value at the current dual point: z = −w − Σ_k y_k
+// H⁻¹a_k sums terms of size |y_k|·‖H⁻¹a_k‖∞, so its entries carry an error of order
+// eps·(‖w‖∞ + Σ_k |y_k|·‖H⁻¹a_k‖∞), and row p's value that times ‖a_p‖₁ (with a safety factor
+// of 64). Computed (O(n·|W|)) only for violations below 1e-6·max(1, |bound|); 0 otherwise.
+double DenseActiveSetSolver::rounding_floor(Index p) const noexcept {
+  const double bound = std::max(std::abs(lb_(p)), std::abs(ub_(p)));
+  const double v = std::max(cz_(p) - ub_(p), lb_(p) - cz_(p));
+  if (!(v <= 1e-6 * std::max(1.0, std::isfinite(bound) ? bound : 1.0))) return 0.0;
+  double spread = w_.lpNorm<Eigen::Infinity>();
+  for (Index k = 0; k < n_w_; ++k) {
+    const Index row = ws_rows_[static_cast<std::size_t>(k)];
+    const double col = row < m_gen_ ? MT_.col(row).lpNorm<Eigen::Infinity>()
+                                    : Hinv_.col(row - m_gen_).lpNorm<Eigen::Infinity>();
+    spread += std::abs(y_(k)) * col;
+  }
+  double a1 = 1.0;
+  if (p < m_gen_) {
+    const Index b = row_begin_[static_cast<std::size_t>(p)];
+    const Index e = row_end_[static_cast<std::size_t>(p)];
+    a1 = A_gen_.row(p).segment(b, e - b).lpNorm<1>();
+  }
+  return 64.0 * std::numeric_limits<double>::epsilon() * spread * a1;
+}
+
 Index DenseActiveSetSolver::most_violated(int& side, double& violation) const noexcept {
   Index p = -1;
   for (Index i = 0; i < m_; ++i) {
@@ -974,6 +998,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
   Status status = Status::Optimal;
   bool exact = true;       // this pass uses the explicitly computed primal point
   bool confirmed = false;  // optimality confirmed on the explicit primal point
+  bool refined = false;    // z refined on this working set (rounding_floor())
   for (;;) {
     if (exact) {
       // z and A z from the dual point (GI's primal step): O(n·|W|) plus the rows' bands. The
@@ -987,7 +1012,18 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     }
     int s = 0;
     double v = settings_.tol_primal;
-    const Index p = most_violated(s, v);
+    Index p = most_violated(s, v);
+    if (p >= 0 && !refined && v <= rounding_floor(p)) {
+      // The violation may be the rounding of z itself (large multipliers on nearly parallel
+      // rows): refine z and y on the working set, then look again.
+      if (!exact) compute_primal();
+      compute_residuals(qp);
+      refine();
+      refined = exact = true;
+      s = 0;
+      v = settings_.tol_primal;
+      p = most_violated(s, v);
+    }
     if (p < 0) {
       if (exact) {
         confirmed = true;
@@ -1006,6 +1042,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
       break;
     }
     status = add_row(p, s, v, it);
+    refined = false;
     if (status != Status::Optimal) break;
     if (it > n_ && working_set_repeats()) {
       // Exact dual ascent never revisits a working set (the dual objective rises at every

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "qp/qp_test_util.hpp"
@@ -133,6 +134,69 @@ TEST(DenseRobustness, NearlyParallelInfeasibleRows) {
     ++n_cases;
   }
   EXPECT_EQ(n_cases, 400);
+}
+
+// The feasible counterpart: two nearly parallel rows a and a + δ·d both active at a known
+// optimum z* with opposite multipliers ±μ, μ ~ 1/δ (a thin wedge), among random rows. z is the
+// sum −w − Σ y_k H⁻¹a_k of terms of size μ, so its rounding can make an inactive row look
+// violated by more than the tolerance; adding it then drove the multipliers to 1e15 and
+// NumericalFailure (seed 77, trial 107 of Condensing.ExpandedSolutionSatisfiesOcpKkt). The
+// solver refines z on the working set before it adds a row whose violation is within the
+// rounding of that sum. δ from 1e-4 to 1e-2 here; below, the working-set factorisation loses
+// the Schur complement's digits (condition ~1/δ²): measured on 1000 such QPs per decade, 0.1 %
+// not Optimal at δ in [1e-4, 1e-3], 3 % at [1e-5, 1e-4], 62 % at [1e-6, 1e-5] (docs/qp.md).
+TEST(DenseRobustness, NearlyParallelActiveRowsWithLargeMultipliers) {
+  Rng rng(2026);
+  double worst = 0.0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Index n = rng.integer(4, 24);
+    const Index m_c = rng.integer(2, 16);
+    const Index k_active = rng.integer(0, static_cast<int>(std::min(m_c, n - 2)));
+    const double delta = std::pow(10.0, rng.uniform(-4.0, -2.0));
+    const double mu = rng.uniform(0.5, 2.0) / delta;
+    DenseQp qp(n, 0, m_c + 2);
+    qp.H = test::random_spd(rng, n, std::pow(10.0, rng.uniform(0.0, 4.0)));
+    const Vector z = rng.vector(n);
+    qp.C.topRows(m_c) = rng.matrix(m_c, n);
+    const Vector a = rng.vector(n);
+    qp.C.row(m_c) = a.transpose();
+    qp.C.row(m_c + 1) = (a + delta * rng.vector(n)).transpose();
+    const Vector cz = qp.C * z;
+    Vector lam = Vector::Zero(m_c + 2);
+    for (Index r = 0; r < m_c; ++r) {
+      if (r < k_active) {  // active upper bound, positive multiplier
+        qp.c_lb(r) = -kInf;
+        qp.c_ub(r) = cz(r);
+        lam(r) = rng.uniform(0.1, 3.0);
+      } else {  // inactive with a margin
+        qp.c_lb(r) = cz(r) - rng.uniform(0.05, 2.0);
+        qp.c_ub(r) = cz(r) + rng.uniform(0.05, 2.0);
+      }
+    }
+    qp.c_lb(m_c) = -kInf;  // the wedge: aᵀz ≤ aᵀz*, multiplier +μ ...
+    qp.c_ub(m_c) = cz(m_c);
+    lam(m_c) = mu;
+    qp.c_lb(m_c + 1) = cz(m_c + 1);  // ... and (a + δd)ᵀz ≥ (a + δd)ᵀz*, multiplier −μ
+    qp.c_ub(m_c + 1) = kInf;
+    lam(m_c + 1) = -mu;
+    for (Index i = 0; i < n; ++i) {
+      qp.z_lb(i) = z(i) - rng.uniform(0.5, 2.0);
+      qp.z_ub(i) = z(i) + rng.uniform(0.5, 2.0);
+    }
+    qp.g = -(qp.H * z + qp.C.transpose() * lam);  // the KKT conditions hold at (z*, λ)
+    DenseActiveSetSolver solver(qp);
+    const std::string what = "trial " + std::to_string(trial) + " δ = " + std::to_string(delta);
+    ASSERT_EQ(solver.solve(qp), Status::Optimal) << what;
+    // H ≻ 0 and z* satisfies the KKT conditions: z* is the unique minimiser.
+    const double err =
+        (solver.solution().z - z).lpNorm<Eigen::Infinity>() / (1.0 + z.lpNorm<Eigen::Infinity>());
+    const test::Kkt kkt = test::kkt_residuals(qp, solver.solution());
+    EXPECT_LE(kkt.primal, 1e-9) << what;
+    EXPECT_LE(kkt.stationarity, 1e-9) << what;
+    worst = std::max(worst, err);
+  }
+  std::printf("[robustness] nearly parallel active rows, 300 QPs: max relative |z − z*| = %.1e\n",
+              worst);
 }
 
 // Whatever the cap, an answer PrimalInfeasible carries a valid certificate and a feasible QP is

@@ -63,7 +63,8 @@ class Condenser {
   Index n_ineq() const { return n_rows_; }
   /// Offset of u_k in z.
   Index input_offset(Index k) const { return u_offset_[static_cast<std::size_t>(k)]; }
-  /// Prediction matrix Γ_k (nx_k x nz): x_k = x̄_k + Γ_k z.
+  /// The nonzero leading columns of the prediction matrix Γ_k (x_k = x̄_k + Γ_k z): those of
+  /// u_0..u_{k−1}, nx_k x input_offset(k); Γ_k's other columns are zero. Γ_N is nx_N x nz.
   const Matrix& prediction_matrix(Index k) const { return gamma_[static_cast<std::size_t>(k)]; }
   /// The free response x̄_k of the last update()/make_dense().
   const Vector& free_response(Index k) const { return xbar_[static_cast<std::size_t>(k)]; }
@@ -78,7 +79,7 @@ class Condenser {
   Index nz_ = 0;
   Index n_rows_ = 0;
   std::vector<Index> u_offset_;              // k = 0..N
-  std::vector<Matrix> gamma_;                // k = 0..N, nx_k x nz
+  std::vector<Matrix> gamma_;                // k = 0..N, nx_k x u_offset_[k] (Γ_k's nonzero part)
   std::vector<Index> g_row_;                 // first C row of stage k's general constraints
   std::vector<Index> x_row_;                 // first C row of stage k's state-bound rows
   std::vector<std::vector<Index>> x_index_;  // bounded state components of stage k
@@ -87,7 +88,7 @@ class Condenser {
   std::vector<Vector> xbar_;        // free response x̄_k
   std::vector<Vector> adj_;         // adjoint p_k of the gradient recursion / pi in expand
   std::vector<Vector> dx_;          // workspace nx_k
-  std::vector<Matrix> adj_blocks_;  // nx_k x max nu: the adjoint blocks P_k of compute_hessian()
+  std::vector<Matrix> cost_to_go_;  // nx_k x nx_k: W_k of compute_hessian() (W_0 unused)
 };
 
 }  // namespace trackmpc::qp

@@ -69,6 +69,7 @@ class DenseActiveSetSolver {
   void unconstrained_minimiser(const DenseQp& qp) noexcept;  // w = H⁻¹g, A w
   void hot_start(int& iterations) noexcept;                  // previous working set, dual feasible
   Index most_violated(int& side, double& violation) const noexcept;
+  double rounding_floor(Index row) const noexcept;  // rounding bound of row's value (z's sum)
   Status add_row(Index p, int side, double violation, int& iterations) noexcept;  // GI step 2
   Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
   void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
