@@ -58,8 +58,10 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   if (!(settings.time_limit_us >= 0.0)) {
     throw InvalidArgument("settings.time_limit_us", "expected >= 0 (0 = no limit)");
   }
-  check_positive(settings.tol_primal, "settings.tol_primal");
-  check_positive(settings.tol_dual, "settings.tol_dual");
+  // Named (the names outgrow std::string's short buffer: two allocations) only on failure.
+  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!positive(settings.tol_primal)) check_positive(settings.tol_primal, "settings.tol_primal");
+  if (!positive(settings.tol_dual)) check_positive(settings.tol_dual, "settings.tol_dual");
   if (qp.nz() == 0) throw InvalidArgument("qp", "expected at least one variable, got nz = 0");
   // H square, finite and symmetric first, then the rest. The eigenvalue test of validate() is
   // an O(n³) eigendecomposition; factorize()'s Cholesky proves H positive definite (the
