@@ -95,7 +95,14 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   side_.assign(static_cast<std::size_t>(m_), kOut);
   n_w_ = 0;
   y_.setZero(n_ + 1);
-  Lt_.setZero(n_ + 1, n_ + 1);
+  // The unit lower factor of the working set, packed by columns (column k holds L(k, 0..k−1) at
+  // Lt_[k(k−1)/2], lt_col()): members are at most n, so n(n−1)/2 doubles, half the square.
+  // Every entry is written when its member enters before it is read, so no zero fill: only
+  // the leading columns a typical working set uses are touched here (the rest of the pages
+  // stay untouched until a working set grows into them; on quad_hover_N100 the square
+  // (n+1)² block was 313 of the set-up's 1266 page faults).
+  Lt_.resize(n_ * (n_ + 1) / 2);
+  Lt_.head(std::min<Index>(Lt_.size(), 64 * 63 / 2)).setZero();
   D_.setZero(n_ + 1);
   f_.setZero(n_ + 1);
   u_.setZero(n_ + 1);
@@ -371,14 +378,14 @@ void DenseActiveSetSolver::h_times(const Vector& x, Vector& out) const noexcept 
 void DenseActiveSetSolver::factor_solve(double* x) const noexcept {
   const Index nw = n_w_;
   for (Index k = 1; k < nw; ++k) {
-    const double* l = Lt_.col(k).data();
+    const double* l = lt_col(k);
     double s = 0.0;
     for (Index j = 0; j < k; ++j) s += l[j] * x[j];
     x[k] -= s;
   }
   for (Index k = 0; k < nw; ++k) x[k] /= D_(k);
   for (Index i = nw - 1; i > 0; --i) {
-    const double* l = Lt_.col(i).data();
+    const double* l = lt_col(i);
     const double xi = x[i];
     for (Index j = 0; j < i; ++j) x[j] -= l[j] * xi;
   }
@@ -388,7 +395,7 @@ void DenseActiveSetSolver::factor_solve(double* x) const noexcept {
 bool DenseActiveSetSolver::factor_append(Index row, const double* f, double c) noexcept {
   if (!(c > 0.0) || n_w_ >= n_) return false;
   const Index k = n_w_;
-  double* l = Lt_.col(k).data();
+  double* l = lt_col(k);
   for (Index j = 0; j < k; ++j) l[j] = f[j] / D_(j);
   D_(k) = c;
   ws_rows_[static_cast<std::size_t>(k)] = row;
@@ -403,12 +410,12 @@ void DenseActiveSetSolver::factor_remove(Index k) noexcept {
   const Index nw = n_w_;
   const Index r = nw - 1 - k;
   double* v = tmp_.data();
-  for (Index i = 0; i < r; ++i) v[i] = Lt_(k, k + 1 + i);
+  for (Index i = 0; i < r; ++i) v[i] = lt_col(k + 1 + i)[k];
   double alpha = D_(k);
   side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
   for (Index i = k + 1; i < nw; ++i) {
-    double* dst = Lt_.col(i - 1).data();
-    const double* src = Lt_.col(i).data();
+    double* dst = lt_col(i - 1);
+    const double* src = lt_col(i);
     for (Index j = 0; j < k; ++j) dst[j] = src[j];
     for (Index j = k + 1; j < i; ++j) dst[j - 1] = src[j];
     D_(i - 1) = D_(i);
@@ -425,7 +432,7 @@ void DenseActiveSetSolver::factor_remove(Index k) noexcept {
     alpha = D_(J) * alpha / dj;
     D_(J) = dj;
     for (Index i = j + 1; i < r; ++i) {
-      double& lij = Lt_(J, k + i);
+      double& lij = lt_col(k + i)[J];
       v[i] -= p * lij;
       lij += beta * v[i];
     }
@@ -442,7 +449,7 @@ bool DenseActiveSetSolver::rebuild_working_set() noexcept {
     const double yk = y_(k);
     for (Index j = 0; j < n_w_; ++j) f_(j) = gram(row, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < n_w_; ++i) {
-      const double* l = Lt_.col(i).data();
+      const double* l = lt_col(i);
       double s = 0.0;
       for (Index j = 0; j < i; ++j) s += l[j] * f_(j);
       f_(i) -= s;
@@ -835,7 +842,7 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
     const Index nw = n_w_;
     for (Index j = 0; j < nw; ++j) f_(j) = gram(p, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < nw; ++i) {
-      const double* l = Lt_.col(i).data();
+      const double* l = lt_col(i);
       double acc = 0.0;
       for (Index j = 0; j < i; ++j) acc += l[j] * f_(j);
       f_(i) -= acc;
@@ -846,7 +853,7 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
       c -= f_(j) * u_(j);
     }
     for (Index i = nw - 1; i > 0; --i) {
-      const double* l = Lt_.col(i).data();
+      const double* l = lt_col(i);
       const double ui = u_(i);
       for (Index j = 0; j < i; ++j) u_(j) -= l[j] * ui;
     }

@@ -145,7 +145,9 @@ class DenseActiveSetSolver {
   std::vector<signed char> side_;
   Index n_w_ = 0;
   Vector y_;
-  Matrix Lt_;  // Lt_(j, k) = L(k, j) for j < k: row k of L is the head of column k
+  Vector Lt_;  // L packed by columns: lt_col(k)[j] = L(k, j) for j < k (row k of L)
+  double* lt_col(Index k) noexcept { return Lt_.data() + k * (k - 1) / 2; }
+  const double* lt_col(Index k) const noexcept { return Lt_.data() + k * (k - 1) / 2; }
   Vector D_;
   Vector f_, u_, tmp_, y0_;
   bool factor_valid_ = false;  // the factor matches ws_rows_[0..n_w_)
