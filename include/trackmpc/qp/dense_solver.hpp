@@ -113,7 +113,7 @@ class DenseActiveSetSolver {
   Matrix H_;  // H, symmetrised (empty on the factor-only path: L_ holds it, see factorize())
   Matrix Hinv_;
   Matrix L_;  // Cholesky factor of H = L Lᵀ (lower triangle used)
-  Matrix U_;  // Lᵀ (upper triangle used), for h_solve()'s back substitution (not factor-only)
+  Matrix U_;  // Lᵀ for h_solve()'s back substitution (64 < n, not factor-only; else empty)
   Vector L_diag_inv_;              // 1 / L_ii
   double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
   Vector h_diag_excess_;  // H_ii − L_ii (h_times() takes H's off-diagonal entries from L_)
