@@ -790,11 +790,12 @@ void DenseActiveSetSolver::hot_start(int& iterations) noexcept {
 // A bound on the rounding error of row p's value at the current dual point: z = −w − Σ_k y_k
 // H⁻¹a_k sums terms of size |y_k|·‖H⁻¹a_k‖∞, so its entries carry an error of order
 // eps·(‖w‖∞ + Σ_k |y_k|·‖H⁻¹a_k‖∞), and row p's value that times ‖a_p‖₁ (with a safety factor
-// of 64). Computed (O(n·|W|)) only for violations below 1e-6·max(1, |bound|); 0 otherwise.
+// of 64). Computed (O(n·|W|)) only for violations below 1e-6·max(1, |violated bound|); 0
+// otherwise.
 double DenseActiveSetSolver::rounding_floor(Index p) const noexcept {
-  const double bound = std::max(std::abs(lb_(p)), std::abs(ub_(p)));
-  const double v = std::max(cz_(p) - ub_(p), lb_(p) - cz_(p));
-  if (!(v <= 1e-6 * std::max(1.0, std::isfinite(bound) ? bound : 1.0))) return 0.0;
+  const bool upper = cz_(p) - ub_(p) >= lb_(p) - cz_(p);  // the violated side (finite)
+  const double v = upper ? cz_(p) - ub_(p) : lb_(p) - cz_(p);
+  if (!(v <= 1e-6 * std::max(1.0, std::abs(upper ? ub_(p) : lb_(p))))) return 0.0;
   double spread = w_.lpNorm<Eigen::Infinity>();
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
