@@ -68,6 +68,7 @@ void check_finite(MatrixCRef M, const std::string& name) {
 void check_symmetric(MatrixCRef M, const std::string& name, double tol) {
   check_square(M, name);
   check_finite(M, name);
+  if (M.size() == 0) return;  // 0 x 0 is symmetric (maxCoeff() of nothing is undefined)
   const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
   const double asym = (M - M.transpose()).cwiseAbs().maxCoeff();
   if (asym > tol * scale) {

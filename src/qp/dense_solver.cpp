@@ -96,7 +96,8 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   n_w_ = 0;
   y_.setZero(n_ + 1);
   // The unit lower factor of the working set, packed by columns (column k holds L(k, 0..k−1) at
-  // Lt_[k(k−1)/2], lt_col()): members are at most n, so n(n−1)/2 doubles, half the square.
+  // Lt_[k(k−1)/2], lt_col()): members are at most n, so at most n(n−1)/2 doubles are used;
+  // n(n+1)/2 are allocated, half the (n+1)² square of before.
   // Every entry is written when its member enters before it is read, so no zero fill: only
   // the leading columns a typical working set uses are touched here (the rest of the pages
   // stay untouched until a working set grows into them; on quad_hover_N100 the square

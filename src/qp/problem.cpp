@@ -238,7 +238,7 @@ bool dense_qp_plainly_valid(const DenseQp& qp) {
       !qp.C.allFinite()) {
     return false;
   }
-  const double tol = 1e-9 * std::max(1.0, qp.H.cwiseAbs().maxCoeff());
+  const double tol = 1e-9 * std::max(1.0, n > 0 ? qp.H.cwiseAbs().maxCoeff() : 0.0);
   for (Index j = 0; j < n; ++j) {
     for (Index i = j + 1; i < n; ++i) {
       if (!(std::abs(qp.H(i, j) - qp.H(j, i)) <= tol)) return false;

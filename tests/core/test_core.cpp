@@ -80,6 +80,18 @@ TEST(Core, FiniteAndDefiniteness) {
 // that nothing observes (allowed since C++14), and the counter would see nothing to count.
 std::vector<int>* volatile g_escaped_vector = nullptr;
 
+// 0 x 0 matrices (a stage without states or inputs) are symmetric and definite; the
+// symmetry test used to take maxCoeff() of nothing (undefined; a crash in OcpQp::validate()).
+TEST(Core, EmptyMatricesPassTheMatrixChecks) {
+  const Matrix empty(0, 0);
+  EXPECT_NO_THROW(check_symmetric(empty, "M"));
+  EXPECT_NO_THROW(check_positive_semidefinite(empty, "M"));
+  EXPECT_NO_THROW(check_positive_definite(empty, "M"));
+  Matrix asym(2, 2);
+  asym << 1.0, 2.0, 0.0, 1.0;
+  EXPECT_THROW(check_symmetric(asym, "M"), InvalidArgument);
+}
+
 TEST(Core, AllocationCounterCounts) {
   test::AllocationCounter c;
   std::vector<int> v(10);

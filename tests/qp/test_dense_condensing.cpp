@@ -108,6 +108,19 @@ TEST(Condensing, MatchesDirectKktOnEqualityOnlyProblems) {
 
 // With inequalities: condense, solve, expand; the OCP KKT conditions (recomputed from the
 // OcpQp data, with the expanded multipliers) hold.
+// A stage without states or inputs validates and condenses (it crashed in OcpQp::validate()).
+TEST(Condensing, StageWithoutStatesOrInputs) {
+  OcpQp qp({StageDims{2, 1, 0}, StageDims{0, 0, 0}, StageDims{2, 0, 0}});
+  qp.Q[0].setIdentity();
+  qp.R[0].setIdentity();
+  qp.Q[2].setIdentity();
+  EXPECT_NO_THROW(qp.validate());
+  DenseQp dense;
+  Condenser condenser(qp, dense);
+  EXPECT_EQ(dense.nz(), 1);
+  EXPECT_EQ(dense.H(0, 0), 1.0);  // R_0 only: u_0 cannot reach x_2 through an empty x_1
+}
+
 TEST(Condensing, ExpandedSolutionSatisfiesOcpKkt) {
   Rng rng(77);
   for (int trial = 0; trial < 500; ++trial) {

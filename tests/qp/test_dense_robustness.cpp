@@ -140,11 +140,14 @@ TEST(DenseRobustness, NearlyParallelInfeasibleRows) {
 // optimum z* with opposite multipliers ±μ, μ ~ 1/δ (a thin wedge), among random rows. z is the
 // sum −w − Σ y_k H⁻¹a_k of terms of size μ, so its rounding can make an inactive row look
 // violated by more than the tolerance; adding it then drove the multipliers to 1e15 and
-// NumericalFailure (seed 77, trial 107 of Condensing.ExpandedSolutionSatisfiesOcpKkt). The
-// solver refines z on the working set before it adds a row whose violation is within the
-// rounding of that sum. δ from 1e-4 to 1e-2 here; below, the working-set factorisation loses
-// the Schur complement's digits (condition ~1/δ²): measured on 1000 such QPs per decade, 0.1 %
-// not Optimal at δ in [1e-4, 1e-3], 3 % at [1e-5, 1e-4], 62 % at [1e-6, 1e-5] (docs/qp.md).
+// NumericalFailure (seed 77, trial 107 of Condensing.ExpandedSolutionSatisfiesOcpKkt, the test
+// that fails without it). The solver refines z on the working set before it adds a row whose
+// violation is within the rounding of that sum; these 300 wedges do not reach that branch (it
+// fired 0 times here, 24 times over the qp tests and 611 over the mpc tests): they check the
+// answer on the near-parallel geometry itself. δ from 1e-4 to 1e-2 here; below, the working-set
+// factorisation loses the Schur complement's digits (condition ~1/δ²): measured on 1000 such QPs
+// per decade, 0.1 % not Optimal at δ in [1e-4, 1e-3], 3 % at [1e-5, 1e-4], 62 % at [1e-6, 1e-5]
+// (docs/qp.md).
 TEST(DenseRobustness, NearlyParallelActiveRowsWithLargeMultipliers) {
   Rng rng(2026);
   double worst = 0.0;

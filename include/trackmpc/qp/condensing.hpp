@@ -46,8 +46,8 @@ class Condenser {
   /// The update path for new weights (Q, S, R changed; A, B, D, E and the dimensions as at
   /// set-up): recomputes the Hessian only (the prediction matrices and C are kept), writes it into
   /// `dense` (from make_dense()) and refreshes the vectors as update() does. Set-up cost
-  /// O(N²·n²·m), no reallocation of `dense`; then call the solver's update_matrices(). Throws
-  /// DimensionError("ocp", ...) for other dimensions and what OcpQp::validate() throws.
+  /// O(N·n³ + N²·n·m²), no reallocation of `dense`; then call the solver's update_matrices().
+  /// Throws DimensionError("ocp", ...) for other dimensions and what OcpQp::validate() throws.
   void update_weights(const OcpQp& ocp, DenseQp& dense);
   /// The update path for new model data (A, B, D, E and/or the weights; same dimensions and the
   /// same bounded state components as at set-up): recomputes the prediction matrices, H and C in
