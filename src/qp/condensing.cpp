@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "qp/spd_inverse.hpp"
 #include "trackmpc/core/error.hpp"
 
 namespace trackmpc::qp {
@@ -115,9 +116,7 @@ void Condenser::compute_hessian(const OcpQp& ocp) {
     Hrow.noalias() = M * gamma_[i + 1].leftCols(off);
     Hrow.noalias() += ocp.S[i] * gamma_[i].leftCols(off);
   }
-  for (Index c = 0; c < nz_; ++c) {
-    for (Index r = 0; r < c; ++r) H_(r, c) = H_(c, r);
-  }
+  detail::mirror_lower(H_);
 }
 
 // The constraint rows D_kΓ_k (+ E_k on u_k's columns) and the rows of Γ_k of bounded states.

@@ -84,14 +84,14 @@ bool small_product(Index rows, Index cols, Index depth) {
   return rows * cols * depth <= 4096;
 }
 
+}  // namespace
+
 void mirror_lower(Eigen::Ref<Matrix> X) {
   const Index n = X.rows();
   for (Index j = 0; j < n; ++j) {
     for (Index i = j + 1; i < n; ++i) X(j, i) = X(i, j);
   }
 }
-
-}  // namespace
 
 void spd_inverse_from_factor(Eigen::Ref<Matrix> X) {
   invert_lower(X);

@@ -1,6 +1,7 @@
 #pragma once
 // Set-up kernels of the dense active-set solver (internal): the inverse of a symmetric positive
-// definite H from its Cholesky factor, and products with a row-banded matrix.
+// definite H from its Cholesky factor, products with a row-banded matrix, and the lower-to-upper
+// mirror that the solver and the Condenser use to make their matrices exactly symmetric.
 //
 // H⁻¹ = L⁻ᵀL⁻¹ is formed as LAPACK's dpotri does it: the triangular inverse X = L⁻¹ in place
 // (dtrtri), then the lower triangle of XᵀX in place (dlauum), each blocked recursively on
@@ -17,6 +18,9 @@ namespace trackmpc::qp::detail {
 /// X holds a lower-triangular Cholesky factor L of H = L Lᵀ in its lower triangle (its strict
 /// upper triangle is ignored). On return X = H⁻¹, full and exactly symmetric.
 void spd_inverse_from_factor(Eigen::Ref<Matrix> X);
+
+/// Copies the strict lower triangle of the square X onto its strict upper one (X symmetric).
+void mirror_lower(Eigen::Ref<Matrix> X);
 
 /// Consecutive rows of a row-banded matrix A (row i nonzero in columns [begin[i], end[i]) only)
 /// grouped so that a product over each group's common column range [begin, end) does at most

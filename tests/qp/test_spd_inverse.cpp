@@ -3,38 +3,19 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <algorithm>
-#include <cmath>
-#include <random>
 
+#include "qp/qp_test_util.hpp"
 #include "qp/spd_inverse.hpp"
 
 using namespace trackmpc;
 using qp::detail::RowGroup;
 
-namespace {
-
-Matrix random_spd(Index n, double condition, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  Matrix Q = Matrix::NullaryExpr(n, n, [&]() { return normal(rng); });
-  Eigen::HouseholderQR<Matrix> qr(Q);
-  const Matrix U = qr.householderQ();
-  Vector eig(n);
-  for (Index i = 0; i < n; ++i) {
-    eig(i) = std::pow(condition, n > 1 ? -static_cast<double>(i) / static_cast<double>(n - 1) : 0);
-  }
-  Matrix H = U * eig.asDiagonal() * U.transpose();
-  return 0.5 * (H + H.transpose());
-}
-
-}  // namespace
-
 TEST(SpdInverse, InverseOfTheFactorIsSymmetricAndAccurate) {
   for (Index n : {1, 2, 5, 31, 32, 33, 64, 97, 150, 257}) {
     for (double condition : {1.0, 1e4, 1e8}) {
-      const Matrix H = random_spd(n, condition, static_cast<unsigned>(n));
+      qp::test::Rng rng(static_cast<unsigned>(n));
+      const Matrix H = qp::test::random_spd(rng, n, condition);
       Eigen::LLT<Matrix> llt(H);
       ASSERT_EQ(llt.info(), Eigen::Success);
       Matrix X = llt.matrixL();
@@ -85,14 +66,13 @@ TEST(SpdInverse, BandGroupsCoverEveryRowOnceWithinAQuarterMoreWork) {
 
 TEST(SpdInverse, BandedProductsEqualTheDenseOnes) {
   const Index n = 48, m = 40;
-  const Matrix S = random_spd(n, 1e3, 7);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  qp::test::Rng rng(7);
+  const Matrix S = qp::test::random_spd(rng, n, 1e3);
   RowMatrix A = RowMatrix::Zero(m, n);
   std::vector<Index> begin(m), end(m);
   for (Index i = 0; i < m; ++i) {
     const Index b = (i % 7 == 6) ? n : (i / 4) % 5, e = (i % 7 == 6) ? n : std::min(n, 6 + i);
-    for (Index j = b; j < e; ++j) A(i, j) = uniform(rng);
+    for (Index j = b; j < e; ++j) A(i, j) = rng.uniform();
     begin[static_cast<std::size_t>(i)] = b;
     end[static_cast<std::size_t>(i)] = e;
   }
