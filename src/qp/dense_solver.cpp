@@ -118,39 +118,58 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
 }
 
 void DenseActiveSetSolver::factorize(const DenseQp& qp) {
-  // Factorised in place in L_ (its strict upper triangle keeps H's entries and is never read):
-  // no n² temporary and its fresh pages at every set-up. The factor-only path (factor_only_)
-  // reads H through L_ alone (h_times()), so it keeps no separate copy of H, nor Lᵀ: 2n² fewer
-  // doubles to fill at set-up (on quad_hover_N100, 2.6 MB of fresh pages).
-  if (factor_only_) {
-    L_ = 0.5 * (qp.H + qp.H.transpose());
-  } else {
-    H_ = 0.5 * (qp.H + qp.H.transpose());
-    L_ = H_;
+  // The Cholesky factor is kept (in L_) only where a solve reads it: h_solve() above
+  // kProductVariables, l_solve()/h_times() on the factor-only path. Otherwise H is factorised
+  // and then inverted in place in Hinv_: no L_ to allocate and copy (di_track: one allocation
+  // of the set-up's 39 and an n² copy). In place means no n² temporary and its fresh pages at
+  // every set-up; the factor's strict upper triangle keeps H's entries and is never read. The
+  // factor-only path reads H through L_ alone (h_times()), so it keeps no separate copy of H,
+  // nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100, 2.6 MB of fresh pages).
+  const bool keep_factor = factor_only_ || n_ > kProductVariables;
+  Matrix& factor = keep_factor ? L_ : Hinv_;
+  // (H + Hᵀ)/2 into the factor's storage (and H_), its norm ‖·‖∞ (= ‖·‖₁, symmetric) and
+  // max |H_ii|, in one pass over the columns.
+  factor.resize(n_, n_);
+  if (!factor_only_) H_.resize(n_, n_);
+  h_norm_ = 0.0;
+  double hmax = 0.0;
+  for (Index j = 0; j < n_; ++j) {
+    const double* __restrict h = qp.H.col(j).data();
+    double* __restrict l = factor.col(j).data();
+    double column_sum = 0.0;
+    for (Index i = 0; i < n_; ++i) {
+      const double v = 0.5 * (h[i] + qp.H(j, i));
+      l[i] = v;
+      column_sum += std::abs(v);
+    }
+    h_norm_ = std::max(h_norm_, column_sum);
+    hmax = std::max(hmax, std::abs(l[j]));
   }
-  h_diag_excess_ = L_.diagonal();  // H's diagonal until the factorisation overwrites it
-  h_norm_ = L_.cwiseAbs().rowwise().sum().maxCoeff();
-  const double hmax = h_diag_excess_.cwiseAbs().maxCoeff();
-  Eigen::LLT<Eigen::Ref<Matrix>> llt(L_);
-  const double min_pivot =
-      llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().array().square().minCoeff() : 0.0;
-  if (llt.info() != Eigen::Success || !(min_pivot > kMinPivot * hmax)) {
+  if (!factor_only_) H_ = factor;
+  if (factor_only_) h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
+  Eigen::LLT<Eigen::Ref<Matrix>> llt(factor);
+  const bool factorised = llt.info() == Eigen::Success;
+  const double min_pivot = factorised ? factor.diagonal().array().square().minCoeff() : 0.0;
+  if (!factorised || !(min_pivot > kMinPivot * hmax)) {
     std::ostringstream os;
     os << "expected a positive definite Hessian (the dense active-set solver needs a strictly "
           "convex QP), but its Cholesky factorisation "
-       << (llt.info() != Eigen::Success ? std::string("failed")
-                                        : "has a pivot of " + std::to_string(min_pivot))
+       << (!factorised ? std::string("failed") : "has a pivot of " + std::to_string(min_pivot))
        << " against max |H_ii| = " << hmax
        << "; add a small regularisation such as H + 1e-8·max|H_ii|·I";
     throw InvalidArgument("H", os.str());
   }
+  if (factor_only_) h_diag_excess_ -= L_.diagonal();
+  // Lᵀ and 1/L_ii for h_solve()'s substitutions, which run above kProductVariables only (U_'s
+  // strict lower triangle is never read either).
+  if (!factor_only_ && n_ > kProductVariables) {
+    U_ = L_.transpose();
+    L_diag_inv_ = L_.diagonal().cwiseInverse();
+  }
   // H⁻¹ = L⁻ᵀL⁻¹ from the factor (dpotri's route, n³/3 multiply-adds; src/qp/spd_inverse.hpp),
   // exactly symmetric.
-  Hinv_ = L_;
+  if (keep_factor) Hinv_ = L_;
   detail::spd_inverse_from_factor(Hinv_);
-  // Lᵀ for h_solve()'s back substitution, which runs above kProductVariables only (its strict
-  // lower triangle is never read either).
-  if (!factor_only_ && n_ > kProductVariables) U_ = L_.transpose();
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
   // n·eps·κ₁(H)·‖g‖ (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd ed., §14.1;
   // H is symmetric, so ‖H‖₁ = h_norm_). unconstrained_minimiser()'s n ≤ 64 path skips its
@@ -159,8 +178,6 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // guards every answer.
   w_residual_bound_ = static_cast<double>(n_) * std::numeric_limits<double>::epsilon() * h_norm_ *
                       Hinv_.cwiseAbs().colwise().sum().maxCoeff();
-  L_diag_inv_ = L_.diagonal().cwiseInverse();
-  h_diag_excess_ -= L_.diagonal();
 
   A_gen_.topRows(m_eq_) = qp.A_eq;
   A_gen_.bottomRows(m_c_) = qp.C;
@@ -204,14 +221,19 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
 }
 
 void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
-  if (!set_up_) throw InvalidArgument("solver", "update_matrices() called before set-up");
+  // n_ = 0 only before a set-up (the constructor rejects nz = 0).
+  if (n_ == 0) throw InvalidArgument("solver", "update_matrices() called before set-up");
   check_shape(qp.H, n_, n_, "H");
   check_shape(qp.A_eq, m_eq_, n_, "A_eq");
   check_shape(qp.C, m_c_, n_, "C");
   check_symmetric(qp.H, "H");  // finite first
   check_finite(qp.A_eq, "A_eq");
   check_finite(qp.C, "C");
+  // factorize() overwrites H_ and H⁻¹ before it can find that H is not positive definite: the
+  // solver is not set up (solve() returns NotSetUp) until an update_matrices() succeeds.
+  set_up_ = false;
   factorize(qp);
+  set_up_ = true;
 }
 
 void DenseActiveSetSolver::set_warm_start(const DenseQpSolution& guess) noexcept {

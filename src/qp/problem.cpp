@@ -234,8 +234,11 @@ bool dense_qp_plainly_valid(const DenseQp& qp) {
       qp.c_ub.size() != qp.C.rows() || qp.z_lb.size() != n || qp.z_ub.size() != n) {
     return false;
   }
-  if (!qp.H.allFinite() || !qp.g.allFinite() || !qp.A_eq.allFinite() || !qp.b_eq.allFinite() ||
-      !qp.C.allFinite()) {
+  // x·0 is 0 for a finite x and NaN otherwise, and a sum keeps the NaN: one vectorised pass
+  // each (allFinite() tests entry by entry; with it this function took twice as long on
+  // di_track).
+  auto finite = [](const auto& X) { return std::isfinite((X.array() * 0.0).sum()); };
+  if (!finite(qp.H) || !finite(qp.g) || !finite(qp.A_eq) || !finite(qp.b_eq) || !finite(qp.C)) {
     return false;
   }
   const double tol = 1e-9 * std::max(1.0, n > 0 ? qp.H.cwiseAbs().maxCoeff() : 0.0);

@@ -101,6 +101,7 @@ void spd_inverse_from_factor(Eigen::Ref<Matrix> X) {
 
 std::vector<RowGroup> band_groups(const std::vector<Index>& begin, const std::vector<Index>& end) {
   std::vector<RowGroup> groups;
+  groups.reserve(begin.size());  // one allocation (growing by push_back took three on di_track)
   const Index m = static_cast<Index>(begin.size());
   Index r = 0;
   while (r < m) {

@@ -369,6 +369,18 @@ TEST(DenseActiveSet, UpdateMatrices) {
   DenseQp wrong(5, 1, 8);
   wrong.H.setIdentity();
   EXPECT_THROW(solver.update_matrices(wrong), DimensionError);
+  EXPECT_EQ(solver.solve(b.qp), Status::Optimal);  // a shape error changes nothing
+  // An indefinite H is found by the factorisation, after H's copies are overwritten: the solver
+  // refuses to solve until a valid update.
+  DenseQp indefinite = b.qp;
+  indefinite.H(0, 0) = -1.0;
+  EXPECT_THROW(solver.update_matrices(indefinite), InvalidArgument);
+  EXPECT_EQ(solver.solve(b.qp), Status::NotSetUp);
+  solver.update_matrices(a.qp);
+  ASSERT_EQ(solver.solve(a.qp), Status::Optimal);
+  EXPECT_LE((solver.solution().z - a.z_star).norm(), 1e-8);
+  DenseActiveSetSolver unset;
+  EXPECT_THROW(unset.update_matrices(a.qp), InvalidArgument);
 }
 
 }  // namespace

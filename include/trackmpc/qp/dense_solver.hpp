@@ -31,6 +31,8 @@ class DenseActiveSetSolver {
 
   /// Re-reads H, A_eq and C (same dimensions as at set-up) and recomputes the factorisations
   /// (set-up cost, allocates). The working set is kept as a warm start for the next solve.
+  /// Throws as the constructor does; after a throw for an H that is not positive definite the
+  /// solver is not set up (solve() returns NotSetUp) until an update_matrices() succeeds.
   void update_matrices(const DenseQp& qp);
 
   /// Real-time safe: solves with the vectors of `qp` (g, b_eq, c_lb, c_ub, z_lb, z_ub) and the
