@@ -95,20 +95,17 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   side_.assign(static_cast<std::size_t>(m_), kOut);
   n_w_ = 0;
   y_.setZero(n_ + 1);
-  // The unit lower factor of the working set, packed by columns (column k holds L(k, 0..k−1) at
-  // Lt_[k(k−1)/2], lt_col()): members are at most n, so at most n(n−1)/2 doubles are used;
+  // One allocation for the working set's factorisation: five (n+1)-vectors (D, f, u, tmp, y0;
+  // zeroed) and then its unit lower factor, packed by columns (column k holds L(k, 0..k−1) at
+  // offset k(k−1)/2, lt_col()): members are at most n, so at most n(n−1)/2 doubles are used;
   // n(n+1)/2 are allocated, half the (n+1)² square of before.
-  // Every entry is written when its member enters before it is read, so no zero fill: only
-  // the leading columns a typical working set uses are touched here (the rest of the pages
-  // stay untouched until a working set grows into them; on quad_hover_N100 the square
+  // Every factor entry is written when its member enters before it is read, so no zero fill:
+  // only the leading columns a typical working set uses are touched here (the rest of the
+  // pages stay untouched until a working set grows into them; on quad_hover_N100 the square
   // (n+1)² block was 313 of the set-up's 1266 page faults).
-  Lt_.resize(n_ * (n_ + 1) / 2);
-  Lt_.head(std::min<Index>(Lt_.size(), 64 * 63 / 2)).setZero();
-  D_.setZero(n_ + 1);
-  f_.setZero(n_ + 1);
-  u_.setZero(n_ + 1);
-  tmp_.setZero(n_ + 1);
-  y0_.setZero(n_ + 1);
+  const Index packed = n_ * (n_ + 1) / 2;
+  ldl_scratch_.resize(5 * (n_ + 1) + packed);
+  ldl_scratch_.head(5 * (n_ + 1) + std::min<Index>(packed, 64 * 63 / 2)).setZero();
   cert_.setZero(m_);
   ray_.setZero(n_);
   solution_.resize(qp);
@@ -406,7 +403,7 @@ void DenseActiveSetSolver::factor_solve(double* x) const noexcept {
     for (Index j = 0; j < k; ++j) s += l[j] * x[j];
     x[k] -= s;
   }
-  for (Index k = 0; k < nw; ++k) x[k] /= D_(k);
+  for (Index k = 0; k < nw; ++k) x[k] /= ldl_d()[k];
   for (Index i = nw - 1; i > 0; --i) {
     const double* l = lt_col(i);
     const double xi = x[i];
@@ -419,8 +416,8 @@ bool DenseActiveSetSolver::factor_append(Index row, const double* f, double c) n
   if (!(c > 0.0) || n_w_ >= n_) return false;
   const Index k = n_w_;
   double* l = lt_col(k);
-  for (Index j = 0; j < k; ++j) l[j] = f[j] / D_(j);
-  D_(k) = c;
+  for (Index j = 0; j < k; ++j) l[j] = f[j] / ldl_d()[j];
+  ldl_d()[k] = c;
   ws_rows_[static_cast<std::size_t>(k)] = row;
   ++n_w_;
   return true;
@@ -432,16 +429,16 @@ bool DenseActiveSetSolver::factor_append(Index row, const double* f, double c) n
 void DenseActiveSetSolver::factor_remove(Index k) noexcept {
   const Index nw = n_w_;
   const Index r = nw - 1 - k;
-  double* v = tmp_.data();
+  double* v = ldl_tmp();
   for (Index i = 0; i < r; ++i) v[i] = lt_col(k + 1 + i)[k];
-  double alpha = D_(k);
+  double alpha = ldl_d()[k];
   side_[static_cast<std::size_t>(ws_rows_[k])] = kOut;
   for (Index i = k + 1; i < nw; ++i) {
     double* dst = lt_col(i - 1);
     const double* src = lt_col(i);
     for (Index j = 0; j < k; ++j) dst[j] = src[j];
     for (Index j = k + 1; j < i; ++j) dst[j - 1] = src[j];
-    D_(i - 1) = D_(i);
+    ldl_d()[i - 1] = ldl_d()[i];
     ws_rows_[static_cast<std::size_t>(i - 1)] = ws_rows_[static_cast<std::size_t>(i)];
     y_(i - 1) = y_(i);
   }
@@ -450,10 +447,10 @@ void DenseActiveSetSolver::factor_remove(Index k) noexcept {
     const Index J = k + j;
     const double p = v[j];
     if (p == 0.0) continue;
-    const double dj = D_(J) + alpha * p * p;
+    const double dj = ldl_d()[J] + alpha * p * p;
     const double beta = p * alpha / dj;
-    alpha = D_(J) * alpha / dj;
-    D_(J) = dj;
+    alpha = ldl_d()[J] * alpha / dj;
+    ldl_d()[J] = dj;
     for (Index i = j + 1; i < r; ++i) {
       double& lij = lt_col(k + i)[J];
       v[i] -= p * lij;
@@ -470,16 +467,16 @@ bool DenseActiveSetSolver::rebuild_working_set() noexcept {
   for (Index k = 0; k < n_candidates; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
     const double yk = y_(k);
-    for (Index j = 0; j < n_w_; ++j) f_(j) = gram(row, ws_rows_[static_cast<std::size_t>(j)]);
+    for (Index j = 0; j < n_w_; ++j) ldl_f()[j] = gram(row, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < n_w_; ++i) {
       const double* l = lt_col(i);
       double s = 0.0;
-      for (Index j = 0; j < i; ++j) s += l[j] * f_(j);
-      f_(i) -= s;
+      for (Index j = 0; j < i; ++j) s += l[j] * ldl_f()[j];
+      ldl_f()[i] -= s;
     }
     double c = G_diag_(row);
-    for (Index j = 0; j < n_w_; ++j) c -= f_(j) * f_(j) / D_(j);
-    if (c > kDependence * G_diag_(row) && factor_append(row, f_.data(), c)) {
+    for (Index j = 0; j < n_w_; ++j) c -= ldl_f()[j] * ldl_f()[j] / ldl_d()[j];
+    if (c > kDependence * G_diag_(row) && factor_append(row, ldl_f(), c)) {
       y_(n_w_ - 1) = yk;
     } else {
       side_[static_cast<std::size_t>(row)] = kOut;
@@ -524,7 +521,7 @@ void DenseActiveSetSolver::compute_multipliers() noexcept {
 bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
   for (Index k = 0; k < n_w_; ++k) {
     const signed char s = side_[static_cast<std::size_t>(ws_rows_[k])];
-    y0_(k) = (s == kEq || s * y_(k) > 0.0) ? y_(k) : 0.0;
+    ldl_y0()[k] = (s == kEq || s * y_(k) > 0.0) ? y_(k) : 0.0;
   }
   compute_multipliers();
   for (;;) {
@@ -535,7 +532,7 @@ bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
       if (s == kEq) continue;
       const double target = s * y_(k);
       if (target >= 0.0) continue;
-      const double start = s * y0_(k);
+      const double start = s * ldl_y0()[k];
       const double a = start / (start - target);
       if (a < alpha || block < 0) {
         alpha = a;
@@ -543,8 +540,8 @@ bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
       }
     }
     if (block < 0) return true;
-    for (Index k = 0; k < n_w_; ++k) y0_(k) += alpha * (y_(k) - y0_(k));
-    for (Index k = block; k + 1 < n_w_; ++k) y0_(k) = y0_(k + 1);
+    for (Index k = 0; k < n_w_; ++k) ldl_y0()[k] += alpha * (y_(k) - ldl_y0()[k]);
+    for (Index k = block; k + 1 < n_w_; ++k) ldl_y0()[k] = ldl_y0()[k + 1];
     factor_remove(block);
     compute_multipliers();
     ++iterations;
@@ -622,7 +619,7 @@ void DenseActiveSetSolver::write_solution() noexcept {
 void DenseActiveSetSolver::write_certificate(Index p, int side, Index n_w) noexcept {
   cert_.setZero();
   cert_(p) = side;
-  for (Index k = 0; k < n_w; ++k) cert_(ws_rows_[static_cast<std::size_t>(k)]) -= side * u_(k);
+  for (Index k = 0; k < n_w; ++k) cert_(ws_rows_[static_cast<std::size_t>(k)]) -= side * ldl_u()[k];
 }
 
 // The current working-set multipliers as a candidate certificate: on an infeasible QP the dual
@@ -713,13 +710,13 @@ void DenseActiveSetSolver::refine() noexcept {
     } else {
       a_hr = hz_(row - m_gen_);
     }
-    tmp_(k) = (cz_(row) - bound) - a_hr;
+    ldl_tmp()[k] = (cz_(row) - bound) - a_hr;
   }
-  factor_solve(tmp_.data());
+  factor_solve(ldl_tmp());
   z_ -= hz_;
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows_[static_cast<std::size_t>(k)];
-    const double dy = tmp_(k);
+    const double dy = ldl_tmp()[k];
     y_(k) += dy;
     if (row < m_gen_) {
       z_.noalias() -= dy * MT_.col(row);
@@ -864,22 +861,22 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
   for (;;) {
     ++iterations;
     const Index nw = n_w_;
-    for (Index j = 0; j < nw; ++j) f_(j) = gram(p, ws_rows_[static_cast<std::size_t>(j)]);
+    for (Index j = 0; j < nw; ++j) ldl_f()[j] = gram(p, ws_rows_[static_cast<std::size_t>(j)]);
     for (Index i = 1; i < nw; ++i) {
       const double* l = lt_col(i);
       double acc = 0.0;
-      for (Index j = 0; j < i; ++j) acc += l[j] * f_(j);
-      f_(i) -= acc;
+      for (Index j = 0; j < i; ++j) acc += l[j] * ldl_f()[j];
+      ldl_f()[i] -= acc;
     }
     double c = gpp;
     for (Index j = 0; j < nw; ++j) {
-      u_(j) = f_(j) / D_(j);
-      c -= f_(j) * u_(j);
+      ldl_u()[j] = ldl_f()[j] / ldl_d()[j];
+      c -= ldl_f()[j] * ldl_u()[j];
     }
     for (Index i = nw - 1; i > 0; --i) {
       const double* l = lt_col(i);
-      const double ui = u_(i);
-      for (Index j = 0; j < i; ++j) u_(j) -= l[j] * ui;
+      const double ui = ldl_u()[i];
+      for (Index j = 0; j < i; ++j) ldl_u()[j] -= l[j] * ui;
     }
     // With n independent members any further row is dependent (c = 0 up to rounding). (The
     // violation v is updated with the computed c below even then and may turn negative by
@@ -893,7 +890,7 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
     for (Index k = 0; k < nw; ++k) {
       const signed char sk = side_[static_cast<std::size_t>(ws_rows_[k])];
       if (sk == kEq) continue;
-      const double du = -s * u_(k);
+      const double du = -s * ldl_u()[k];
       if (sk * du < 0.0) {
         const double ratio = -y_(k) / du;
         if (ratio < t2) {
@@ -910,11 +907,11 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations) 
       if (dependent) return Status::NumericalFailure;
     }
     const double t = std::min(t1, t2);
-    for (Index k = 0; k < nw; ++k) y_(k) -= t * s * u_(k);
+    for (Index k = 0; k < nw; ++k) y_(k) -= t * s * ldl_u()[k];
     tp += t;
     v -= t * c;
     if (t1 <= t2) {
-      if (!factor_append(p, f_.data(), c)) return Status::NumericalFailure;
+      if (!factor_append(p, ldl_f(), c)) return Status::NumericalFailure;
       y_(n_w_ - 1) = s * tp;
       side_[static_cast<std::size_t>(p)] =
           lb_(p) == ub_(p) ? static_cast<signed char>(kEq) : static_cast<signed char>(s);

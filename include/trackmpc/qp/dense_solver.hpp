@@ -142,16 +142,25 @@ class DenseActiveSetSolver {
   double primal_scale_ = 1.0, dual_scale_ = 1.0;  // of the acceptance test
 
   // Working set: ws_rows_[k] is the row of member k, side_[row] in {0, +1 upper, -1 lower,
-  // 2 equality}; y_[k] its signed multiplier. Factor: unit lower L (stored transposed) and D.
+  // 2 equality}; y_[k] its signed multiplier. Factor G_WW = L D Lᵀ: unit lower L and D.
   std::vector<Index> ws_rows_;
   std::vector<signed char> side_;
   Index n_w_ = 0;
   Vector y_;
-  Vector Lt_;  // L packed by columns: lt_col(k)[j] = L(k, j) for j < k (row k of L)
-  double* lt_col(Index k) noexcept { return Lt_.data() + k * (k - 1) / 2; }
-  const double* lt_col(Index k) const noexcept { return Lt_.data() + k * (k - 1) / 2; }
-  Vector D_;
-  Vector f_, u_, tmp_, y0_;
+  // One allocation: five (n+1)-vectors (D of the factor, the candidate row's Gram column f, the
+  // multiplier step u, a scratch vector, the multipliers y0 at the start of a dual step), then
+  // L packed by columns: lt_col(k)[j] = L(k, j) for j < k (row k of L).
+  Vector ldl_scratch_;
+  double* ldl_d() noexcept { return ldl_scratch_.data(); }
+  const double* ldl_d() const noexcept { return ldl_scratch_.data(); }
+  double* ldl_f() noexcept { return ldl_scratch_.data() + (n_ + 1); }
+  double* ldl_u() noexcept { return ldl_scratch_.data() + 2 * (n_ + 1); }
+  double* ldl_tmp() noexcept { return ldl_scratch_.data() + 3 * (n_ + 1); }
+  double* ldl_y0() noexcept { return ldl_scratch_.data() + 4 * (n_ + 1); }
+  double* lt_col(Index k) noexcept { return ldl_scratch_.data() + 5 * (n_ + 1) + k * (k - 1) / 2; }
+  const double* lt_col(Index k) const noexcept {
+    return ldl_scratch_.data() + 5 * (n_ + 1) + k * (k - 1) / 2;
+  }
   bool factor_valid_ = false;  // the factor matches ws_rows_[0..n_w_)
 
   // Infeasibility: a candidate certificate (one signed entry per row), Aᵀ of it, and the
