@@ -46,6 +46,28 @@ constexpr Index kProductVariables = 64;
 
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
+// out = (H + Hᵀ)/2 in one pass over the columns, with its norm ‖out‖∞ (= ‖out‖₁, symmetric)
+// into `norm`; returns max |out_ii|.
+double symmetrise(const Matrix& H, Matrix& out, double& norm) {
+  const Index n = H.rows();
+  out.resize(n, n);
+  norm = 0.0;
+  double diagonal_max = 0.0;
+  for (Index j = 0; j < n; ++j) {
+    const double* __restrict h = H.col(j).data();
+    double* __restrict o = out.col(j).data();
+    double column_sum = 0.0;
+    for (Index i = 0; i < n; ++i) {
+      const double v = 0.5 * (h[i] + H(j, i));
+      o[i] = v;
+      column_sum += std::abs(v);
+    }
+    norm = std::max(norm, column_sum);
+    diagonal_max = std::max(diagonal_max, std::abs(o[j]));
+  }
+  return diagonal_max;
+}
+
 }  // namespace
 
 DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& settings)
@@ -124,24 +146,7 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100, 2.6 MB of fresh pages).
   const bool keep_factor = factor_only_ || n_ > kProductVariables;
   Matrix& factor = keep_factor ? L_ : Hinv_;
-  // (H + Hᵀ)/2 into the factor's storage (and H_), its norm ‖·‖∞ (= ‖·‖₁, symmetric) and
-  // max |H_ii|, in one pass over the columns.
-  factor.resize(n_, n_);
-  if (!factor_only_) H_.resize(n_, n_);
-  h_norm_ = 0.0;
-  double hmax = 0.0;
-  for (Index j = 0; j < n_; ++j) {
-    const double* __restrict h = qp.H.col(j).data();
-    double* __restrict l = factor.col(j).data();
-    double column_sum = 0.0;
-    for (Index i = 0; i < n_; ++i) {
-      const double v = 0.5 * (h[i] + qp.H(j, i));
-      l[i] = v;
-      column_sum += std::abs(v);
-    }
-    h_norm_ = std::max(h_norm_, column_sum);
-    hmax = std::max(hmax, std::abs(l[j]));
-  }
+  const double hmax = symmetrise(qp.H, factor, h_norm_);
   if (!factor_only_) H_ = factor;
   if (factor_only_) h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
   Eigen::LLT<Eigen::Ref<Matrix>> llt(factor);
