@@ -126,8 +126,8 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   // pages stay untouched until a working set grows into them; on quad_hover_N100 the square
   // (n+1)² block was 313 of the set-up's 1266 page faults).
   const Index packed = n_ * (n_ + 1) / 2;
-  ldl_scratch_.resize(5 * (n_ + 1) + packed);
-  ldl_scratch_.head(5 * (n_ + 1) + std::min<Index>(packed, 64 * 63 / 2)).setZero();
+  ldl_storage_.resize(5 * (n_ + 1) + packed);
+  ldl_storage_.head(5 * (n_ + 1) + std::min<Index>(packed, 64 * 63 / 2)).setZero();
   cert_.setZero(m_);
   ray_.setZero(n_);
   solution_.resize(qp);
@@ -141,14 +141,18 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   // kProductVariables, l_solve()/h_times() on the factor-only path. Otherwise H is factorised
   // and then inverted in place in Hinv_: no L_ to allocate and copy (di_track: one allocation
   // of the set-up's 39 and an n² copy). In place means no n² temporary and its fresh pages at
-  // every set-up; the factor's strict upper triangle keeps H's entries and is never read. The
-  // factor-only path reads H through L_ alone (h_times()), so it keeps no separate copy of H,
-  // nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100, 2.6 MB of fresh pages).
+  // every set-up; the factor's strict upper triangle keeps H's entries. The factor-only path
+  // reads H through L_ alone (h_times(), the only reader of that triangle), so it keeps no
+  // separate copy of H, nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100,
+  // 2.6 MB of fresh pages).
   const bool keep_factor = factor_only_ || n_ > kProductVariables;
   Matrix& factor = keep_factor ? L_ : Hinv_;
   const double hmax = symmetrise(qp.H, factor, h_norm_);
-  if (!factor_only_) H_ = factor;
-  if (factor_only_) h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
+  if (factor_only_) {
+    h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
+  } else {
+    H_ = factor;
+  }
   Eigen::LLT<Eigen::Ref<Matrix>> llt(factor);
   const bool factorised = llt.info() == Eigen::Success;
   const double min_pivot = factorised ? factor.diagonal().array().square().minCoeff() : 0.0;
@@ -231,8 +235,9 @@ void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
   check_symmetric(qp.H, "H");  // finite first
   check_finite(qp.A_eq, "A_eq");
   check_finite(qp.C, "C");
-  // factorize() overwrites H_ and H⁻¹ before it can find that H is not positive definite: the
-  // solver is not set up (solve() returns NotSetUp) until an update_matrices() succeeds.
+  // factorize() overwrites the stored copies of H (H_, L_ or H⁻¹'s storage) before it can find
+  // that H is not positive definite: the solver is not set up (solve() returns NotSetUp) until
+  // an update_matrices() succeeds.
   set_up_ = false;
   factorize(qp);
   set_up_ = true;

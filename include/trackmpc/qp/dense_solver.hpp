@@ -31,8 +31,9 @@ class DenseActiveSetSolver {
 
   /// Re-reads H, A_eq and C (same dimensions as at set-up) and recomputes the factorisations
   /// (set-up cost, allocates). The working set is kept as a warm start for the next solve.
-  /// Throws as the constructor does; after a throw for an H that is not positive definite the
-  /// solver is not set up (solve() returns NotSetUp) until an update_matrices() succeeds.
+  /// Throws DimensionError/InvalidArgument for H, A_eq or C as the constructor does; after a
+  /// throw for an H that is not positive definite the solver is not set up (solve() returns
+  /// NotSetUp) until an update_matrices() succeeds.
   void update_matrices(const DenseQp& qp);
 
   /// Real-time safe: solves with the vectors of `qp` (g, b_eq, c_lb, c_ub, z_lb, z_ub) and the
@@ -114,11 +115,11 @@ class DenseActiveSetSolver {
 
   Matrix H_;  // H, symmetrised (empty on the factor-only path: L_ holds it, see factorize())
   Matrix Hinv_;
-  Matrix L_;  // Cholesky factor of H = L Lᵀ (lower triangle used)
+  Matrix L_;  // Cholesky factor of H = L Lᵀ, lower triangle (64 < n or factor-only; else empty)
   Matrix U_;  // Lᵀ for h_solve()'s back substitution (64 < n, not factor-only; else empty)
-  Vector L_diag_inv_;              // 1 / L_ii
+  Vector L_diag_inv_;              // 1 / L_ii (h_solve(): 64 < n, not factor-only)
   double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
-  Vector h_diag_excess_;  // H_ii − L_ii (h_times() takes H's off-diagonal entries from L_)
+  Vector h_diag_excess_;  // H_ii − L_ii (factor-only: h_times() takes H's off-diagonal from L_)
   double h_norm_ = 0.0;   // ‖H‖∞ (accept(): the rounding floor of the stationarity residual)
   RowMatrix A_gen_;       // general rows [A_eq; C], row-major
   std::vector<Index> row_begin_;  // nonzero column range of each general row
@@ -147,19 +148,20 @@ class DenseActiveSetSolver {
   std::vector<signed char> side_;
   Index n_w_ = 0;
   Vector y_;
-  // One allocation: five (n+1)-vectors (D of the factor, the candidate row's Gram column f, the
-  // multiplier step u, a scratch vector, the multipliers y0 at the start of a dual step), then
-  // L packed by columns: lt_col(k)[j] = L(k, j) for j < k (row k of L).
-  Vector ldl_scratch_;
-  double* ldl_d() noexcept { return ldl_scratch_.data(); }
-  const double* ldl_d() const noexcept { return ldl_scratch_.data(); }
-  double* ldl_f() noexcept { return ldl_scratch_.data() + (n_ + 1); }
-  double* ldl_u() noexcept { return ldl_scratch_.data() + 2 * (n_ + 1); }
-  double* ldl_tmp() noexcept { return ldl_scratch_.data() + 3 * (n_ + 1); }
-  double* ldl_y0() noexcept { return ldl_scratch_.data() + 4 * (n_ + 1); }
-  double* lt_col(Index k) noexcept { return ldl_scratch_.data() + 5 * (n_ + 1) + k * (k - 1) / 2; }
+  // The working-set factor's storage, one allocation: five (n+1)-vectors (D of the factor, the
+  // candidate row's Gram column f, the multiplier step u, a scratch vector, the multipliers y0
+  // at the start of a dual step), then L packed by columns: lt_col(k)[j] = L(k, j) for j < k
+  // (row k of L). L and D persist between solves (the hot start).
+  Vector ldl_storage_;
+  double* ldl_d() noexcept { return ldl_storage_.data(); }
+  const double* ldl_d() const noexcept { return ldl_storage_.data(); }
+  double* ldl_f() noexcept { return ldl_storage_.data() + (n_ + 1); }
+  double* ldl_u() noexcept { return ldl_storage_.data() + 2 * (n_ + 1); }
+  double* ldl_tmp() noexcept { return ldl_storage_.data() + 3 * (n_ + 1); }
+  double* ldl_y0() noexcept { return ldl_storage_.data() + 4 * (n_ + 1); }
+  double* lt_col(Index k) noexcept { return ldl_storage_.data() + 5 * (n_ + 1) + k * (k - 1) / 2; }
   const double* lt_col(Index k) const noexcept {
-    return ldl_scratch_.data() + 5 * (n_ + 1) + k * (k - 1) / 2;
+    return ldl_storage_.data() + 5 * (n_ + 1) + k * (k - 1) / 2;
   }
   bool factor_valid_ = false;  // the factor matches ws_rows_[0..n_w_)
 
