@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "qp_problems.hpp"
 #include "step_timing.hpp"
 #include "trackmpc/mpc/explicit_mpc.hpp"
@@ -153,11 +154,18 @@ int run_controllers(int reps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 200;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_explicit [repetitions=200] [all]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 200, 1, kUsage));
   const bool all = argc > 2 && std::string(argv[2]) == "all";
   int bad = run("di_track", reps);
   bad += run_controllers(reps);
   if (all) bad += run("di_track_N10", reps);
   return bad == 0 ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_explicit", bench_main, argc, argv);
 }

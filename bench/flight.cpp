@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "trackmpc/multicopter/courses.hpp"
 #include "trackmpc/sim/flight.hpp"
 #include "trackmpc/sim/flight_reference.hpp"
@@ -139,8 +140,11 @@ void plant_speed(const multicopter::Airframe& air) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 5;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_flight [repetitions=5] [variants]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps =
+      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 5, 1, kUsage));
   // "variants": also the terminal ingredients of docs/flight.md ("Terminal ingredients").
   const bool variants = argc > 2 && std::string(argv[2]) == "variants";
   const multicopter::Airframe air = multicopter::Airframe::quadrotor_1kg();
@@ -168,4 +172,8 @@ int main(int argc, char** argv) {
   inner_step(air);
   plant_speed(air);
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_flight", bench_main, argc, argv);
 }

@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "trackmpc/multicopter/jerk_limited.hpp"
 #include "trackmpc/multicopter/jerk_limited_state.hpp"
 
@@ -150,9 +151,14 @@ bool full_state_workload(const std::string& path, const char* label, int reps,
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage =
+      "bench_jerk_limited [shared-dir] [repetitions=2001] [full-state-durations-out] "
+      "[brake-durations-out]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
   const std::string shared = argc > 1 ? argv[1] : TRACKMPC_SHARED_DIR;
-  const int reps = argc > 2 ? std::atoi(argv[2]) : 2001;
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 2001, 1, kUsage));
   const auto instances = read(shared + "/bench/traj/ruckig_R1_first1000.csv");
   if (instances.empty()) {
     std::fprintf(stderr, "bench_jerk_limited: cannot read %s/bench/traj/ruckig_R1_first1000.csv\n",
@@ -207,4 +213,8 @@ int main(int argc, char** argv) {
       full_state_workload(data + "jerk_states_brake_seed1_1000.csv", "start outside the limits",
                           std::min(reps, 201), argc > 4 ? argv[4] : nullptr);
   return max_rel < 1e-9 && full_ok && brake_ok ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_jerk_limited", bench_main, argc, argv);
 }

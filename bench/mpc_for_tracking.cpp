@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "step_timing.hpp"
 #include "trackmpc/mpc.hpp"
 
@@ -101,8 +102,11 @@ int run(const std::string& file, int reps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 300;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_mpc_for_tracking [repetitions=300] [shared-dir]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 300, 1, kUsage));
   // argv[2]: the shared directory if not at ../shared of the source tree.
   const std::string dir = std::string(argc > 2 ? argv[2] : TRACKMPC_SHARED_DIR) + "/bench/qp/";
   int rc = 0;
@@ -112,4 +116,8 @@ int main(int argc, char** argv) {
       "goal (DAQP 0.9.1, shared/bench/README.md): di_track 0.38 / 2.1 us, "
       "di_track_N10 0.83 / 9.7 us\n");
   return rc;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_mpc_for_tracking", bench_main, argc, argv);
 }

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "step_timing.hpp"
 #include "trackmpc/mpc.hpp"
 
@@ -106,8 +107,11 @@ int run_harmonic(Index N, Index T, bool square, int reps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 100;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_periodic [repetitions=100] [case]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 100, 1, kUsage));
   // Optional second argument "periodic" or "harmonic": only that controller (for profiling).
   const std::string only = argc > 2 ? argv[2] : "";
   int failures = 0;
@@ -121,4 +125,8 @@ int main(int argc, char** argv) {
   }
   std::printf("%d non-optimal solves\n", failures);
   return failures == 0 ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_periodic", bench_main, argc, argv);
 }

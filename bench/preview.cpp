@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "qp_problems.hpp"
 #include "step_timing.hpp"
 #include "trackmpc/mpc.hpp"
@@ -124,11 +125,18 @@ int run(const Setup& s, bool preview, int reps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 50;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_preview [repetitions=50]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 50, 1, kUsage));
   const Setup s = quad_hover();
   int failures = 0;
   for (const bool preview : {false, true}) failures += run(s, preview, reps);
   std::printf("%d non-optimal solves\n", failures);
   return failures == 0 ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_preview", bench_main, argc, argv);
 }

@@ -19,6 +19,7 @@
 
 #include <time.h>
 
+#include "bench_args.hpp"
 #include "trackmpc/multicopter.hpp"
 
 using namespace trackmpc;
@@ -232,9 +233,12 @@ void bench_replanner(int reps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const long n = argc > 1 ? std::atol(argv[1]) : 1000000;
-  const int reps = argc > 2 ? std::atoi(argv[2]) : 5;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_primitives [instances=1000000] [repetitions=5]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const long n = trackmpc::bench::count_argument(argc, argv, 1, "instances", 1000000, 1, kUsage);
+  const int reps =
+      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 5, 1, kUsage));
   double diff = 0;
   // The shared benchmark data: $TRACKMPC_SHARED_DIR if set, else the path given at build time.
   const char* env_dir = std::getenv("TRACKMPC_SHARED_DIR");
@@ -281,4 +285,8 @@ int main(int argc, char** argv) {
   }
   bench_replanner(std::max(1, reps / 2));
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_primitives", bench_main, argc, argv);
 }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "qp_problems.hpp"
 #include "trackmpc/qp/condensing.hpp"
 #include "trackmpc/qp/dense_solver.hpp"
@@ -163,13 +164,16 @@ Row run_active_set(bench::ClosedLoopProblem p, int reps, bool prestabilised) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_qp_closed_loop [repetitions=20] [problem ...]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
   int reps = 20;
   std::vector<std::string> names;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
-      reps = std::atoi(a.c_str());
+      reps = static_cast<int>(
+          trackmpc::bench::count_argument(argc, argv, i, "repetitions", 20, 1, kUsage));
     } else {
       names.push_back(a);
     }
@@ -197,4 +201,8 @@ int main(int argc, char** argv) {
                 "peer: DAQP 0.9.1", "", "", peer.median, peer.worst);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_qp_closed_loop", bench_main, argc, argv);
 }

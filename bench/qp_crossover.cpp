@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "mpc/auto_choice.hpp"
 #include "mpc/common.hpp"
 #include "qp_problems.hpp"
@@ -162,11 +163,17 @@ Result run(bench::ClosedLoopProblem& p, int reps, int steps) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
-  const int steps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 30;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_qp_crossover [repetitions=5] [steps=30] [horizon ...]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps =
+      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 5, 1, kUsage));
+  const int steps =
+      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "steps", 30, 1, kUsage));
   std::vector<long> horizons;
-  for (int i = 3; i < argc; ++i) horizons.push_back(std::atol(argv[i]));
+  for (int i = 3; i < argc; ++i) {
+    horizons.push_back(trackmpc::bench::count_argument(argc, argv, i, "horizon", 0, 1, kUsage));
+  }
   if (horizons.empty()) horizons = {50, 100, 200, 400, 600};
   std::printf(
       "Condensed (hot-started dense active set) vs sparse (RiccatiIpm, warm), %d "
@@ -197,4 +204,8 @@ int main(int argc, char** argv) {
     }
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_qp_crossover", bench_main, argc, argv);
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "qp_problems.hpp"
 #include "trackmpc/core/timer.hpp"
 #include "trackmpc/qp/condensing.hpp"
@@ -28,8 +29,11 @@ double median(std::vector<double> v) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 15;
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_qp_ipm [repetitions=15] [problem ...]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  const int reps = static_cast<int>(
+      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 15, 1, kUsage));
   std::vector<std::string> names(argv + std::min(argc, 2), argv + argc);
   if (names.empty()) names = bench::closed_loop_problem_names();
   std::printf("RiccatiIpm, closed loop, cold start per solve, %d repetitions per step\n", reps);
@@ -84,4 +88,8 @@ int main(int argc, char** argv) {
                 max_du, max_kkt, failures);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_qp_ipm", bench_main, argc, argv);
 }

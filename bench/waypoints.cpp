@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "trackmpc/multicopter.hpp"
 
 using namespace trackmpc;
@@ -75,9 +76,12 @@ double now_us() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int bench_main(int argc, char** argv) {
+  constexpr const char* kUsage = "bench_waypoints [shared-dir] [repetitions]";
+  trackmpc::bench::exit_on_help(argc, argv, kUsage);
   const std::string dir = shared_dir(argc, argv);
-  const int reps_arg = argc > 2 ? std::atoi(argv[2]) : 0;
+  const int reps_arg =
+      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 0, 1, kUsage));
   const int Ks[] = {10, 100, 1000};
   const double readme_energy[2][3] = {{1575.7295888, 17531.3545004, 226749.167571},
                                       {27137.8934523, 172507.18454, 2335985.88704}};
@@ -126,4 +130,8 @@ int main(int argc, char** argv) {
   }
   std::printf("MINCO = ZJU-FAST-Lab GCOPTER minco.hpp, construct + solve (bench/README.md).\n");
   return 0;
+}
+
+int main(int argc, char** argv) {
+  return trackmpc::bench::run_reporting_errors("bench_waypoints", bench_main, argc, argv);
 }
