@@ -3,6 +3,7 @@
 // strictly: a typo ("2o", "-5", "--reps") is an error that names the argument, not 0 repetitions
 // and a table of zeros; -h / --help prints the usage.
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,16 +30,17 @@ inline bool is_count(const char* text) {
   return errno == 0 && *end == '\0';
 }
 
-/// argv[i] as an integer of at least `min_value`, or `fallback` if there is no argv[i].
-/// Anything else prints "<name> (argument i): expected an integer >= min_value, got '…'" and
-/// the usage to stderr, and exits with status 2.
+/// argv[i] as an integer from `min_value` to INT_MAX, or `fallback` if there is no argv[i].
+/// Anything else prints "<name> (argument i): expected an integer from min_value to INT_MAX,
+/// got '…'" and the usage to stderr, and exits with status 2.
 inline long count_argument(int argc, char** argv, int i, const char* name, long fallback,
                            long min_value, const char* usage) {
   if (i >= argc) return fallback;
   const long value = is_count(argv[i]) ? std::strtol(argv[i], nullptr, 10) : min_value - 1;
-  if (!is_count(argv[i]) || value < min_value) {
-    std::fprintf(stderr, "%s (argument %d): expected an integer >= %ld, got '%s'\nusage: %s\n",
-                 name, i, min_value, argv[i], usage);
+  if (!is_count(argv[i]) || value < min_value || value > INT_MAX) {
+    std::fprintf(stderr,
+                 "%s (argument %d): expected an integer from %ld to %d, got '%s'\nusage: %s\n",
+                 name, i, min_value, INT_MAX, argv[i], usage);
     std::exit(2);
   }
   return value;
