@@ -155,11 +155,13 @@ int run_controllers(int reps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_explicit [repetitions=200] [all]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 200, 1, kUsage));
-  const bool all = argc > 2 && std::string(argv[2]) == "all";
+  CLI::App app{"Explicit MPC against the dense QP on di_track", "bench_explicit"};
+  int reps = 200;
+  std::string mode;
+  trackmpc::bench::add_count(app, "repetitions", reps, "closed-loop repetitions");
+  app.add_option("mode", mode, "all: every shared problem")->check(CLI::IsMember({"all"}));
+  CLI11_PARSE(app, argc, argv);
+  const bool all = mode == "all";
   int bad = run("di_track", reps);
   bad += run_controllers(reps);
   if (all) bad += run("di_track_N10", reps);

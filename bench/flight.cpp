@@ -141,12 +141,15 @@ void plant_speed(const multicopter::Airframe& air) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_flight [repetitions=5] [variants]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps =
-      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 5, 1, kUsage));
+  CLI::App app{"The multicopter flight stack's outer step", "bench_flight"};
+  int reps = 5;
+  std::string mode;
+  trackmpc::bench::add_count(app, "repetitions", reps, "repetitions per flight");
+  app.add_option("mode", mode, "variants: also time the controller variants")
+      ->check(CLI::IsMember({"variants"}));
+  CLI11_PARSE(app, argc, argv);
   // "variants": also the terminal ingredients of docs/flight.md ("Terminal ingredients").
-  const bool variants = argc > 2 && std::string(argv[2]) == "variants";
+  const bool variants = mode == "variants";
   const multicopter::Airframe air = multicopter::Airframe::quadrotor_1kg();
   std::printf("multicopter flight stack (RotorS Pelican preset, 50 Hz outer loop)\n");
   sim::FlightControllerSettings cs;

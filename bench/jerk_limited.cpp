@@ -152,13 +152,15 @@ bool full_state_workload(const std::string& path, const char* label, int reps,
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage =
-      "bench_jerk_limited [shared-dir] [repetitions=2001] [full-state-durations-out] "
-      "[brake-durations-out]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const std::string shared = argc > 1 ? argv[1] : TRACKMPC_SHARED_DIR;
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 2001, 1, kUsage));
+  CLI::App app{"Time-optimal jerk-limited motion against ruckig's durations", "bench_jerk_limited"};
+  std::string shared = TRACKMPC_SHARED_DIR;
+  int reps = 2001;
+  std::string full_out, brake_out;
+  app.add_option("shared-dir", shared, "the shared folder")->capture_default_str();
+  trackmpc::bench::add_count(app, "repetitions", reps, "repetitions per instance");
+  app.add_option("full-state-out", full_out, "write the full-state durations here");
+  app.add_option("brake-out", brake_out, "write the brake workload's durations here");
+  CLI11_PARSE(app, argc, argv);
   const auto instances = read(shared + "/bench/traj/ruckig_R1_first1000.csv");
   if (instances.empty()) {
     std::fprintf(stderr, "bench_jerk_limited: cannot read %s/bench/traj/ruckig_R1_first1000.csv\n",
@@ -207,11 +209,12 @@ int bench_main(int argc, char** argv) {
               *std::max_element(per_plan_eval.begin(), per_plan_eval.end()));
   std::printf("  durations vs ruckig: max relative difference %.2e\n", max_rel);
   const std::string data = std::string(TRACKMPC_SOURCE_DIR) + "/bench/data/";
-  const bool full_ok = full_state_workload(data + "jerk_states_seed1_1000.csv", "full state",
-                                           std::min(reps, 201), argc > 3 ? argv[3] : nullptr);
+  const bool full_ok =
+      full_state_workload(data + "jerk_states_seed1_1000.csv", "full state", std::min(reps, 201),
+                          full_out.empty() ? nullptr : full_out.c_str());
   const bool brake_ok =
       full_state_workload(data + "jerk_states_brake_seed1_1000.csv", "start outside the limits",
-                          std::min(reps, 201), argc > 4 ? argv[4] : nullptr);
+                          std::min(reps, 201), brake_out.empty() ? nullptr : brake_out.c_str());
   return max_rel < 1e-9 && full_ok && brake_ok ? 0 : 1;
 }
 

@@ -103,12 +103,14 @@ int run(const std::string& file, int reps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_mpc_for_tracking [repetitions=300] [shared-dir]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 300, 1, kUsage));
-  // argv[2]: the shared directory if not at ../shared of the source tree.
-  const std::string dir = std::string(argc > 2 ? argv[2] : TRACKMPC_SHARED_DIR) + "/bench/qp/";
+  CLI::App app{"The MPC for tracking's control() on the shared problems", "bench_mpc_for_tracking"};
+  int reps = 300;
+  std::string shared = TRACKMPC_SHARED_DIR;
+  trackmpc::bench::add_count(app, "repetitions", reps, "closed-loop repetitions");
+  app.add_option("shared-dir", shared, "the shared folder if not at ../shared of the source tree")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  const std::string dir = shared + "/bench/qp/";
   int rc = 0;
   rc |= run(dir + "di_track.json", reps);
   rc |= run(dir + "di_track_N10.json", reps);

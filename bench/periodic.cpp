@@ -108,12 +108,13 @@ int run_harmonic(Index N, Index T, bool square, int reps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_periodic [repetitions=100] [case]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 100, 1, kUsage));
+  CLI::App app{"Periodic and harmonic MPC for tracking", "bench_periodic"};
+  int reps = 100;
+  std::string only;
+  trackmpc::bench::add_count(app, "repetitions", reps, "closed-loop repetitions");
+  app.add_option("case", only, "run only the cases whose name contains this");
+  CLI11_PARSE(app, argc, argv);
   // Optional second argument "periodic" or "harmonic": only that controller (for profiling).
-  const std::string only = argc > 2 ? argv[2] : "";
   int failures = 0;
   for (const Index T : {Index{20}, Index{40}}) {
     for (const Index N : {Index{3}, Index{10}}) {

@@ -126,10 +126,10 @@ int run(const Setup& s, bool preview, int reps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_preview [repetitions=50]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 50, 1, kUsage));
+  CLI::App app{"Previewed MPC for tracking on quad_hover", "bench_preview"};
+  int reps = 50;
+  trackmpc::bench::add_count(app, "repetitions", reps, "closed-loop repetitions");
+  CLI11_PARSE(app, argc, argv);
   const Setup s = quad_hover();
   int failures = 0;
   for (const bool preview : {false, true}) failures += run(s, preview, reps);

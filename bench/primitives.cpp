@@ -234,11 +234,12 @@ void bench_replanner(int reps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_primitives [instances=1000000] [repetitions=5]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const long n = trackmpc::bench::count_argument(argc, argv, 1, "instances", 1000000, 1, kUsage);
-  const int reps =
-      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 5, 1, kUsage));
+  CLI::App app{"Motion primitives and their feasibility tests", "bench_primitives"};
+  long n = 1000000;
+  int reps = 5;
+  trackmpc::bench::add_count(app, "instances", n, "random instances");
+  trackmpc::bench::add_count(app, "repetitions", reps, "repetitions");
+  CLI11_PARSE(app, argc, argv);
   double diff = 0;
   // The shared benchmark data: $TRACKMPC_SHARED_DIR if set, else the path given at build time.
   const char* env_dir = std::getenv("TRACKMPC_SHARED_DIR");

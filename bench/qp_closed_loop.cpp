@@ -165,15 +165,21 @@ Row run_active_set(bench::ClosedLoopProblem p, int reps, bool prestabilised) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_qp_closed_loop [repetitions=20] [problem ...]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
+  CLI::App app{"Closed-loop MPC QPs of the shared problems", "bench_qp_closed_loop"};
+  std::vector<std::string> args;
+  app.add_option("args", args,
+                 "repetitions (a count from 1 to INT_MAX, default 20) and problem names, in any "
+                 "order (default: all problems)");
+  CLI11_PARSE(app, argc, argv);
   int reps = 20;
   std::vector<std::string> names;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
+  for (const std::string& a : args) {
     if (!a.empty() && a.find_first_not_of("0123456789") == std::string::npos) {
-      reps = static_cast<int>(
-          trackmpc::bench::count_argument(argc, argv, i, "repetitions", 20, 1, kUsage));
+      if (!CLI::detail::lexical_cast(a, reps) || reps < 1) {
+        std::fprintf(stderr, "repetitions: expected an integer from 1 to %d, got '%s'\n", INT_MAX,
+                     a.c_str());
+        return 2;
+      }
     } else {
       names.push_back(a);
     }

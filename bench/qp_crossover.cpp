@@ -164,16 +164,14 @@ Result run(bench::ClosedLoopProblem& p, int reps, int steps) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_qp_crossover [repetitions=5] [steps=30] [horizon ...]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps =
-      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 5, 1, kUsage));
-  const int steps =
-      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "steps", 30, 1, kUsage));
+  CLI::App app{"Condensed vs sparse (Riccati) QPs by horizon", "bench_qp_crossover"};
+  int reps = 5, steps = 30;
   std::vector<long> horizons;
-  for (int i = 3; i < argc; ++i) {
-    horizons.push_back(trackmpc::bench::count_argument(argc, argv, i, "horizon", 0, 1, kUsage));
-  }
+  trackmpc::bench::add_count(app, "repetitions", reps, "repetitions per step");
+  trackmpc::bench::add_count(app, "steps", steps, "closed-loop steps");
+  app.add_option("horizon", horizons, "horizons N (default 50 100 200 400 600)")
+      ->check(CLI::Range(1L, static_cast<long>(INT_MAX)));
+  CLI11_PARSE(app, argc, argv);
   if (horizons.empty()) horizons = {50, 100, 200, 400, 600};
   std::printf(
       "Condensed (hot-started dense active set) vs sparse (RiccatiIpm, warm), %d "

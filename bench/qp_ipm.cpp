@@ -30,11 +30,12 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_qp_ipm [repetitions=15] [problem ...]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const int reps = static_cast<int>(
-      trackmpc::bench::count_argument(argc, argv, 1, "repetitions", 15, 1, kUsage));
-  std::vector<std::string> names(argv + std::min(argc, 2), argv + argc);
+  CLI::App app{"RiccatiIpm in closed loop, cold start per solve", "bench_qp_ipm"};
+  int reps = 15;
+  std::vector<std::string> names;
+  trackmpc::bench::add_count(app, "repetitions", reps, "repetitions per step");
+  app.add_option("problem", names, "shared problems (default: all)");
+  CLI11_PARSE(app, argc, argv);
   if (names.empty()) names = bench::closed_loop_problem_names();
   std::printf("RiccatiIpm, closed loop, cold start per solve, %d repetitions per step\n", reps);
   std::printf("%-16s %8s %10s %10s %6s %10s %10s %s\n", "problem", "setup_us", "median_us",

@@ -47,8 +47,7 @@ bool read(const std::string& path, Data& d) {
   return true;
 }
 
-std::string shared_dir(int argc, char** argv) {
-  if (argc > 1) return argv[1];
+std::string shared_dir() {
   if (std::ifstream(std::string(TRACKMPC_SHARED_DIR) + "/bench/README.md").good()) {
     return TRACKMPC_SHARED_DIR;
   }
@@ -77,11 +76,14 @@ double now_us() {
 }  // namespace
 
 int bench_main(int argc, char** argv) {
-  constexpr const char* kUsage = "bench_waypoints [shared-dir] [repetitions]";
-  trackmpc::bench::exit_on_help(argc, argv, kUsage);
-  const std::string dir = shared_dir(argc, argv);
-  const int reps_arg =
-      static_cast<int>(trackmpc::bench::count_argument(argc, argv, 2, "repetitions", 0, 1, kUsage));
+  CLI::App app{"MINCO banded solves through K waypoints", "bench_waypoints"};
+  std::string shared;
+  int reps_arg = 0;
+  app.add_option("shared-dir", shared, "the shared folder (default: found)");
+  app.add_option("repetitions", reps_arg, "repetitions (default: 20000, 2000 at K = 1000)")
+      ->check(CLI::Range(1, INT_MAX));
+  CLI11_PARSE(app, argc, argv);
+  const std::string dir = shared.empty() ? shared_dir() : shared;
   const int Ks[] = {10, 100, 1000};
   const double readme_energy[2][3] = {{1575.7295888, 17531.3545004, 226749.167571},
                                       {27137.8934523, 172507.18454, 2335985.88704}};
