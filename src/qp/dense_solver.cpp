@@ -31,6 +31,8 @@ constexpr double kSmallViolation = 1e-6;
 bool small_violation(double v, double bound) {
   return v <= kSmallViolation * std::max(1.0, std::abs(bound));
 }
+// accept() refines on the working set when a residual exceeds this fraction of its tolerance.
+constexpr double kRefineTrigger = 1e-2;
 // Working-set repeats within one solve after which an uncertified cycle is NumericalFailure.
 constexpr int kMaxRepeats = 64;
 // The largest relative residual ‖Aᵀy‖∞ / Σ|y_i|‖a_i‖₂ of an accepted Farkas certificate.
@@ -58,7 +60,7 @@ enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 struct Symmetrised {
   double norm = 0.0;           // ‖(H + Hᵀ)/2‖∞ (= its ‖·‖₁, symmetric)
   double diagonal_max = 0.0;   // max |H_ii|
-  double symmetric_tol = 0.0;  // check_symmetric()'s tolerance 1e-9·max(1, max |H_ij|)
+  double symmetric_tol = 0.0;  // check_symmetric()'s, kSymmetryTolerance·max(1, max |H_ij|)
   double asymmetry = 0.0;      // max |H_ij − H_ji|
 };
 
@@ -86,7 +88,7 @@ Symmetrised symmetrise(const Matrix& H, Eigen::Ref<Matrix> out) {
     s.asymmetry = std::max(s.asymmetry, column_asym);
     s.diagonal_max = std::max(s.diagonal_max, std::abs(o[j]));
   }
-  s.symmetric_tol = 1e-9 * std::max(1.0, entry_max);
+  s.symmetric_tol = kSymmetryTolerance * std::max(1.0, entry_max);
   return s;
 }
 
@@ -633,9 +635,18 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
     hz_.noalias() = H_ * z_;
   }
   rd_ = hz_ + qp.g;
+  // The largest distance |a_kᵀz − b_k| of a working-set row from its bound. A row inside its
+  // bound is no violation, but with a multiplier it is a complementarity error |y_k|·|a_kᵀz −
+  // b_k|: the point is feasible and stationary, not optimal. On ill-conditioned working sets
+  // the primal point from the dual one can leave its rows by 1e-6
+  // (DenseRobustness.DuplicatedRowsWithShiftedBounds: 6 of 3000 answers with a complementarity
+  // error above 1e-8, the largest 1.4e-6, before accept() tested it).
+  double gap = 0.0;
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double yk = ldl_y()[k];
+    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
+    gap = std::max(gap, std::abs(cz_(row) - bound));
     if (row < m_gen_) {
       const Index b = row_begin(row);
       const Index e = row_end(row);
@@ -650,6 +661,7 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
     cz_max = std::max(cz_max, std::abs(cz_(i)));
   }
   info_.primal_residual = prim;
+  working_set_gap_ = gap;
   info_.dual_residual = rd_.lpNorm<Eigen::Infinity>();
   // Tolerances are absolute for O(1) data and relative beyond (OSQP's eps_abs + eps_rel·scale
   // with eps_rel = eps_abs): a QP scaled by 1e4 is as solved as the same QP unscaled.
@@ -1004,8 +1016,9 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations,
 Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   const double tol_p = settings_.tol_primal;
   compute_residuals(qp);
+  // The working set's rows must be at their bounds too (working_set_gap_).
   auto residual = [&] {
-    return std::max(info_.primal_residual / tol_p,
+    return std::max(std::max(info_.primal_residual, working_set_gap_) / tol_p,
                     info_.dual_residual / (settings_.tol_dual * dual_scale_));
   };
   // Long horizons without G stored (factor_only_): no refinement when the stationarity
@@ -1018,16 +1031,29 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
                std::numeric_limits<double>::epsilon() * h_norm_ * z_.lpNorm<Eigen::Infinity>();
   };
   double before = residual();
-  for (int pass = 0; pass < 2 && status == Status::Optimal && before > 1e-2 && !at_floor();
-       ++pass) {
+  for (int pass = 0;
+       pass < 2 && status == Status::Optimal && before > kRefineTrigger && !at_floor(); ++pass) {
+    // The point before the pass, in the certificate's scratch (free on an Optimal path): a
+    // pass on a nearly singular working set can raise the residual, and is then undone.
+    cert_storage_.head(n_) = z_;
+    for (Index k = 0; k < n_w_; ++k) cert_storage_[n_ + k] = ldl_y()[k];
     refine();
     compute_residuals(qp);
     const double after = residual();
+    if (after > before) {
+      z_ = cert_storage_.head(n_);
+      for (Index k = 0; k < n_w_; ++k) ldl_y()[k] = cert_storage_[n_ + k];
+      gen_rows_times(z_, cz_);
+      cz_.tail(n_) = z_;
+      compute_residuals(qp);
+      break;
+    }
     if (!(after < 0.5 * before)) break;
     before = after;
   }
-  if (status == Status::Optimal && (info_.primal_residual > tol_p * primal_scale_ ||
-                                    info_.dual_residual > settings_.tol_dual * dual_scale_)) {
+  if (status == Status::Optimal &&
+      (std::max(info_.primal_residual, working_set_gap_) > tol_p * primal_scale_ ||
+       info_.dual_residual > settings_.tol_dual * dual_scale_)) {
     status = Status::NumericalFailure;
   }
   if (status == Status::PrimalInfeasible) {

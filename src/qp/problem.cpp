@@ -228,7 +228,7 @@ namespace {
 // Every condition of validate_except_definiteness() at once, without building argument names
 // (the named checks cost a tenth of a small problem's solver set-up): true only if each check
 // would pass. H's symmetry (if `symmetry`) uses check_symmetric()'s test,
-// |H_ij − H_ji| <= 1e-9·max(1, max|H|).
+// |H_ij − H_ji| <= kSymmetryTolerance·max(1, max|H|).
 bool dense_qp_plainly_valid(const DenseQp& qp, bool symmetry) {
   const Index n = qp.H.rows();
   if (qp.H.cols() != n || qp.g.size() != n || qp.A_eq.cols() != n || qp.C.cols() != n ||
@@ -244,7 +244,7 @@ bool dense_qp_plainly_valid(const DenseQp& qp, bool symmetry) {
     return false;
   }
   const double tol =
-      symmetry ? 1e-9 * std::max(1.0, n > 0 ? qp.H.cwiseAbs().maxCoeff() : 0.0) : 0.0;
+      symmetry ? kSymmetryTolerance * std::max(1.0, n > 0 ? qp.H.cwiseAbs().maxCoeff() : 0.0) : 0.0;
   for (Index j = 0; symmetry && j < n; ++j) {
     for (Index i = j + 1; i < n; ++i) {
       if (!(std::abs(qp.H(i, j) - qp.H(j, i)) <= tol)) return false;

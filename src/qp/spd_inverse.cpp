@@ -101,7 +101,9 @@ bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_piv
   double* x = X.data();
   min_pivot = std::numeric_limits<double>::infinity();
   // Sweeping pivot k maps X to X − X(:,k)X(k,:)/X(k,k) off row and column k, X(k,:)/X(k,k) and
-  // X(:,k)/X(k,k) on them and −1/X(k,k) at (k,k); after all pivots X = −H⁻¹.
+  // X(:,k)/X(k,k) on them and −1/X(k,k) at (k,k); after all pivots X = −H⁻¹. Only the lower
+  // triangle is swept (X stays symmetric, so its upper triangle is never read): column k's
+  // entries above the diagonal are row k's, X(k, 0..k−1).
   for (Index k = 0; k < n; ++k) {
     double* __restrict xk = x + k * ld;
     const double d = xk[k];
@@ -110,21 +112,24 @@ bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_piv
     const double dinv = 1.0 / d;
     const double r = std::sqrt(dinv);
     double* __restrict s = scratch;
-    for (Index i = 0; i < n; ++i) s[i] = xk[i] * r;
+    for (Index i = 0; i < k; ++i) s[i] = x[i * ld + k] * r;  // X(k, i)
+    s[k] = 0.0;                                              // row k is written below, not updated
+    for (Index i = k + 1; i < n; ++i) s[i] = xk[i] * r;
     for (Index j = 0; j < n; ++j) {
       if (j == k) continue;
       double* __restrict xj = x + j * ld;
       const double sj = s[j];
-      for (Index i = 0; i < n; ++i) xj[i] -= sj * s[i];
-      xj[k] = xk[j] * dinv;  // row k (column k is still X's own here)
+      for (Index i = j; i < n; ++i) xj[i] -= sj * s[i];
+      if (j < k) xj[k] = sj * r;  // X(k, j)/X(k, k)
     }
-    for (Index i = 0; i < n; ++i) xk[i] *= dinv;
+    for (Index i = k + 1; i < n; ++i) xk[i] *= dinv;
     xk[k] = -dinv;
   }
-  // X = −H⁻¹: negated, and mirrored from its lower triangle, so that it is exactly symmetric
-  // whatever the compiler makes of the updates' rounding (FMA contraction in the vector loop
-  // and not in its remainder, say).
-  X = -X;
+  // X = −H⁻¹ in the lower triangle: negated, and mirrored, so that it is exactly symmetric.
+  for (Index j = 0; j < n; ++j) {
+    double* __restrict xj = x + j * ld;
+    for (Index i = j; i < n; ++i) xj[i] = -xj[i];
+  }
   mirror_lower(X);
   return true;
 }

@@ -16,16 +16,18 @@
 
 namespace trackmpc::qp::detail {
 
-/// X holds a symmetric positive definite H (full, exactly symmetric). On success X = H⁻¹, exactly
-/// symmetric, `min_pivot` the smallest pivot (the smallest D_kk of H = L D Lᵀ, as L_kk² of a
-/// Cholesky factor) and the result true; false at the first pivot that is not positive (X is
-/// then partly overwritten). `scratch` holds n doubles. The symmetric sweep (Goodnight, "A
+/// X holds a symmetric positive definite H (its lower triangle is read). On success X = H⁻¹,
+/// exactly symmetric, `min_pivot` the smallest pivot (the smallest D_kk of H = L D Lᵀ, as L_kk²
+/// of a Cholesky factor) and the result true; false at the first pivot that is not positive (X
+/// is then partly overwritten). `scratch` holds n doubles. The symmetric sweep (Goodnight, "A
 /// tutorial on the SWEEP operator", The American Statistician 33 (1979) 149–158: Gauss–Jordan
 /// elimination in pivot order, no pivoting, which a positive definite H needs none of), with
-/// each rank-1 update written as X −= s sᵀ, s = (column k)/√pivot, so that X(i,j) and X(j,i)
-/// round alike: n³ multiply-adds in n full-column updates, against the n³/2 of a Cholesky
-/// factorisation and the inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot
-/// products and substitutions; below n = 64 the sweep is the faster one (measured, issue 17).
+/// each rank-1 update written as X −= s sᵀ, s = (column k)/√pivot, on the lower triangle
+/// only: n³/2 multiply-adds in n column sweeps, as many as a Cholesky factorisation and the
+/// inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot products and substitutions;
+/// below n = 64 the sweep is the faster one (measured, issue 17). The result is the lower
+/// triangle negated and mirrored. Against sweeping whole columns: set-up 14.3 -> 12.6 µs on
+/// quad_hover (n = 40), equal on di_track (n = 10) and di_track_N10 (n = 24).
 bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_pivot) noexcept;
 
 /// X holds a lower-triangular Cholesky factor L of H = L Lᵀ in its lower triangle (its strict

@@ -202,18 +202,18 @@ TEST(DenseRobustness, NearlyParallelActiveRowsWithLargeMultipliers) {
               worst);
 }
 
-// Whatever the cap, an answer PrimalInfeasible carries a valid certificate and a feasible QP is
-// never called infeasible (the certificate is checked, not assumed).
 // Scaled duplicates of a QP's rows, their bounds shifted by 1e-13..1e-7: a duplicate depends on
 // the working set and decides by a hair, and its computed violation can be the iterate's
 // rounding. Such a row is added only after z and y are refined on the working set (add_row()
 // returns Working); without that, on these 3000 QPs (portable build), 61 were not Optimal,
-// with it 38 (docs/qp.md). Every Optimal answer is primal feasible and stationary to 1e-8;
-// complementarity is not part of the solver's acceptance test, and a few answers miss it
-// (6 of 3000 above 1e-8, the largest 1.4e-6: a known gap, docs/qp.md).
+// with it 38, and 27 since the sweep inverts H on its lower triangle (docs/qp.md). Every Optimal
+// answer is primal feasible to the documented tolerance, stationary and complementary to 1e-8.
+// Complementarity is part of the acceptance test through the working set's rows, which must be at
+// their bounds (accept()): before, 6 of the Optimal answers had a working-set row up to 4e-6 inside
+// its bound, a complementarity error up to 1.4e-6.
 TEST(DenseRobustness, DuplicatedRowsWithShiftedBounds) {
   Rng rng(4711);
-  int not_optimal = 0, complementarity_gaps = 0;
+  int not_optimal = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     const Index n = rng.integer(2, 40);
     const Index m_c = rng.integer(1, static_cast<int>(n));
@@ -248,19 +248,28 @@ TEST(DenseRobustness, DuplicatedRowsWithShiftedBounds) {
       continue;
     }
     const test::Kkt kkt = test::kkt_residuals(qp, solver.solution());
-    EXPECT_LE(kkt.primal, 1e-8) << "trial " << trial;
+    // Feasible to the documented tolerance, tol_primal·max(1, ‖Cz‖∞, ‖z‖∞) (absolute).
+    const Vector& z = solver.solution().z;
+    const Vector cz = qp.C * z;
+    double violation = 0.0;
+    for (Index i = 0; i < cz.size(); ++i) {
+      violation = std::max({violation, qp.c_lb(i) - cz(i), cz(i) - qp.c_ub(i)});
+    }
+    for (Index i = 0; i < n; ++i) {
+      violation = std::max({violation, qp.z_lb(i) - z(i), z(i) - qp.z_ub(i)});
+    }
+    const double scale = std::max({1.0, cz.lpNorm<Eigen::Infinity>(), z.lpNorm<Eigen::Infinity>()});
+    EXPECT_LE(violation, QpSettings{}.tol_primal * scale) << "trial " << trial;
     EXPECT_LE(kkt.stationarity, 1e-8) << "trial " << trial;
     EXPECT_LE(kkt.dual_sign, 1e-8) << "trial " << trial;
-    EXPECT_LE(kkt.complementarity, 1e-5) << "trial " << trial;
-    if (kkt.complementarity > 1e-8) ++complementarity_gaps;
+    EXPECT_LE(kkt.complementarity, 1e-8) << "trial " << trial;
   }
-  std::printf(
-      "[robustness] duplicated rows, 3000 QPs: %d not Optimal, %d Optimal with "
-      "complementarity > 1e-8\n",
-      not_optimal, complementarity_gaps);
+  std::printf("[robustness] duplicated rows, 3000 QPs: %d not Optimal\n", not_optimal);
   EXPECT_LE(not_optimal, 50);  // 61 without the refinement before a dependent row
-  EXPECT_LE(complementarity_gaps, 12);
 }
+
+// Whatever the cap, an answer PrimalInfeasible carries a valid certificate and a feasible QP is
+// never called infeasible (the certificate is checked, not assumed).
 
 TEST(DenseRobustness, StatusesUnderSmallCapsAreSound) {
   Rng rng(4242);

@@ -18,8 +18,13 @@ void check_size(VectorCRef v, Index size, const std::string& name);
 void check_square(MatrixCRef M, const std::string& name);
 /// Throws InvalidArgument if any entry is NaN or infinite.
 void check_finite(MatrixCRef M, const std::string& name);
+/// The default relative tolerance of check_symmetric(): |M_ij − M_ji| <= tol·max(1, max |M_ij|).
+/// Every symmetry test of a set-up uses it (the dense solver's fused symmetrisation too), so
+/// all of them reject the same matrices.
+inline constexpr double kSymmetryTolerance = 1e-9;
+
 /// Throws InvalidArgument unless M is symmetric to a relative tolerance.
-void check_symmetric(MatrixCRef M, const std::string& name, double tol = 1e-9);
+void check_symmetric(MatrixCRef M, const std::string& name, double tol = kSymmetryTolerance);
 /// Throws InvalidArgument unless M is symmetric positive definite (Cholesky succeeds).
 void check_positive_definite(MatrixCRef M, const std::string& name);
 /// Throws InvalidArgument unless M is symmetric positive semidefinite (eigenvalues >= -tol*|M|).

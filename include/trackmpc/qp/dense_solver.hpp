@@ -160,6 +160,7 @@ class DenseActiveSetSolver {
   Vector cz_;  // constraint values A z (all rows)
   Vector z_, hz_, rd_;
   double primal_scale_ = 1.0, dual_scale_ = 1.0;  // of the acceptance test
+  double working_set_gap_ = 0.0;  // max |a_kᵀz − b_k| over the working set (compute_residuals)
 
   // Working set: ws_rows()[k] is the row of member k, side_[row] in {0, +1 upper, -1 lower,
   // 2 equality}; ldl_y()[k] its signed multiplier. Factor G_WW = L D Lᵀ: unit lower L and D.
