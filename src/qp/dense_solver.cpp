@@ -290,12 +290,16 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
 void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
   // n_ = 0 only before a set-up (the constructor rejects nz = 0).
   if (n_ == 0) throw InvalidArgument("solver", "update_matrices() called before set-up");
-  check_shape(qp.H, n_, n_, "H");
-  check_shape(qp.A_eq, m_eq_, n_, "A_eq");
-  check_shape(qp.C, m_c_, n_, "C");
-  check_symmetric(qp.H, "H");  // finite first
-  check_finite(qp.A_eq, "A_eq");
-  check_finite(qp.C, "C");
+  // Named checks only if one of them fails (the first failing one throws); all before the
+  // stored matrices are touched, so a rejected update leaves the solver as it was.
+  if (!detail::matrices_plainly_valid(qp, n_, m_eq_, m_c_)) {
+    check_shape(qp.H, n_, n_, "H");
+    check_shape(qp.A_eq, m_eq_, n_, "A_eq");
+    check_shape(qp.C, m_c_, n_, "C");
+    check_symmetric(qp.H, "H");  // finite first
+    check_finite(qp.A_eq, "A_eq");
+    check_finite(qp.C, "C");
+  }
   // factorize() overwrites the stored copies of H (H_, L_ or H⁻¹'s storage) before it can find
   // that H is not positive definite: the solver is not set up (solve() returns NotSetUp) until
   // an update_matrices() succeeds.

@@ -225,10 +225,30 @@ void DenseQp::validate() const {
 }
 
 namespace {
+// x·0 is 0 for a finite x and NaN otherwise, and a sum keeps the NaN: one vectorised pass
+// (allFinite() tests entry by entry; with it dense_qp_plainly_valid() took twice as long on
+// di_track).
+template <typename X>
+bool plainly_finite(const X& x) {
+  return std::isfinite((x.array() * 0.0).sum());
+}
+
+// check_symmetric()'s test on a square, finite H: |H_ij − H_ji| <= kSymmetryTolerance·max(1,
+// max|H|).
+bool plainly_symmetric(const Matrix& H) {
+  const Index n = H.rows();
+  const double tol = kSymmetryTolerance * std::max(1.0, n > 0 ? H.cwiseAbs().maxCoeff() : 0.0);
+  for (Index j = 0; j < n; ++j) {
+    for (Index i = j + 1; i < n; ++i) {
+      if (!(std::abs(H(i, j) - H(j, i)) <= tol)) return false;
+    }
+  }
+  return true;
+}
+
 // Every condition of validate_except_definiteness() at once, without building argument names
 // (the named checks cost a tenth of a small problem's solver set-up): true only if each check
-// would pass. H's symmetry (if `symmetry`) uses check_symmetric()'s test,
-// |H_ij − H_ji| <= kSymmetryTolerance·max(1, max|H|).
+// would pass. H's symmetry only if `symmetry`.
 bool dense_qp_plainly_valid(const DenseQp& qp, bool symmetry) {
   const Index n = qp.H.rows();
   if (qp.H.cols() != n || qp.g.size() != n || qp.A_eq.cols() != n || qp.C.cols() != n ||
@@ -236,20 +256,11 @@ bool dense_qp_plainly_valid(const DenseQp& qp, bool symmetry) {
       qp.c_ub.size() != qp.C.rows() || qp.z_lb.size() != n || qp.z_ub.size() != n) {
     return false;
   }
-  // x·0 is 0 for a finite x and NaN otherwise, and a sum keeps the NaN: one vectorised pass
-  // each (allFinite() tests entry by entry; with it this function took twice as long on
-  // di_track).
-  auto finite = [](const auto& X) { return std::isfinite((X.array() * 0.0).sum()); };
-  if (!finite(qp.H) || !finite(qp.g) || !finite(qp.A_eq) || !finite(qp.b_eq) || !finite(qp.C)) {
+  if (!plainly_finite(qp.H) || !plainly_finite(qp.g) || !plainly_finite(qp.A_eq) ||
+      !plainly_finite(qp.b_eq) || !plainly_finite(qp.C)) {
     return false;
   }
-  const double tol =
-      symmetry ? kSymmetryTolerance * std::max(1.0, n > 0 ? qp.H.cwiseAbs().maxCoeff() : 0.0) : 0.0;
-  for (Index j = 0; symmetry && j < n; ++j) {
-    for (Index i = j + 1; i < n; ++i) {
-      if (!(std::abs(qp.H(i, j) - qp.H(j, i)) <= tol)) return false;
-    }
-  }
+  if (symmetry && !plainly_symmetric(qp.H)) return false;
   auto ordered = [](const Vector& lo, const Vector& up) {
     for (Index i = 0; i < lo.size(); ++i) {
       if (!(lo[i] <= up[i])) return false;  // false for NaN
@@ -309,6 +320,12 @@ void DenseQpSolution::resize(const DenseQp& qp) {
 namespace detail {
 void validate_except_definiteness_and_symmetry(const DenseQp& qp) {
   if (!dense_qp_plainly_valid(qp, false)) qp.validate_except_definiteness();
+}
+
+bool matrices_plainly_valid(const DenseQp& qp, Index nz, Index n_eq, Index n_ineq) {
+  return qp.H.rows() == nz && qp.H.cols() == nz && qp.A_eq.rows() == n_eq && qp.A_eq.cols() == nz &&
+         qp.C.rows() == n_ineq && qp.C.cols() == nz && plainly_finite(qp.H) &&
+         plainly_finite(qp.A_eq) && plainly_finite(qp.C) && plainly_symmetric(qp.H);
 }
 }  // namespace detail
 

@@ -379,6 +379,23 @@ TEST(DenseActiveSet, UpdateMatrices) {
   wrong.H.setIdentity();
   EXPECT_THROW(solver.update_matrices(wrong), DimensionError);
   EXPECT_EQ(solver.solve(b.qp), Status::Optimal);  // a shape error changes nothing
+  // An asymmetric H or a NaN in C: the named error, and nothing changes either.
+  auto expect_named = [&](const DenseQp& bad, const std::string& name) {
+    try {
+      solver.update_matrices(bad);
+      ADD_FAILURE() << "accepted a bad " << name;
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(e.argument(), name) << e.what();
+    }
+    ASSERT_EQ(solver.solve(b.qp), Status::Optimal);
+    EXPECT_LE((solver.solution().z - b.z_star).norm(), 1e-8);
+  };
+  DenseQp asymmetric = b.qp;
+  asymmetric.H(0, 1) += 1e-3;
+  expect_named(asymmetric, "H");
+  DenseQp nan_c = b.qp;
+  nan_c.C(2, 3) = std::nan("");
+  expect_named(nan_c, "C");
   // An indefinite H is found by the factorisation, after H's copies are overwritten: the solver
   // refuses to solve until a valid update.
   DenseQp indefinite = b.qp;
