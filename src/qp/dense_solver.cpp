@@ -51,6 +51,9 @@ constexpr Index kStoredGramRows = 128;
 // were slower than h_solve() and the product with H and saved no time when the caches are cold.
 constexpr Index kFactorOnlyVariables = 128;
 
+// Set-up products of at most this many multiply-adds run as plain loops (form_gram()).
+constexpr Index kLoopProductMultiplyAdds = 4096;
+
 // Up to this many variables w = H⁻¹g is the product with the explicit inverse plus one
 // refinement step, above it two substitutions with the Cholesky factor (unconstrained_minimiser).
 constexpr Index kProductVariables = 64;
@@ -262,7 +265,24 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
   // nonzero column ranges grouped (condensed rows of one stage share theirs), which saves the
   // zeros' multiply-adds at long horizons but costs a small product per group: on di_track
   // (4 groups) and di_track_N10 (6) the one product is 400 -> 250 and 1260 -> 1090 cycles.
-  if (dense_rows_) {
+  // Up to kLoopProductMultiplyAdds both products run as plain loops (axpys into the columns of
+  // H⁻¹A_genᵀ, dots for the lower triangle of the Gram block): at di_track's 1000 multiply-adds
+  // each, Eigen's blocked product packs its operands first, and its coefficient-based one
+  // (lazyProduct) unrolls into enough code to lose the gain when the set-up's code is cold
+  // (interleaved with DAQP's set-up: 1.66 -> 1.80 µs, where the loops give 1.60).
+  if (dense_rows_ && n_ * n_ * m_gen_ <= kLoopProductMultiplyAdds) {
+    for (Index j = 0; j < m_gen_; ++j) {
+      double* __restrict out = MT_.col(j).data();
+      for (Index i = 0; i < n_; ++i) out[i] = 0.0;
+      const double* a = A_gen_.row(j).data();
+      for (Index k = 0; k < n_; ++k) {
+        const double ak = a[k];
+        if (ak == 0.0) continue;
+        const double* __restrict h = MT_.col(m_gen_ + k).data();  // H⁻¹'s column k
+        for (Index i = 0; i < n_; ++i) out[i] += ak * h[i];
+      }
+    }
+  } else if (dense_rows_) {
     MT_.leftCols(m_gen_).noalias() = hinv() * A_gen_.transpose();
   } else {
     const std::vector<detail::RowGroup> groups =
@@ -274,7 +294,20 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
     // mirrored: up to kStoredGramRows rows it is faster than the banded products by groups,
     // di_track 440 -> 340, di_track_N10 2390 -> 1130, quad_hover 4730 -> 3530 cycles), H⁻¹
     // from the sweep or dpotri's route.
-    G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_.leftCols(m_gen_);
+    if (m_gen_ * m_gen_ * n_ <= kLoopProductMultiplyAdds) {
+      for (Index j = 0; j < m_gen_; ++j) {
+        const double* __restrict mt = MT_.col(j).data();
+        double* __restrict g = G_.col(j).data();
+        for (Index i = j; i < m_gen_; ++i) {
+          const double* __restrict a = A_gen_.row(i).data();
+          double acc = 0.0;
+          for (Index k = 0; k < n_; ++k) acc += a[k] * mt[k];
+          g[i] = acc;
+        }
+      }
+    } else {
+      G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_.leftCols(m_gen_);
+    }
     detail::mirror_lower(G_.topLeftCorner(m_gen_, m_gen_));
     G_.topRightCorner(m_gen_, n_) = MT_.leftCols(m_gen_).transpose();
     G_.bottomRows(n_) = MT_;
