@@ -1049,7 +1049,9 @@ Status DenseActiveSetSolver::add_row(Index p, int s, double v, int& iterations,
 // badly scaled random OCPs (Condensing.ExpandedSolutionSatisfiesOcpKkt) end with a
 // complementarity error of 1e-6. A second pass only follows a first one that at least halved
 // the residual: otherwise the residual is at its rounding floor and another pass costs as much
-// as the rest of the solve for nothing.
+// as the rest of the solve for nothing; a pass that leaves the answer further from the
+// acceptance test is undone. The primal part of the test and of the trigger includes the
+// working set's distance from its bounds (working_set_gap_, compute_residuals()).
 Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   const double tol_p = settings_.tol_primal;
   compute_residuals(qp);
@@ -1063,21 +1065,34 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   // below the trigger — a pass cannot lower it (plain quad_hover_N100, condition number 1.3e11:
   // the residual sits there at every step and the pass doubled the median solve time).
   auto at_floor = [&] {
-    return factor_only_ && info_.primal_residual <= 1e-2 * tol_p &&
+    return factor_only_ && std::max(info_.primal_residual, working_set_gap_) <= 1e-2 * tol_p &&
            info_.dual_residual <=
                std::numeric_limits<double>::epsilon() * h_norm_ * z_.lpNorm<Eigen::Infinity>();
+  };
+  // The acceptance test's measure, relative as documented: accepted if at most 1 (NaN, which
+  // every comparison below fails, if a residual is NaN).
+  auto acceptance = [&] {
+    const double p = std::max(info_.primal_residual, working_set_gap_) / (tol_p * primal_scale_);
+    const double d = info_.dual_residual / (settings_.tol_dual * dual_scale_);
+    // A NaN in z reaches the objective's sums for sure (a max over residuals may skip it).
+    if (std::isnan(p) || std::isnan(d) || !std::isfinite(info_.objective)) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    return std::max(p, d);
   };
   double before = residual();
   for (int pass = 0;
        pass < 2 && status == Status::Optimal && before > kRefineTrigger && !at_floor(); ++pass) {
     // The point before the pass, in the certificate's scratch (free on an Optimal path): a
-    // pass on a nearly singular working set can raise the residual, and is then undone.
+    // pass on a nearly singular working set can leave the answer further from acceptance (or
+    // NaN), and is then undone.
+    const double accepted_before = acceptance();
     cert_storage_.head(n_) = z_;
     for (Index k = 0; k < n_w_; ++k) cert_storage_[n_ + k] = ldl_y()[k];
     refine();
     compute_residuals(qp);
     const double after = residual();
-    if (after > before) {
+    if (!(acceptance() <= accepted_before)) {
       z_ = cert_storage_.head(n_);
       for (Index k = 0; k < n_w_; ++k) ldl_y()[k] = cert_storage_[n_ + k];
       gen_rows_times(z_, cz_);
@@ -1088,11 +1103,7 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
     if (!(after < 0.5 * before)) break;
     before = after;
   }
-  if (status == Status::Optimal &&
-      (std::max(info_.primal_residual, working_set_gap_) > tol_p * primal_scale_ ||
-       info_.dual_residual > settings_.tol_dual * dual_scale_)) {
-    status = Status::NumericalFailure;
-  }
+  if (status == Status::Optimal && !(acceptance() <= 1.0)) status = Status::NumericalFailure;
   if (status == Status::PrimalInfeasible) {
     info_.primal_residual = cert_violation_;
     info_.dual_residual = cert_residual_;

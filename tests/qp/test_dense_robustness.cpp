@@ -248,7 +248,8 @@ TEST(DenseRobustness, DuplicatedRowsWithShiftedBounds) {
       continue;
     }
     const test::Kkt kkt = test::kkt_residuals(qp, solver.solution());
-    // Feasible to the documented tolerance, tol_primal·max(1, ‖Cz‖∞, ‖z‖∞) (absolute).
+    // Feasible to the documented tolerance: the largest violation (absolute) at most
+    // tol_primal·max(1, ‖Cz‖∞, ‖z‖∞); and relative to each row's bounds to 1e-7.
     const Vector& z = solver.solution().z;
     const Vector cz = qp.C * z;
     double violation = 0.0;
@@ -260,17 +261,20 @@ TEST(DenseRobustness, DuplicatedRowsWithShiftedBounds) {
     }
     const double scale = std::max({1.0, cz.lpNorm<Eigen::Infinity>(), z.lpNorm<Eigen::Infinity>()});
     EXPECT_LE(violation, QpSettings{}.tol_primal * scale) << "trial " << trial;
+    EXPECT_LE(kkt.primal, 1e-7) << "trial " << trial;
     EXPECT_LE(kkt.stationarity, 1e-8) << "trial " << trial;
     EXPECT_LE(kkt.dual_sign, 1e-8) << "trial " << trial;
     EXPECT_LE(kkt.complementarity, 1e-8) << "trial " << trial;
   }
   std::printf("[robustness] duplicated rows, 3000 QPs: %d not Optimal\n", not_optimal);
-  EXPECT_LE(not_optimal, 50);  // 61 without the refinement before a dependent row
+  // 61 without the refinement before a dependent row (session 12's build), 27 now. The count
+  // moves with the set-up's rounding (writing the sweep's row k as X(k,j)·(1/d) instead of
+  // s_j·r, 1–2 ulp, gave 38), so the bound leaves room for that.
+  EXPECT_LE(not_optimal, 50);
 }
 
 // Whatever the cap, an answer PrimalInfeasible carries a valid certificate and a feasible QP is
 // never called infeasible (the certificate is checked, not assumed).
-
 TEST(DenseRobustness, StatusesUnderSmallCapsAreSound) {
   Rng rng(4242);
   for (int trial = 0; trial < 300; ++trial) {
