@@ -46,7 +46,7 @@ constexpr double kCertificateResidual = 1e-9;
 // (m = 48), the two are equal per step from quad_hover (m = 70) on, and on demand set-up is
 // faster from quad_hover_N30 (m = 210) on (random_mpc, m = 560: 2.8×).
 constexpr Index kStoredGramRows = 128;
-// Without a stored G, above this many variables the products with H and H⁻¹ read L_ only
+// Without a stored G, above this many variables the products with H and H⁻¹ read L() only
 // (l_solve(), h_times()); at n = 120 (quad_hover_N30) Eigen's triangular and symmetric kernels
 // were slower than h_solve() and the product with H and saved no time when the caches are cold.
 constexpr Index kFactorOnlyVariables = 128;
@@ -126,12 +126,10 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   m_gen_ = m_eq_ + m_c_;
   m_ = m_gen_ + n_;
 
-  A_gen_.resize(m_gen_, n_);
   index_storage_.assign(static_cast<std::size_t>(n_ + 1 + 2 * m_gen_), 0);
-  MT_.resize(n_, m_);
   gram_stored_ = m_ <= kStoredGramRows;
   factor_only_ = !gram_stored_ && n_ > kFactorOnlyVariables;
-  if (gram_stored_) G_.resize(m_, m_);
+  allocate_arena();
   bounds_.resize(2 * m_);
   w_.resize(n_);
   aw_.resize(m_);
@@ -141,22 +139,45 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   rd_.resize(n_);
   side_.assign(static_cast<std::size_t>(m_), kOut);
   n_w_ = 0;
-  // One allocation for the working set's factorisation: six (n+1)-vectors (D, f, u, tmp, y0,
-  // y; zeroed), G's diagonal (written by factorize()) and then its unit lower factor, packed by
-  // columns (column k holds L(k, 0..k−1) at offset k(k−1)/2, lt_col()): members are at most n, so
-  // at most n(n−1)/2 doubles are used; n(n+1)/2 are allocated, half the (n+1)² square of before.
-  // Every factor entry is written when its member enters before it is read, so no zero fill:
-  // only the leading columns a typical working set uses are touched here (the rest of the
-  // pages stay untouched until a working set grows into them; on quad_hover_N100 the square
-  // (n+1)² block was 313 of the set-up's 1266 page faults).
-  const Index packed = n_ * (n_ + 1) / 2;
-  ldl_storage_.resize(lt_offset(0) + packed);
-  ldl_storage_.head(lt_offset(0) + std::min<Index>(packed, 64 * 63 / 2)).setZero();
   cert_storage_.setZero(m_ + n_);
   solution_.resize(qp);
   certificate_.resize(qp);
   factorize(qp);
   set_up_ = true;
+}
+
+// The arena's blocks (dimensions set, gram_stored_ and factor_only_ decided), in the order of
+// their first use; offsets rounded up to 8 doubles (64 bytes). The working set's factorisation
+// comes last: six (n+1)-vectors (D, f, u, tmp, y0, y; zeroed), G's diagonal (written by
+// factorize()) and then its unit lower factor, packed by columns (column k holds L(k, 0..k−1) at
+// offset k(k−1)/2, lt_col()): members are at most n, so at most n(n−1)/2 doubles are used;
+// n(n+1)/2 are allocated, half the (n+1)² square of before. Every factor entry is written when
+// its member enters before it is read, so no zero fill: only the leading columns a typical
+// working set uses are touched here (the rest of the pages stay untouched until a working set
+// grows into them; on quad_hover_N100 the square (n+1)² block was 313 of the set-up's 1266 page
+// faults).
+void DenseActiveSetSolver::allocate_arena() {
+  const bool keep_factor = factor_only_ || n_ > kProductVariables;
+  g_order_ = gram_stored_ ? m_ : 0;
+  h_order_ = factor_only_ ? 0 : n_;
+  l_order_ = keep_factor ? n_ : 0;
+  u_order_ = !factor_only_ && n_ > kProductVariables ? n_ : 0;
+  Index end = 0;
+  auto place = [&end](Index size) {
+    const Index offset = end;
+    end += (size + 7) / 8 * 8;
+    return offset;
+  };
+  off_h_ = place(h_order_ * h_order_);
+  off_l_ = place(l_order_ * l_order_);
+  off_a_ = place(m_gen_ * n_);
+  off_mt_ = place(n_ * m_);
+  off_g_ = place(g_order_ * g_order_);
+  const Index packed = n_ * (n_ + 1) / 2;
+  off_ldl_ = place(lt_offset(0) + packed);
+  off_u_ = place(u_order_ * u_order_);
+  arena_.resize(end);
+  std::fill_n(arena(off_ldl_), lt_offset(0) + std::min<Index>(packed, 64 * 63 / 2), 0.0);
 }
 
 void DenseActiveSetSolver::factorize(const DenseQp& qp) {
@@ -165,21 +186,20 @@ void DenseActiveSetSolver::factorize(const DenseQp& qp) {
   factor_valid_ = false;  // the working set is kept, its factorisation is rebuilt
 }
 
-// H_ (or L_), H⁻¹ (hinv()) and the bounds that depend on them; throws for an asymmetric or not
+// H() (or L()), H⁻¹ (hinv()) and the bounds that depend on them; throws for an asymmetric or not
 // positive definite H.
 void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
-  // The Cholesky factor is kept (in L_) only where a solve reads it: h_solve() above
+  // The Cholesky factor is kept (in L()) only where a solve reads it: h_solve() above
   // kProductVariables, l_solve()/h_times() on the factor-only path. Otherwise no factor is
   // formed: H is inverted in place in H⁻¹'s storage (hinv()) by the symmetric sweep, which at
   // these sizes takes half the time of a Cholesky factorisation and the inverse from it
   // (di_track: 1100 -> 550 cycles; detail::spd_inverse_by_sweep()). In place means no n²
   // temporary and its fresh pages at every set-up. The factor-only
-  // path reads H through L_ alone (h_times(), the only reader of that triangle), so it keeps no
+  // path reads H through L() alone (h_times(), the only reader of that triangle), so it keeps no
   // separate copy of H, nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100,
   // 2.6 MB of fresh pages).
   const bool keep_factor = factor_only_ || n_ > kProductVariables;
-  if (keep_factor) L_.resize(n_, n_);
-  Eigen::Ref<Matrix> factor = keep_factor ? Eigen::Ref<Matrix>(L_) : hinv();
+  Eigen::Ref<Matrix> factor = keep_factor ? Eigen::Ref<Matrix>(L()) : hinv();
   const Symmetrised sym = symmetrise(qp.H, factor);
   if (!(sym.asymmetry <= sym.symmetric_tol)) {
     // The first check of DenseQp::validate_except_definiteness(): the same named error.
@@ -192,7 +212,7 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
   if (factor_only_) {
     h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
   } else {
-    H_ = factor;
+    H() = factor;
   }
   // The pivots of the sweep are those of H = L D Lᵀ, D_kk = L_kk² of the Cholesky factor.
   bool factorised = false;
@@ -214,17 +234,17 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
        << "; add a small regularisation such as H + 1e-8·max|H_ii|·I";
     throw InvalidArgument("H", os.str());
   }
-  if (factor_only_) h_diag_excess_ -= L_.diagonal();
-  // Lᵀ and 1/L_ii for h_solve()'s substitutions, which run above kProductVariables only (U_'s
+  if (factor_only_) h_diag_excess_ -= L().diagonal();
+  // Lᵀ and 1/L_ii for h_solve()'s substitutions, which run above kProductVariables only (U()'s
   // strict lower triangle is never read either).
   if (!factor_only_ && n_ > kProductVariables) {
-    U_ = L_.transpose();
-    L_diag_inv_ = L_.diagonal().cwiseInverse();
+    U() = L().transpose();
+    L_diag_inv_ = L().diagonal().cwiseInverse();
   }
   // With the factor kept: H⁻¹ = L⁻ᵀL⁻¹ from it (dpotri's route, n³/3 multiply-adds;
   // src/qp/spd_inverse.hpp), exactly symmetric.
   if (keep_factor) {
-    hinv() = L_;
+    hinv() = L();
     detail::spd_inverse_from_factor(hinv());
   }
   // w = H⁻¹g by the product with the explicit inverse has a residual ‖g − Hw‖ of order
@@ -237,17 +257,17 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
                       hinv().cwiseAbs().colwise().sum().maxCoeff();
 }
 
-// A_gen_, the rows' nonzero column ranges, H⁻¹A_genᵀ and (stored or its diagonal) G.
+// A_gen(), the rows' nonzero column ranges, H⁻¹A_genᵀ and (stored or its diagonal) G.
 void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
-  A_gen_.topRows(m_eq_) = qp.A_eq;
-  A_gen_.bottomRows(m_c_) = qp.C;
+  A_gen().topRows(m_eq_) = qp.A_eq;
+  A_gen().bottomRows(m_c_) = qp.C;
   // Exploit the zero pattern of condensed constraint rows (a state row of stage k only
   // involves u_0..u_{k-1}): dot products run over the nonzero column range only.
   Index band = 0;
   for (Index i = 0; i < m_gen_; ++i) {
     Index b = 0, e = n_;
-    while (b < n_ && A_gen_(i, b) == 0.0) ++b;
-    while (e > b && A_gen_(i, e - 1) == 0.0) --e;
+    while (b < n_ && A_gen()(i, b) == 0.0) ++b;
+    while (e > b && A_gen()(i, e - 1) == 0.0) --e;
     row_begins()[i] = b;
     row_ends()[i] = e;
     band += e - b;
@@ -272,22 +292,22 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
   // (interleaved with DAQP's set-up: 1.66 -> 1.80 µs, where the loops give 1.60).
   if (dense_rows_ && n_ * n_ * m_gen_ <= kLoopProductMultiplyAdds) {
     for (Index j = 0; j < m_gen_; ++j) {
-      double* __restrict out = MT_.col(j).data();
+      double* __restrict out = MT().col(j).data();
       for (Index i = 0; i < n_; ++i) out[i] = 0.0;
-      const double* a = A_gen_.row(j).data();
+      const double* a = A_gen().row(j).data();
       for (Index k = 0; k < n_; ++k) {
         const double ak = a[k];
         if (ak == 0.0) continue;
-        const double* __restrict h = MT_.col(m_gen_ + k).data();  // H⁻¹'s column k
+        const double* __restrict h = MT().col(m_gen_ + k).data();  // H⁻¹'s column k
         for (Index i = 0; i < n_; ++i) out[i] += ak * h[i];
       }
     }
   } else if (dense_rows_) {
-    MT_.leftCols(m_gen_).noalias() = hinv() * A_gen_.transpose();
+    MT().leftCols(m_gen_).noalias() = hinv() * A_gen().transpose();
   } else {
     const std::vector<detail::RowGroup> groups =
         detail::band_groups(row_begins(), row_ends(), m_gen_);
-    detail::times_banded_transpose(hinv(), A_gen_, groups, MT_.leftCols(m_gen_));
+    detail::times_banded_transpose(hinv(), A_gen(), groups, MT().leftCols(m_gen_));
   }
   if (gram_stored_) {
     // Every block exactly symmetric: A H⁻¹Aᵀ from its lower triangle (one blocked product,
@@ -296,27 +316,27 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
     // from the sweep or dpotri's route.
     if (m_gen_ * m_gen_ * n_ <= kLoopProductMultiplyAdds) {
       for (Index j = 0; j < m_gen_; ++j) {
-        const double* __restrict mt = MT_.col(j).data();
-        double* __restrict g = G_.col(j).data();
+        const double* __restrict mt = MT().col(j).data();
+        double* __restrict g = G().col(j).data();
         for (Index i = j; i < m_gen_; ++i) {
-          const double* __restrict a = A_gen_.row(i).data();
+          const double* __restrict a = A_gen().row(i).data();
           double acc = 0.0;
           for (Index k = 0; k < n_; ++k) acc += a[k] * mt[k];
           g[i] = acc;
         }
       }
     } else {
-      G_.topLeftCorner(m_gen_, m_gen_).noalias() = A_gen_ * MT_.leftCols(m_gen_);
+      G().topLeftCorner(m_gen_, m_gen_).noalias() = A_gen() * MT().leftCols(m_gen_);
     }
-    detail::mirror_lower(G_.topLeftCorner(m_gen_, m_gen_));
-    G_.topRightCorner(m_gen_, n_) = MT_.leftCols(m_gen_).transpose();
-    G_.bottomRows(n_) = MT_;
-    for (Index i = 0; i < m_; ++i) g_diag()[i] = G_(i, i);
+    detail::mirror_lower(G().topLeftCorner(m_gen_, m_gen_));
+    G().topRightCorner(m_gen_, n_) = MT().leftCols(m_gen_).transpose();
+    G().bottomRows(n_) = MT();
+    for (Index i = 0; i < m_; ++i) g_diag()[i] = G()(i, i);
   } else {
     // Above kStoredGramRows rows G is not stored: its entries are formed on demand by gram()
     // and only its diagonal is kept (see kStoredGramRows).
     for (Index i = 0; i < m_gen_; ++i) g_diag()[i] = gram(i, i);
-    for (Index i = 0; i < n_; ++i) g_diag()[m_gen_ + i] = MT_(i, m_gen_ + i);
+    for (Index i = 0; i < n_; ++i) g_diag()[m_gen_ + i] = MT()(i, m_gen_ + i);
   }
 }
 
@@ -333,7 +353,7 @@ void DenseActiveSetSolver::update_matrices(const DenseQp& qp) {
     check_finite(qp.A_eq, "A_eq");
     check_finite(qp.C, "C");
   }
-  // factorize() overwrites the stored copies of H (H_, L_ or H⁻¹'s storage) before it can find
+  // factorize() overwrites the stored copies of H (H(), L() or H⁻¹'s storage) before it can find
   // that H is not positive definite: the solver is not set up (solve() returns NotSetUp) until
   // an update_matrices() succeeds.
   set_up_ = false;
@@ -371,13 +391,13 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
 // out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
 void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
   if (dense_rows_) {
-    out.head(m_gen_).noalias() = A_gen_ * x;
+    out.head(m_gen_).noalias() = A_gen() * x;
     return;
   }
   for (Index i = 0; i < m_gen_; ++i) {
     const Index b = row_begin(i);
     const Index e = row_end(i);
-    out(i) = A_gen_.row(i).segment(b, e - b).dot(x.segment(b, e - b).transpose());
+    out(i) = A_gen().row(i).segment(b, e - b).dot(x.segment(b, e - b).transpose());
   }
 }
 
@@ -388,15 +408,15 @@ void DenseActiveSetSolver::update_constraint_values() noexcept {
   double* __restrict cz = cz_.data();
   Index k = 0;
   for (; k + 4 <= n_w_; k += 4) {
-    const double* __restrict c0 = G_.col(ws_rows()[k]).data();
-    const double* __restrict c1 = G_.col(ws_rows()[k + 1]).data();
-    const double* __restrict c2 = G_.col(ws_rows()[k + 2]).data();
-    const double* __restrict c3 = G_.col(ws_rows()[k + 3]).data();
+    const double* __restrict c0 = G().col(ws_rows()[k]).data();
+    const double* __restrict c1 = G().col(ws_rows()[k + 1]).data();
+    const double* __restrict c2 = G().col(ws_rows()[k + 2]).data();
+    const double* __restrict c3 = G().col(ws_rows()[k + 3]).data();
     const double y0 = ldl_y()[k], y1 = ldl_y()[k + 1], y2 = ldl_y()[k + 2], y3 = ldl_y()[k + 3];
     for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i] + y1 * c1[i] + y2 * c2[i] + y3 * c3[i];
   }
   for (; k < n_w_; ++k) {
-    const double* __restrict c0 = G_.col(ws_rows()[k]).data();
+    const double* __restrict c0 = G().col(ws_rows()[k]).data();
     const double y0 = ldl_y()[k];
     for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i];
   }
@@ -408,14 +428,14 @@ void DenseActiveSetSolver::update_constraint_values() noexcept {
 // M = A R⁻¹ instead of M Mᵀ (Arnström, Bemporad, Axehill, IEEE TAC 67 (2022) 4362–4369).
 // A general pair costs two dot products over the rows' nonzero bands.
 double DenseActiveSetSolver::gram(Index i, Index j) const noexcept {
-  if (gram_stored_) return G_(i, j);
-  if (i >= m_gen_) return MT_(i - m_gen_, j);  // H⁻¹'s block is exactly symmetric (factorize())
-  if (j >= m_gen_) return MT_(j - m_gen_, i);
+  if (gram_stored_) return G()(i, j);
+  if (i >= m_gen_) return MT()(i - m_gen_, j);  // H⁻¹'s block is exactly symmetric (factorize())
+  if (j >= m_gen_) return MT()(j - m_gen_, i);
   auto band_dot = [&](Index r, Index c) {
     const Index b = row_begin(r);
     const Index e = row_end(r);
-    const double* __restrict a = A_gen_.row(r).data();
-    const double* __restrict x = MT_.col(c).data();
+    const double* __restrict a = A_gen().row(r).data();
+    const double* __restrict x = MT().col(c).data();
     double s = 0.0;
     for (Index k = b; k < e; ++k) s += a[k] * x[k];
     return s;
@@ -432,8 +452,8 @@ double DenseActiveSetSolver::gram(Index i, Index j) const noexcept {
 void DenseActiveSetSolver::h_solve(double* __restrict x) const noexcept {
   const Index n = n_;
   const double* __restrict dinv = L_diag_inv_.data();
-  const double* __restrict L = L_.data();
-  const double* __restrict U = U_.data();
+  const double* __restrict L = arena(off_l_);
+  const double* __restrict U = arena(off_u_);
   const Index ld = n;
   // Forward: L y = x.
   Index j0 = 0;
@@ -480,22 +500,22 @@ void DenseActiveSetSolver::h_solve(double* __restrict x) const noexcept {
 
 // Without a stored G (long horizons) the cold first solve is bound by memory traffic rather
 // than flops: its first touch of each n² matrix after other work has evicted the caches
-// (performance.md, "Long horizons: the cold solve"). L_ holds the Cholesky factor in its lower
-// triangle and H's strict upper triangle above it (factorize()), so these two read L_ only:
+// (performance.md, "Long horizons: the cold solve"). L() holds the Cholesky factor in its lower
+// triangle and H's strict upper triangle above it (factorize()), so these two read L() only:
 // n² doubles for w, the products with H of the residual check and the refinement, instead of
-// L_'s and U_'s halves, H_ and H⁻¹ (4n²).
-// x <- H⁻¹x = L⁻ᵀ(L⁻¹x): two triangular solves on L_'s lower triangle (the second one by rows
-// of Lᵀ, i.e. dot products down L_'s columns), backward stable as h_solve().
+// L()'s and U()'s halves, H() and H⁻¹ (4n²).
+// x <- H⁻¹x = L⁻ᵀ(L⁻¹x): two triangular solves on L()'s lower triangle (the second one by rows
+// of Lᵀ, i.e. dot products down L()'s columns), backward stable as h_solve().
 void DenseActiveSetSolver::l_solve(Vector& x) const noexcept {
-  const auto lower = L_.triangularView<Eigen::Lower>();
+  const auto lower = L().triangularView<Eigen::Lower>();
   lower.solveInPlace(x);
   lower.transpose().solveInPlace(x);
 }
 
-// out = H x as the symmetric product over L_'s upper triangle (H's entries off the diagonal,
+// out = H x as the symmetric product over L()'s upper triangle (H's entries off the diagonal,
 // L's on it) corrected by (H_ii − L_ii)·x_i.
 void DenseActiveSetSolver::h_times(const Vector& x, Vector& out) const noexcept {
-  out.noalias() = L_.selfadjointView<Eigen::Upper>() * x;
+  out.noalias() = L().selfadjointView<Eigen::Upper>() * x;
   out.array() += h_diag_excess_.array() * x.array();
 }
 
@@ -598,7 +618,7 @@ double DenseActiveSetSolver::aw_at(Index row) const noexcept {
   const Index b = row_begin(row);
   const Index e = row_end(row);
   double s = 0.0;
-  for (Index j = b; j < e; ++j) s += A_gen_(row, j) * w_(j);
+  for (Index j = b; j < e; ++j) s += A_gen()(row, j) * w_(j);
   return s;
 }
 
@@ -659,7 +679,7 @@ void DenseActiveSetSolver::compute_primal() noexcept {
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double yk = ldl_y()[k];
-    z_.noalias() -= yk * MT_.col(row);
+    z_.noalias() -= yk * MT().col(row);
   }
   gen_rows_times(z_, cz_);
   cz_.tail(n_) = z_;
@@ -669,7 +689,7 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
   if (factor_only_) {
     h_times(z_, hz_);  // half the memory traffic (l_solve())
   } else {
-    hz_.noalias() = H_ * z_;
+    hz_.noalias() = H() * z_;
   }
   rd_ = hz_ + qp.g;
   // The largest distance |a_kᵀz − b_k| of a working-set row from its bound. A row inside its
@@ -687,7 +707,7 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
     if (row < m_gen_) {
       const Index b = row_begin(row);
       const Index e = row_end(row);
-      rd_.segment(b, e - b).noalias() += yk * A_gen_.row(row).segment(b, e - b).transpose();
+      rd_.segment(b, e - b).noalias() += yk * A_gen().row(row).segment(b, e - b).transpose();
     } else {
       rd_(row - m_gen_) += yk;
     }
@@ -750,8 +770,8 @@ double DenseActiveSetSolver::certificate_ray() noexcept {
     if (yi == 0.0) continue;
     const Index b = row_begin(i);
     const Index e = row_end(i);
-    ray().segment(b, e - b).noalias() += yi * A_gen_.row(i).segment(b, e - b).transpose();
-    scale += std::abs(yi) * A_gen_.row(i).segment(b, e - b).norm();
+    ray().segment(b, e - b).noalias() += yi * A_gen().row(i).segment(b, e - b).transpose();
+    scale += std::abs(yi) * A_gen().row(i).segment(b, e - b).norm();
   }
   return scale;
 }
@@ -805,7 +825,7 @@ bool DenseActiveSetSolver::certify() noexcept {
 void DenseActiveSetSolver::refine() noexcept {
   // A correction step: the product with the explicit inverse is accurate enough here and
   // cheaper than the two substitutions.
-  // Long horizons without G stored: L_ instead of H⁻¹, what the solve has just read (l_solve()).
+  // Long horizons without G stored: L() instead of H⁻¹, what the solve has just read (l_solve()).
   if (factor_only_) {
     hz_ = rd_;
     l_solve(hz_);
@@ -817,7 +837,7 @@ void DenseActiveSetSolver::refine() noexcept {
     const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
     double a_hr;
     if (row < m_gen_) {
-      a_hr = MT_.col(row).dot(rd_);  // a_rowᵀH⁻¹r_d
+      a_hr = MT().col(row).dot(rd_);  // a_rowᵀH⁻¹r_d
     } else {
       a_hr = hz_(row - m_gen_);
     }
@@ -829,7 +849,7 @@ void DenseActiveSetSolver::refine() noexcept {
     const Index row = ws_rows()[k];
     const double dy = ldl_tmp()[k];
     ldl_y()[k] += dy;
-    z_.noalias() -= dy * MT_.col(row);
+    z_.noalias() -= dy * MT().col(row);
   }
   gen_rows_times(z_, cz_);
   cz_.tail(n_) = z_;
@@ -875,13 +895,13 @@ void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
     w_.noalias() = hinv() * qp.g;
     if (w_residual_bound_ > 1e-2 * settings_.tol_dual) {
       rd_ = qp.g;  // rd_ is scratch until compute_residuals()
-      rd_.noalias() -= H_ * w_;
+      rd_.noalias() -= H() * w_;
       w_.noalias() += hinv() * rd_;
     }
   } else {
     w_ = qp.g;
     if (factor_only_) {
-      l_solve(w_);  // L_ only (see there)
+      l_solve(w_);  // L() only (see there)
     } else {
       h_solve(w_.data());
     }
@@ -926,14 +946,14 @@ double DenseActiveSetSolver::rounding_floor(Index p) const noexcept {
   double spread = w_.lpNorm<Eigen::Infinity>();
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
-    const double col = MT_.col(row).lpNorm<Eigen::Infinity>();
+    const double col = MT().col(row).lpNorm<Eigen::Infinity>();
     spread += std::abs(ldl_y()[k]) * col;
   }
   double a1 = 1.0;
   if (p < m_gen_) {
     const Index b = row_begin(p);
     const Index e = row_end(p);
-    a1 = A_gen_.row(p).segment(b, e - b).lpNorm<1>();
+    a1 = A_gen().row(p).segment(b, e - b).lpNorm<1>();
   }
   return 64.0 * std::numeric_limits<double>::epsilon() * spread * a1;
 }

@@ -165,7 +165,7 @@ std::vector<RowGroup> band_groups(const Index* begin, const Index* end, Index m)
   return groups;
 }
 
-void times_banded_transpose(Eigen::Ref<const Matrix> S, const RowMatrix& A,
+void times_banded_transpose(Eigen::Ref<const Matrix> S, Eigen::Ref<const RowMatrix> A,
                             const std::vector<RowGroup>& groups, Eigen::Ref<Matrix> out) {
   for (const RowGroup& g : groups) {
     const Index w = g.end - g.begin;

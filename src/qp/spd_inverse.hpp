@@ -49,7 +49,7 @@ std::vector<RowGroup> band_groups(const Index* begin, const Index* end, Index m)
 
 /// out = S Aᵀ for a symmetric n x n matrix S and the banded m x n matrix A, by groups:
 /// out(:, group) = S(:, range) A(group, range)ᵀ.
-void times_banded_transpose(Eigen::Ref<const Matrix> S, const RowMatrix& A,
+void times_banded_transpose(Eigen::Ref<const Matrix> S, Eigen::Ref<const RowMatrix> A,
                             const std::vector<RowGroup>& groups, Eigen::Ref<Matrix> out);
 
 }  // namespace trackmpc::qp::detail

@@ -66,6 +66,7 @@ class DenseActiveSetSolver {
   Index working_set_size() const noexcept { return n_w_; }
 
  private:
+  void allocate_arena();              // arena_'s blocks, by the dimensions
   void factorize(const DenseQp& qp);  // invert_hessian() then form_gram()
   void invert_hessian(const DenseQp& qp);
   void form_gram(const DenseQp& qp);
@@ -78,10 +79,10 @@ class DenseActiveSetSolver {
   Status add_row(Index p, int side, double violation, int& iterations,
                  bool refine_first) noexcept;                // GI step 2
   Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
-  void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L_
-  // G not stored (long horizons): products with H and H⁻¹ that read L_ only, see the source.
-  void l_solve(Vector& x) const noexcept;  // x <- H⁻¹x from L_'s lower triangle
-  void h_times(const Vector& x, Vector& out) const noexcept;  // out = H x from L_'s upper one
+  void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L()
+  // G not stored (long horizons): products with H and H⁻¹ that read L() only, see the source.
+  void l_solve(Vector& x) const noexcept;  // x <- H⁻¹x from L()'s lower triangle
+  void h_times(const Vector& x, Vector& out) const noexcept;  // out = H x from L()'s upper one
   double gram(Index i, Index j) const noexcept;               // G_ij = a_iᵀH⁻¹a_j (all rows)
   void update_constraint_values() noexcept;                   // cz_ -= G_{:,W} y_W (G stored)
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
@@ -117,14 +118,32 @@ class DenseActiveSetSolver {
   Index m_gen_ = 0;  // m_eq_ + m_c_
   Index m_ = 0;      // all rows: general rows then one row per variable bound
 
-  Matrix H_;  // H, symmetrised (empty on the factor-only path: L_ holds it, see factorize())
-  Matrix L_;  // Cholesky factor of H = L Lᵀ, lower triangle (64 < n or factor-only; else empty)
-  Matrix U_;  // Lᵀ for h_solve()'s back substitution (64 < n, not factor-only; else empty)
+  // The set-up's matrices and the working set's factor in one allocation (arena_, each block at
+  // a 64-byte aligned offset; accessors below). One block rather than six: freed, a block of
+  // this size raises glibc's dynamic mmap and trim thresholds, so the next set-up of a solver
+  // of the same size reuses its pages instead of faulting fresh ones in (docs/qp.md,
+  // "Repeated set-ups and the allocator").
+  Vector arena_;
+  Index off_a_ = 0, off_mt_ = 0, off_g_ = 0, off_h_ = 0, off_l_ = 0, off_u_ = 0, off_ldl_ = 0;
+  Index g_order_ = 0, h_order_ = 0, l_order_ = 0, u_order_ = 0;  // 0: the block is absent
+  double* arena(Index offset) noexcept { return arena_.data() + offset; }
+  const double* arena(Index offset) const noexcept { return arena_.data() + offset; }
+  // H, symmetrised (absent on the factor-only path: L() holds it, see factorize()).
+  Eigen::Map<Matrix> H() noexcept { return {arena(off_h_), h_order_, h_order_}; }
+  Eigen::Map<const Matrix> H() const noexcept { return {arena(off_h_), h_order_, h_order_}; }
+  // Cholesky factor of H = L Lᵀ, lower triangle (64 < n or factor-only; else absent).
+  Eigen::Map<Matrix> L() noexcept { return {arena(off_l_), l_order_, l_order_}; }
+  Eigen::Map<const Matrix> L() const noexcept { return {arena(off_l_), l_order_, l_order_}; }
+  // Lᵀ for h_solve()'s back substitution (64 < n, not factor-only; else absent).
+  Eigen::Map<Matrix> U() noexcept { return {arena(off_u_), u_order_, u_order_}; }
+  Eigen::Map<const Matrix> U() const noexcept { return {arena(off_u_), u_order_, u_order_}; }
   Vector L_diag_inv_;              // 1 / L_ii (h_solve(): 64 < n, not factor-only)
   double w_residual_bound_ = 1.0;  // relative residual bound of w = H⁻¹g by the inverse
-  Vector h_diag_excess_;  // H_ii − L_ii (factor-only: h_times() takes H's off-diagonal from L_)
+  Vector h_diag_excess_;  // H_ii − L_ii (factor-only: h_times() takes H's off-diagonal from L())
   double h_norm_ = 0.0;   // ‖H‖∞ (accept(): the rounding floor of the stationarity residual)
-  RowMatrix A_gen_;       // general rows [A_eq; C], row-major
+  // General rows [A_eq; C], row-major.
+  Eigen::Map<RowMatrix> A_gen() noexcept { return {arena(off_a_), m_gen_, n_}; }
+  Eigen::Map<const RowMatrix> A_gen() const noexcept { return {arena(off_a_), m_gen_, n_}; }
   // Index storage, one allocation: the working set's rows (ws_rows(), n+1 slots), then the
   // nonzero column range [row_begin(i), row_end(i)) of each general row.
   std::vector<Index> index_storage_;
@@ -137,17 +156,15 @@ class DenseActiveSetSolver {
   bool dense_rows_ = false;  // A_gen x as one dense product rather than per-row band dots
   // H⁻¹Aᵀ over all m rows, n x m: H⁻¹A_genᵀ, then H⁻¹ itself (the bound rows' identity), so
   // that a row's column is one contiguous column for every kind of row.
-  Matrix MT_;
-  Eigen::Block<Matrix, Eigen::Dynamic, Eigen::Dynamic, true> hinv() noexcept {
-    return MT_.rightCols(n_);
-  }
-  Eigen::Block<const Matrix, Eigen::Dynamic, Eigen::Dynamic, true> hinv() const noexcept {
-    return MT_.rightCols(n_);
-  }
+  Eigen::Map<Matrix> MT() noexcept { return {arena(off_mt_), n_, m_}; }
+  Eigen::Map<const Matrix> MT() const noexcept { return {arena(off_mt_), n_, m_}; }
+  Eigen::Map<Matrix> hinv() noexcept { return {arena(off_mt_) + n_ * m_gen_, n_, n_}; }
+  Eigen::Map<const Matrix> hinv() const noexcept { return {arena(off_mt_) + n_ * m_gen_, n_, n_}; }
   // The dual Gram matrix A H⁻¹ Aᵀ over all m rows (bounds = identity rows), stored only for
   // small m (gram_stored_, see kStoredGramRows in the source); its diagonal always.
   bool gram_stored_ = false;
-  Matrix G_;                  // its diagonal: g_diag() in ldl_storage_
+  Eigen::Map<Matrix> G() noexcept { return {arena(off_g_), g_order_, g_order_}; }
+  Eigen::Map<const Matrix> G() const noexcept { return {arena(off_g_), g_order_, g_order_}; }
   bool factor_only_ = false;  // G not stored and n large: l_solve()/h_times() (see the source)
 
   // Per-solve data.
@@ -172,19 +189,18 @@ class DenseActiveSetSolver {
   // multipliers y), the m diagonal entries of the Gram matrix G, then L packed by columns:
   // lt_col(k)[j] = L(k, j) for j < k (row k of L). L, D and y persist between solves (the hot
   // start).
-  Vector ldl_storage_;
-  double* ldl_d() noexcept { return ldl_storage_.data(); }
-  const double* ldl_d() const noexcept { return ldl_storage_.data(); }
-  double* ldl_f() noexcept { return ldl_storage_.data() + (n_ + 1); }
-  double* ldl_u() noexcept { return ldl_storage_.data() + 2 * (n_ + 1); }
-  double* ldl_tmp() noexcept { return ldl_storage_.data() + 3 * (n_ + 1); }
-  double* ldl_y0() noexcept { return ldl_storage_.data() + 4 * (n_ + 1); }
-  double* ldl_y() noexcept { return ldl_storage_.data() + 5 * (n_ + 1); }
-  const double* ldl_y() const noexcept { return ldl_storage_.data() + 5 * (n_ + 1); }
-  double* g_diag() noexcept { return ldl_storage_.data() + 6 * (n_ + 1); }
-  const double* g_diag() const noexcept { return ldl_storage_.data() + 6 * (n_ + 1); }
-  double* lt_col(Index k) noexcept { return ldl_storage_.data() + lt_offset(k); }
-  const double* lt_col(Index k) const noexcept { return ldl_storage_.data() + lt_offset(k); }
+  double* ldl_d() noexcept { return arena(off_ldl_); }
+  const double* ldl_d() const noexcept { return arena(off_ldl_); }
+  double* ldl_f() noexcept { return arena(off_ldl_) + (n_ + 1); }
+  double* ldl_u() noexcept { return arena(off_ldl_) + 2 * (n_ + 1); }
+  double* ldl_tmp() noexcept { return arena(off_ldl_) + 3 * (n_ + 1); }
+  double* ldl_y0() noexcept { return arena(off_ldl_) + 4 * (n_ + 1); }
+  double* ldl_y() noexcept { return arena(off_ldl_) + 5 * (n_ + 1); }
+  const double* ldl_y() const noexcept { return arena(off_ldl_) + 5 * (n_ + 1); }
+  double* g_diag() noexcept { return arena(off_ldl_) + 6 * (n_ + 1); }
+  const double* g_diag() const noexcept { return arena(off_ldl_) + 6 * (n_ + 1); }
+  double* lt_col(Index k) noexcept { return arena(off_ldl_ + lt_offset(k)); }
+  const double* lt_col(Index k) const noexcept { return arena(off_ldl_ + lt_offset(k)); }
   Index lt_offset(Index k) const noexcept { return 6 * (n_ + 1) + m_ + k * (k - 1) / 2; }
   bool factor_valid_ = false;  // the factor matches ws_rows()[0..n_w_)
 
