@@ -146,15 +146,16 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   set_up_ = true;
 }
 
-// The arena's blocks (dimensions set, gram_stored_ and factor_only_ decided), in the order of
-// their first use; offsets rounded up to 8 doubles (64 bytes). The working set's factorisation
-// comes last: six (n+1)-vectors (D, f, u, tmp, y0, y; zeroed), G's diagonal (written by
-// factorize()) and then its unit lower factor, packed by columns (column k holds L(k, 0..k−1) at
-// offset k(k−1)/2, lt_col()): members are at most n, so at most n(n−1)/2 doubles are used;
-// n(n+1)/2 are allocated, half the (n+1)² square of before. Every factor entry is written when
-// its member enters before it is read, so no zero fill: only the leading columns a typical
-// working set uses are touched here (the rest of the pages stay untouched until a working set
-// grows into them; on quad_hover_N100 the square (n+1)² block was 313 of the set-up's 1266 page
+// The arena's blocks (dimensions set, gram_stored_ and factor_only_ decided): H, L, A_gen,
+// H⁻¹[A_genᵀ I], G, the working set's factorisation and Lᵀ, the absent ones empty; offsets
+// rounded up to 8 doubles (64 bytes from the arena's start). The working set's factorisation:
+// six (n+1)-vectors (D, f, u, tmp, y0, y; zeroed), G's diagonal (written by factorize()) and
+// then its unit lower factor, packed by columns (column k holds L(k, 0..k−1) at offset
+// k(k−1)/2, lt_col()): members are at most n, so at most n(n−1)/2 doubles are used; n(n+1)/2
+// are allocated, half the (n+1)² square of before. Every factor entry is written when its
+// member enters before it is read, so no zero fill: only the leading columns a typical working
+// set uses are touched here (the rest of the pages stay untouched until a working set grows
+// into them; on quad_hover_N100 the square (n+1)² block was 313 of the set-up's 1266 page
 // faults).
 void DenseActiveSetSolver::allocate_arena() {
   const bool keep_factor = factor_only_ || n_ > kProductVariables;

@@ -119,10 +119,11 @@ class DenseActiveSetSolver {
   Index m_ = 0;      // all rows: general rows then one row per variable bound
 
   // The set-up's matrices and the working set's factor in one allocation (arena_, each block at
-  // a 64-byte aligned offset; accessors below). One block rather than six: freed, a block of
-  // this size raises glibc's dynamic mmap and trim thresholds, so the next set-up of a solver
-  // of the same size reuses its pages instead of faulting fresh ones in (docs/qp.md,
-  // "Repeated set-ups and the allocator").
+  // an offset of a multiple of 64 bytes from its start, which is aligned as Eigen aligns a
+  // Vector: 16 bytes in a portable build; the Maps below assume no alignment). One block
+  // rather than six: freed, a block of this size raises glibc's dynamic mmap and trim
+  // thresholds, so the next set-up of a solver of the same size reuses its pages instead of
+  // faulting fresh ones in (docs/qp.md, "Repeated set-ups and the allocator").
   Vector arena_;
   Index off_a_ = 0, off_mt_ = 0, off_g_ = 0, off_h_ = 0, off_l_ = 0, off_u_ = 0, off_ldl_ = 0;
   Index g_order_ = 0, h_order_ = 0, l_order_ = 0, u_order_ = 0;  // 0: the block is absent
