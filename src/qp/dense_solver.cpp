@@ -389,6 +389,17 @@ void DenseActiveSetSolver::reset_warm_start() noexcept {
   factor_valid_ = true;
 }
 
+// Its side's bound (an equality's lb = ub).
+double DenseActiveSetSolver::active_bound(Index row) const noexcept {
+  return side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
+}
+
+// cz_ = A z for every row (z_'s own entries for the bound rows).
+void DenseActiveSetSolver::constraint_values() noexcept {
+  gen_rows_times(z_, cz_);
+  cz_.tail(n_) = z_;
+}
+
 // out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
 void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
   if (dense_rows_) {
@@ -633,7 +644,7 @@ void DenseActiveSetSolver::ensure_aw() noexcept {
 void DenseActiveSetSolver::compute_multipliers() noexcept {
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
-    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
+    const double bound = active_bound(row);
     ldl_y()[k] = -(bound + aw_at(row));
   }
   factor_solve(ldl_y());
@@ -682,8 +693,7 @@ void DenseActiveSetSolver::compute_primal() noexcept {
     const double yk = ldl_y()[k];
     z_.noalias() -= yk * MT().col(row);
   }
-  gen_rows_times(z_, cz_);
-  cz_.tail(n_) = z_;
+  constraint_values();
 }
 
 void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
@@ -703,7 +713,7 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double yk = ldl_y()[k];
-    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
+    const double bound = active_bound(row);
     gap = std::max(gap, std::abs(cz_(row) - bound));
     if (row < m_gen_) {
       const Index b = row_begin(row);
@@ -835,7 +845,7 @@ void DenseActiveSetSolver::refine() noexcept {
   }
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
-    const double bound = side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
+    const double bound = active_bound(row);
     double a_hr;
     if (row < m_gen_) {
       a_hr = MT().col(row).dot(rd_);  // a_rowᵀH⁻¹r_d
@@ -852,8 +862,7 @@ void DenseActiveSetSolver::refine() noexcept {
     ldl_y()[k] += dy;
     z_.noalias() -= dy * MT().col(row);
   }
-  gen_rows_times(z_, cz_);
-  cz_.tail(n_) = z_;
+  constraint_values();
 }
 
 // Copies the bounds of every row into bounds_ (lb(), ub()) and checks the vectors: false for wrong
@@ -1116,8 +1125,7 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
     if (!(acceptance() <= accepted_before)) {
       z_ = cert_storage_.head(n_);
       for (Index k = 0; k < n_w_; ++k) ldl_y()[k] = cert_storage_[n_ + k];
-      gen_rows_times(z_, cz_);
-      cz_.tail(n_) = z_;
+      constraint_values();
       compute_residuals(qp);
       break;
     }

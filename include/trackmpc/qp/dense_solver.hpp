@@ -86,6 +86,7 @@ class DenseActiveSetSolver {
   double gram(Index i, Index j) const noexcept;               // G_ij = a_iᵀH⁻¹a_j (all rows)
   void update_constraint_values() noexcept;                   // cz_ -= G_{:,W} y_W (G stored)
   void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
+  void constraint_values() noexcept;                                 // cz_ = A z_ (all rows)
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
   bool factor_append(Index row, const double* f, double c) noexcept;
@@ -172,7 +173,8 @@ class DenseActiveSetSolver {
   Vector bounds_;  // the bounds of all rows, lower then upper (one allocation)
   double lb(Index row) const noexcept { return bounds_.data()[row]; }
   double ub(Index row) const noexcept { return bounds_.data()[m_ + row]; }
-  Vector w_;   // H⁻¹ g
+  double active_bound(Index row) const noexcept;  // the bound a working-set row is held at
+  Vector w_;                                      // H⁻¹ g
   Vector aw_;  // A w (all rows), computed when first needed (aw_full_)
   bool aw_full_ = false;
   Vector cz_;  // constraint values A z (all rows)
