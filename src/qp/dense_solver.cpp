@@ -130,23 +130,17 @@ DenseActiveSetSolver::DenseActiveSetSolver(const DenseQp& qp, const QpSettings& 
   gram_stored_ = m_ <= kStoredGramRows;
   factor_only_ = !gram_stored_ && n_ > kFactorOnlyVariables;
   allocate_arena();
-  bounds_.resize(2 * m_);
-  w_.resize(n_);
-  aw_.resize(m_);
-  cz_.resize(m_);
-  z_.setZero(n_);
-  hz_.resize(n_);
-  rd_.resize(n_);
   side_.assign(static_cast<std::size_t>(m_), kOut);
   n_w_ = 0;
-  cert_storage_.setZero(m_ + n_);
   solution_.resize(qp);
   certificate_.resize(qp);
   factorize(qp);
   set_up_ = true;
 }
 
-// The arena's blocks (dimensions set, gram_stored_ and factor_only_ decided): H, L, A_gen,
+// The arena's blocks (dimensions set, gram_stored_ and factor_only_ decided): the per-solve
+// vectors (the bounds, w, A w, A z, z, H z, the stationarity residual, the certificate's
+// scratch; z and the scratch zeroed), then H, L, A_gen,
 // H⁻¹[A_genᵀ I], G, the working set's factorisation and Lᵀ, the absent ones empty; offsets
 // rounded up to 8 doubles (64 bytes from the arena's start). The working set's factorisation:
 // six (n+1)-vectors (D, f, u, tmp, y0, y; zeroed), G's diagonal (written by factorize()) and
@@ -169,6 +163,14 @@ void DenseActiveSetSolver::allocate_arena() {
     end += (size + 7) / 8 * 8;
     return offset;
   };
+  off_bounds_ = place(2 * m_);
+  off_w_ = place(n_);
+  off_aw_ = place(m_);
+  off_cz_ = place(m_);
+  off_z_ = place(n_);
+  off_hz_ = place(n_);
+  off_rd_ = place(n_);
+  off_cert_ = place(m_ + n_);
   off_h_ = place(h_order_ * h_order_);
   off_l_ = place(l_order_ * l_order_);
   off_a_ = place(m_gen_ * n_);
@@ -178,6 +180,8 @@ void DenseActiveSetSolver::allocate_arena() {
   off_ldl_ = place(lt_offset(0) + packed);
   off_u_ = place(u_order_ * u_order_);
   arena_.resize(end);
+  z().setZero();
+  cert_storage().setZero();
   std::fill_n(arena(off_ldl_), lt_offset(0) + std::min<Index>(packed, 64 * 63 / 2), 0.0);
 }
 
@@ -394,14 +398,15 @@ double DenseActiveSetSolver::active_bound(Index row) const noexcept {
   return side_[static_cast<std::size_t>(row)] == kLower ? lb(row) : ub(row);
 }
 
-// cz_ = A z for every row (z_'s own entries for the bound rows).
+// cz() = A z for every row (z()'s own entries for the bound rows).
 void DenseActiveSetSolver::constraint_values() noexcept {
-  gen_rows_times(z_, cz_);
-  cz_.tail(n_) = z_;
+  gen_rows_times(z(), cz());
+  cz().tail(n_) = z();
 }
 
 // out.head(m_gen_) = A_gen x (the general rows' values; bound rows are x itself).
-void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const noexcept {
+void DenseActiveSetSolver::gen_rows_times(Eigen::Ref<const Vector> x,
+                                          Eigen::Ref<Vector> out) const noexcept {
   if (dense_rows_) {
     out.head(m_gen_).noalias() = A_gen() * x;
     return;
@@ -413,11 +418,11 @@ void DenseActiveSetSolver::gen_rows_times(const Vector& x, Vector& out) const no
   }
 }
 
-// cz_ -= G_{:,W} y_W, four columns at a time so that cz_ is loaded and stored once per four
+// cz() -= G_{:,W} y_W, four columns at a time so that cz() is loaded and stored once per four
 // columns (with G stored, this product is the main per-iteration cost of the cold first solve).
 void DenseActiveSetSolver::update_constraint_values() noexcept {
   const Index m = m_;
-  double* __restrict cz = cz_.data();
+  double* __restrict values = cz().data();
   Index k = 0;
   for (; k + 4 <= n_w_; k += 4) {
     const double* __restrict c0 = G().col(ws_rows()[k]).data();
@@ -425,12 +430,12 @@ void DenseActiveSetSolver::update_constraint_values() noexcept {
     const double* __restrict c2 = G().col(ws_rows()[k + 2]).data();
     const double* __restrict c3 = G().col(ws_rows()[k + 3]).data();
     const double y0 = ldl_y()[k], y1 = ldl_y()[k + 1], y2 = ldl_y()[k + 2], y3 = ldl_y()[k + 3];
-    for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i] + y1 * c1[i] + y2 * c2[i] + y3 * c3[i];
+    for (Index i = 0; i < m; ++i) values[i] -= y0 * c0[i] + y1 * c1[i] + y2 * c2[i] + y3 * c3[i];
   }
   for (; k < n_w_; ++k) {
     const double* __restrict c0 = G().col(ws_rows()[k]).data();
     const double y0 = ldl_y()[k];
-    for (Index i = 0; i < m; ++i) cz[i] -= y0 * c0[i];
+    for (Index i = 0; i < m; ++i) values[i] -= y0 * c0[i];
   }
 }
 
@@ -518,7 +523,7 @@ void DenseActiveSetSolver::h_solve(double* __restrict x) const noexcept {
 // L()'s and U()'s halves, H() and H⁻¹ (4n²).
 // x <- H⁻¹x = L⁻ᵀ(L⁻¹x): two triangular solves on L()'s lower triangle (the second one by rows
 // of Lᵀ, i.e. dot products down L()'s columns), backward stable as h_solve().
-void DenseActiveSetSolver::l_solve(Vector& x) const noexcept {
+void DenseActiveSetSolver::l_solve(Eigen::Ref<Vector> x) const noexcept {
   const auto lower = L().triangularView<Eigen::Lower>();
   lower.solveInPlace(x);
   lower.transpose().solveInPlace(x);
@@ -526,7 +531,8 @@ void DenseActiveSetSolver::l_solve(Vector& x) const noexcept {
 
 // out = H x as the symmetric product over L()'s upper triangle (H's entries off the diagonal,
 // L's on it) corrected by (H_ii − L_ii)·x_i.
-void DenseActiveSetSolver::h_times(const Vector& x, Vector& out) const noexcept {
+void DenseActiveSetSolver::h_times(Eigen::Ref<const Vector> x,
+                                   Eigen::Ref<Vector> out) const noexcept {
   out.noalias() = L().selfadjointView<Eigen::Upper>() * x;
   out.array() += h_diag_excess_.array() * x.array();
 }
@@ -625,19 +631,19 @@ bool DenseActiveSetSolver::rebuild_working_set() noexcept {
 
 // a_rowᵀw for one row (the general rows over their nonzero band; bound rows are w itself).
 double DenseActiveSetSolver::aw_at(Index row) const noexcept {
-  if (aw_full_) return aw_(row);
-  if (row >= m_gen_) return w_(row - m_gen_);
+  if (aw_full_) return aw()(row);
+  if (row >= m_gen_) return w()(row - m_gen_);
   const Index b = row_begin(row);
   const Index e = row_end(row);
   double s = 0.0;
-  for (Index j = b; j < e; ++j) s += A_gen()(row, j) * w_(j);
+  for (Index j = b; j < e; ++j) s += A_gen()(row, j) * w()(j);
   return s;
 }
 
 void DenseActiveSetSolver::ensure_aw() noexcept {
   if (aw_full_) return;
-  gen_rows_times(w_, aw_);
-  aw_.tail(n_) = w_;
+  gen_rows_times(w(), aw());
+  aw().tail(n_) = w();
   aw_full_ = true;
 }
 
@@ -687,22 +693,22 @@ bool DenseActiveSetSolver::fix_dual_signs(int& iterations) noexcept {
 
 void DenseActiveSetSolver::compute_primal() noexcept {
   // z = −H⁻¹(g + A_Wᵀ y_W) = −w − Σ_k y_k H⁻¹a_k.
-  z_ = -w_;
+  z() = -w();
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double yk = ldl_y()[k];
-    z_.noalias() -= yk * MT().col(row);
+    z().noalias() -= yk * MT().col(row);
   }
   constraint_values();
 }
 
 void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
   if (factor_only_) {
-    h_times(z_, hz_);  // half the memory traffic (l_solve())
+    h_times(z(), hz());  // half the memory traffic (l_solve())
   } else {
-    hz_.noalias() = H() * z_;
+    hz().noalias() = H() * z();
   }
-  rd_ = hz_ + qp.g;
+  rd() = hz() + qp.g;
   // The largest distance |a_kᵀz − b_k| of a working-set row from its bound. A row inside its
   // bound is no violation, but with a multiplier it is a complementarity error |y_k|·|a_kᵀz −
   // b_k|: the point is feasible and stationary, not optimal. On ill-conditioned working sets
@@ -714,32 +720,32 @@ void DenseActiveSetSolver::compute_residuals(const DenseQp& qp) noexcept {
     const Index row = ws_rows()[k];
     const double yk = ldl_y()[k];
     const double bound = active_bound(row);
-    gap = std::max(gap, std::abs(cz_(row) - bound));
+    gap = std::max(gap, std::abs(cz()(row) - bound));
     if (row < m_gen_) {
       const Index b = row_begin(row);
       const Index e = row_end(row);
-      rd_.segment(b, e - b).noalias() += yk * A_gen().row(row).segment(b, e - b).transpose();
+      rd().segment(b, e - b).noalias() += yk * A_gen().row(row).segment(b, e - b).transpose();
     } else {
-      rd_(row - m_gen_) += yk;
+      rd()(row - m_gen_) += yk;
     }
   }
   double prim = 0.0, cz_max = 0.0;
   for (Index i = 0; i < m_; ++i) {
-    prim = std::max(prim, std::max(lb(i) - cz_(i), cz_(i) - ub(i)));
-    cz_max = std::max(cz_max, std::abs(cz_(i)));
+    prim = std::max(prim, std::max(lb(i) - cz()(i), cz()(i) - ub(i)));
+    cz_max = std::max(cz_max, std::abs(cz()(i)));
   }
   info_.primal_residual = prim;
   working_set_gap_ = gap;
-  info_.dual_residual = rd_.lpNorm<Eigen::Infinity>();
+  info_.dual_residual = rd().lpNorm<Eigen::Infinity>();
   // Tolerances are absolute for O(1) data and relative beyond (OSQP's eps_abs + eps_rel·scale
   // with eps_rel = eps_abs): a QP scaled by 1e4 is as solved as the same QP unscaled.
   primal_scale_ = std::max(1.0, cz_max);
-  dual_scale_ = std::max({1.0, hz_.lpNorm<Eigen::Infinity>(), qp.g.lpNorm<Eigen::Infinity>()});
-  info_.objective = 0.5 * z_.dot(hz_) + qp.g.dot(z_);
+  dual_scale_ = std::max({1.0, hz().lpNorm<Eigen::Infinity>(), qp.g.lpNorm<Eigen::Infinity>()});
+  info_.objective = 0.5 * z().dot(hz()) + qp.g.dot(z());
 }
 
 void DenseActiveSetSolver::write_solution() noexcept {
-  solution_.z = z_;
+  solution_.z = z();
   solution_.y_eq.setZero();
   solution_.lam_c.setZero();
   solution_.lam_z.setZero();
@@ -832,41 +838,41 @@ bool DenseActiveSetSolver::certify() noexcept {
 
 // One step of iterative refinement of the working-set KKT system
 //   [H A_Wᵀ; A_W 0][δz; δy] = −[r_d; r_p]  ⇔  G_WW δy = r_p − A_W H⁻¹r_d,  δz = −H⁻¹(r_d + A_Wᵀδy),
-// which recovers the digits lost to an ill-conditioned H (needs rd_ and cz_ up to date).
+// which recovers the digits lost to an ill-conditioned H (needs rd() and cz() up to date).
 void DenseActiveSetSolver::refine() noexcept {
   // A correction step: the product with the explicit inverse is accurate enough here and
   // cheaper than the two substitutions.
   // Long horizons without G stored: L() instead of H⁻¹, what the solve has just read (l_solve()).
   if (factor_only_) {
-    hz_ = rd_;
-    l_solve(hz_);
+    hz() = rd();
+    l_solve(hz());
   } else {
-    hz_.noalias() = hinv() * rd_;  // hz_ is scratch here
+    hz().noalias() = hinv() * rd();  // hz() is scratch here
   }
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double bound = active_bound(row);
     double a_hr;
     if (row < m_gen_) {
-      a_hr = MT().col(row).dot(rd_);  // a_rowᵀH⁻¹r_d
+      a_hr = MT().col(row).dot(rd());  // a_rowᵀH⁻¹r_d
     } else {
-      a_hr = hz_(row - m_gen_);
+      a_hr = hz()(row - m_gen_);
     }
-    ldl_tmp()[k] = (cz_(row) - bound) - a_hr;
+    ldl_tmp()[k] = (cz()(row) - bound) - a_hr;
   }
   factor_solve(ldl_tmp());
-  z_ -= hz_;
+  z() -= hz();
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double dy = ldl_tmp()[k];
     ldl_y()[k] += dy;
-    z_.noalias() -= dy * MT().col(row);
+    z().noalias() -= dy * MT().col(row);
   }
   constraint_values();
 }
 
-// Copies the bounds of every row into bounds_ (lb(), ub()) and checks the vectors: false for wrong
-// sizes, NaN or infinite g/b_eq, NaN bounds, lb > ub, lb = +inf or ub = −inf.
+// Copies the bounds of every row into the bounds block (lb(), ub()) and checks the vectors: false
+// for wrong sizes, NaN or infinite g/b_eq, NaN bounds, lb > ub, lb = +inf or ub = −inf.
 bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
   if (qp.g.size() != n_ || qp.b_eq.size() != m_eq_ || qp.c_lb.size() != m_c_ ||
       qp.c_ub.size() != m_c_ || qp.z_lb.size() != n_ || qp.z_ub.size() != n_) {
@@ -875,8 +881,8 @@ bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
   if (!qp.g.allFinite() || !qp.b_eq.allFinite()) return false;
   // One pass over raw arrays per block (copy and check fused: on di_track the Eigen segment
   // copies and a separate check loop were 8 % of a hot-started solve).
-  double* __restrict lb = bounds_.data();
-  double* __restrict ub = bounds_.data() + m_;
+  double* __restrict lb = arena(off_bounds_);
+  double* __restrict ub = arena(off_bounds_) + m_;
   bool ok = true;
   auto copy = [&](const double* __restrict lo, const double* __restrict hi, Index offset,
                   Index count) {
@@ -902,18 +908,18 @@ bool DenseActiveSetSolver::load_data(const DenseQp& qp) noexcept {
 // then cost less (measured on the benchmark QPs, native build).
 void DenseActiveSetSolver::unconstrained_minimiser(const DenseQp& qp) noexcept {
   if (n_ <= kProductVariables) {
-    w_.noalias() = hinv() * qp.g;
+    w().noalias() = hinv() * qp.g;
     if (w_residual_bound_ > 1e-2 * settings_.tol_dual) {
-      rd_ = qp.g;  // rd_ is scratch until compute_residuals()
-      rd_.noalias() -= H() * w_;
-      w_.noalias() += hinv() * rd_;
+      rd() = qp.g;  // rd() is scratch until compute_residuals()
+      rd().noalias() -= H() * w();
+      w().noalias() += hinv() * rd();
     }
   } else {
-    w_ = qp.g;
+    w() = qp.g;
     if (factor_only_) {
-      l_solve(w_);  // L() only (see there)
+      l_solve(w());  // L() only (see there)
     } else {
-      h_solve(w_.data());
+      h_solve(w().data());
     }
   }
   // A w of every row is needed only once the solve takes a dual step with G stored (the
@@ -950,10 +956,10 @@ void DenseActiveSetSolver::hot_start(int& iterations) noexcept {
 // of 64). Computed (O(n·|W|)) only for violations below 1e-6·max(1, |violated bound|); 0
 // otherwise.
 double DenseActiveSetSolver::rounding_floor(Index p) const noexcept {
-  const bool upper = cz_(p) - ub(p) >= lb(p) - cz_(p);  // the violated side (finite)
-  const double v = upper ? cz_(p) - ub(p) : lb(p) - cz_(p);
+  const bool upper = cz()(p) - ub(p) >= lb(p) - cz()(p);  // the violated side (finite)
+  const double v = upper ? cz()(p) - ub(p) : lb(p) - cz()(p);
   if (!small_violation(v, upper ? ub(p) : lb(p))) return 0.0;
-  double spread = w_.lpNorm<Eigen::Infinity>();
+  double spread = w().lpNorm<Eigen::Infinity>();
   for (Index k = 0; k < n_w_; ++k) {
     const Index row = ws_rows()[k];
     const double col = MT().col(row).lpNorm<Eigen::Infinity>();
@@ -972,8 +978,8 @@ Index DenseActiveSetSolver::most_violated(int& side, double& violation) const no
   Index p = -1;
   for (Index i = 0; i < m_; ++i) {
     if (side_[static_cast<std::size_t>(i)] != kOut) continue;
-    const double vu = cz_(i) - ub(i);
-    const double vl = lb(i) - cz_(i);
+    const double vu = cz()(i) - ub(i);
+    const double vl = lb(i) - cz()(i);
     if (vu > violation) {
       violation = vu;
       p = i;
@@ -1097,7 +1103,7 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
   auto at_floor = [&] {
     return factor_only_ && std::max(info_.primal_residual, working_set_gap_) <= 1e-2 * tol_p &&
            info_.dual_residual <=
-               std::numeric_limits<double>::epsilon() * h_norm_ * z_.lpNorm<Eigen::Infinity>();
+               std::numeric_limits<double>::epsilon() * h_norm_ * z().lpNorm<Eigen::Infinity>();
   };
   // The acceptance test's measure, relative as documented: accepted if at most 1 (NaN, which
   // every comparison below fails, if a residual is NaN).
@@ -1117,14 +1123,14 @@ Status DenseActiveSetSolver::accept(const DenseQp& qp, Status status) noexcept {
     // pass on a nearly singular working set can leave the answer further from acceptance (or
     // NaN), and is then undone.
     const double accepted_before = acceptance();
-    cert_storage_.head(n_) = z_;
-    for (Index k = 0; k < n_w_; ++k) cert_storage_[n_ + k] = ldl_y()[k];
+    cert_storage().head(n_) = z();
+    for (Index k = 0; k < n_w_; ++k) cert_storage()[n_ + k] = ldl_y()[k];
     refine();
     compute_residuals(qp);
     const double after = residual();
     if (!(acceptance() <= accepted_before)) {
-      z_ = cert_storage_.head(n_);
-      for (Index k = 0; k < n_w_; ++k) ldl_y()[k] = cert_storage_[n_ + k];
+      z() = cert_storage().head(n_);
+      for (Index k = 0; k < n_w_; ++k) ldl_y()[k] = cert_storage()[n_ + k];
       constraint_values();
       compute_residuals(qp);
       break;
@@ -1223,7 +1229,7 @@ Status DenseActiveSetSolver::solve(const DenseQp& qp) noexcept {
     } else {
       // With G stored: the constraint values at the current dual point A z = −A w − G_{:,W} y_W.
       ensure_aw();
-      cz_ = -aw_;
+      cz() = -aw();
       update_constraint_values();
     }
     int s = 0;

@@ -71,7 +71,7 @@ class DenseActiveSetSolver {
   void invert_hessian(const DenseQp& qp);
   void form_gram(const DenseQp& qp);
   // Steps of solve().
-  bool load_data(const DenseQp& qp) noexcept;                // bounds_ of all rows, checks
+  bool load_data(const DenseQp& qp) noexcept;                // lb(), ub() of all rows, checks
   void unconstrained_minimiser(const DenseQp& qp) noexcept;  // w = H⁻¹g, A w
   void hot_start(int& iterations) noexcept;                  // previous working set, dual feasible
   Index most_violated(int& side, double& violation) const noexcept;
@@ -81,20 +81,22 @@ class DenseActiveSetSolver {
   Status accept(const DenseQp& qp, Status status) noexcept;  // residuals, refinement, test
   void h_solve(double* x) const noexcept;  // x <- H⁻¹x with the Cholesky factor L()
   // G not stored (long horizons): products with H and H⁻¹ that read L() only, see the source.
-  void l_solve(Vector& x) const noexcept;  // x <- H⁻¹x from L()'s lower triangle
-  void h_times(const Vector& x, Vector& out) const noexcept;  // out = H x from L()'s upper one
-  double gram(Index i, Index j) const noexcept;               // G_ij = a_iᵀH⁻¹a_j (all rows)
-  void update_constraint_values() noexcept;                   // cz_ -= G_{:,W} y_W (G stored)
-  void gen_rows_times(const Vector& x, Vector& out) const noexcept;  // out.head(m_gen_) = A_gen x
-  void constraint_values() noexcept;                                 // cz_ = A z_ (all rows)
+  void l_solve(Eigen::Ref<Vector> x) const noexcept;  // x <- H⁻¹x from L()'s lower triangle
+  void h_times(Eigen::Ref<const Vector> x,
+               Eigen::Ref<Vector> out) const noexcept;  // out = H x from L()'s upper one
+  double gram(Index i, Index j) const noexcept;         // G_ij = a_iᵀH⁻¹a_j (all rows)
+  void update_constraint_values() noexcept;             // cz() -= G_{:,W} y_W (G stored)
+  void gen_rows_times(Eigen::Ref<const Vector> x,
+                      Eigen::Ref<Vector> out) const noexcept;  // out.head(m_gen_) = A_gen x
+  void constraint_values() noexcept;                           // cz() = A z() (all rows)
   // Working-set factorisation G_WW = L D Lᵀ.
   void factor_solve(double* x) const noexcept;  // x <- G_WW⁻¹ x
   bool factor_append(Index row, const double* f, double c) noexcept;
   void factor_remove(Index k) noexcept;
   bool rebuild_working_set() noexcept;     // append ws_rows() one by one (drops dependent rows)
   void compute_multipliers() noexcept;     // y_W = -G_WW⁻¹(bound_W + (Aw)_W)
-  double aw_at(Index row) const noexcept;  // (A w)_row, from aw_ once it is full
-  void ensure_aw() noexcept;               // aw_ = A w for every row
+  double aw_at(Index row) const noexcept;  // (A w)_row, from aw() once it is full
+  void ensure_aw() noexcept;               // aw() = A w for every row
   bool fix_dual_signs(int& iterations) noexcept;
   void compute_primal() noexcept;  // z from w and y_W
   void compute_residuals(const DenseQp& qp) noexcept;
@@ -119,13 +121,20 @@ class DenseActiveSetSolver {
   Index m_gen_ = 0;  // m_eq_ + m_c_
   Index m_ = 0;      // all rows: general rows then one row per variable bound
 
-  // The set-up's matrices and the working set's factor in one allocation (arena_, each block at
-  // an offset of a multiple of 64 bytes from its start, which is aligned as Eigen aligns a
-  // Vector: 16 bytes in a portable build; the Maps below assume no alignment). One block
-  // rather than six: freed, a block of this size raises glibc's dynamic mmap and trim
-  // thresholds, so the next set-up of a solver of the same size reuses its pages instead of
-  // faulting fresh ones in (docs/qp.md, "Repeated set-ups and the allocator").
+  // The set-up's matrices, the working set's factor and the per-solve vectors in one allocation
+  // (arena_, each block at an offset of a multiple of 64 bytes from its start, which is aligned
+  // as Eigen aligns a Vector, to EIGEN_MAX_ALIGN_BYTES: 16 bytes in a portable build, 64 with
+  // AVX-512). The matrices' Maps assume no alignment, the vectors' (VectorMap) that one, which
+  // their blocks' starts have: with unaligned Maps the per-step solve was 3–6 % slower on
+  // di_track and quad_hover than with the separate Vectors of before. One block rather than
+  // fourteen: freed, a block of this size raises glibc's dynamic mmap and trim thresholds, so
+  // the next set-up of a solver of the same size reuses its pages instead of faulting fresh
+  // ones in, and a set-up makes 9 allocations instead of 17 (docs/qp.md, "Repeated set-ups and
+  // the allocator").
   Vector arena_;
+  static_assert(EIGEN_MAX_ALIGN_BYTES <= 64, "the arena's blocks start at multiples of 64 bytes");
+  using VectorMap = Eigen::Map<Vector, Eigen::AlignedMax>;  // a vector block of the arena
+  using ConstVectorMap = Eigen::Map<const Vector, Eigen::AlignedMax>;
   Index off_a_ = 0, off_mt_ = 0, off_g_ = 0, off_h_ = 0, off_l_ = 0, off_u_ = 0, off_ldl_ = 0;
   Index g_order_ = 0, h_order_ = 0, l_order_ = 0, u_order_ = 0;  // 0: the block is absent
   double* arena(Index offset) noexcept { return arena_.data() + offset; }
@@ -169,16 +178,29 @@ class DenseActiveSetSolver {
   Eigen::Map<const Matrix> G() const noexcept { return {arena(off_g_), g_order_, g_order_}; }
   bool factor_only_ = false;  // G not stored and n large: l_solve()/h_times() (see the source)
 
-  // Per-solve data.
-  Vector bounds_;  // the bounds of all rows, lower then upper (one allocation)
-  double lb(Index row) const noexcept { return bounds_.data()[row]; }
-  double ub(Index row) const noexcept { return bounds_.data()[m_ + row]; }
-  double active_bound(Index row) const noexcept;  // the bound a working-set row is held at
-  Vector w_;                                      // H⁻¹ g
-  Vector aw_;  // A w (all rows), computed when first needed (aw_full_)
+  // Per-solve data, in the arena's first blocks (allocate_arena()).
+  Index off_bounds_ = 0, off_w_ = 0, off_aw_ = 0, off_cz_ = 0, off_z_ = 0, off_hz_ = 0;
+  Index off_rd_ = 0, off_cert_ = 0;
+  // The bounds of all rows, lower then upper.
+  double lb(Index row) const noexcept { return arena(off_bounds_)[row]; }
+  double ub(Index row) const noexcept { return arena(off_bounds_)[m_ + row]; }
+  double active_bound(Index row) const noexcept;          // the bound a working-set row is held at
+  VectorMap w() noexcept { return {arena(off_w_), n_}; }  // H⁻¹ g
+  ConstVectorMap w() const noexcept { return {arena(off_w_), n_}; }
+  // A w (all rows), computed when first needed (aw_full_).
+  VectorMap aw() noexcept { return {arena(off_aw_), m_}; }
+  ConstVectorMap aw() const noexcept { return {arena(off_aw_), m_}; }
   bool aw_full_ = false;
-  Vector cz_;  // constraint values A z (all rows)
-  Vector z_, hz_, rd_;
+  // Constraint values A z (all rows).
+  VectorMap cz() noexcept { return {arena(off_cz_), m_}; }
+  ConstVectorMap cz() const noexcept { return {arena(off_cz_), m_}; }
+  // The primal point z, H z and the stationarity residual H z + g + Aᵀy.
+  VectorMap z() noexcept { return {arena(off_z_), n_}; }
+  ConstVectorMap z() const noexcept { return {arena(off_z_), n_}; }
+  VectorMap hz() noexcept { return {arena(off_hz_), n_}; }
+  ConstVectorMap hz() const noexcept { return {arena(off_hz_), n_}; }
+  VectorMap rd() noexcept { return {arena(off_rd_), n_}; }
+  ConstVectorMap rd() const noexcept { return {arena(off_rd_), n_}; }
   double primal_scale_ = 1.0, dual_scale_ = 1.0;  // of the acceptance test
   double working_set_gap_ = 0.0;  // max |a_kᵀz − b_k| over the working set (compute_residuals)
 
@@ -210,9 +232,9 @@ class DenseActiveSetSolver {
   // Infeasibility: a candidate certificate (one signed entry per row) and Aᵀ of it, in one
   // allocation (cert(), ray()), and the accepted certificate's relative residual and proven
   // least violation.
-  Vector cert_storage_;
-  Eigen::VectorBlock<Vector> cert() noexcept { return cert_storage_.head(m_); }
-  Eigen::VectorBlock<Vector> ray() noexcept { return cert_storage_.tail(n_); }
+  Eigen::Map<Vector> cert_storage() noexcept { return {arena(off_cert_), m_ + n_}; }
+  Eigen::Map<Vector> cert() noexcept { return {arena(off_cert_), m_}; }
+  Eigen::Map<Vector> ray() noexcept { return {arena(off_cert_) + m_, n_}; }
   double cert_residual_ = 0.0, cert_violation_ = 0.0;
   // Hashes of the working sets after the last additions of this solve (cycle detection).
   std::array<std::uint64_t, 16> seen_{};
