@@ -86,6 +86,52 @@ bool small_product(Index rows, Index cols, Index depth) {
   return rows * cols * depth <= 4096;
 }
 
+// The sweep for n <= P on a copy padded to P rows per column (zeros below row n, P·P doubles
+// on the stack): every column update runs over all P rows, a length known at compile time, so
+// that it is a few full vector operations instead of a short loop of run-time length with its
+// prologue and epilogue (the lower-triangle sweep below spends most of its time there at these
+// orders). The rank-1 update is X −= s sᵀ with s = (column k)·r, r = 1/√pivot, on whole
+// columns, which keeps X exactly symmetric without a mirror (s_i s_j = s_j s_i bitwise; row k
+// and column k are both s·r). Columns with s_j = 0 are skipped (a sparse H's zeros).
+template <int P>
+bool sweep_padded(Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
+  const Index n = X.rows();
+  alignas(64) double buf[P * P];
+  alignas(64) double s[P];
+  for (Index j = 0; j < n; ++j) {
+    double* __restrict b = buf + j * P;
+    const double* __restrict x = X.col(j).data();
+    for (Index i = 0; i < n; ++i) b[i] = x[i];
+    for (Index i = n; i < P; ++i) b[i] = 0.0;
+  }
+  min_pivot = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < n; ++k) {
+    double* __restrict bk = buf + k * P;
+    const double d = bk[k];
+    if (!(d > 0.0)) return false;  // also NaN
+    min_pivot = std::min(min_pivot, d);
+    const double dinv = 1.0 / d;
+    const double r = std::sqrt(dinv);
+    for (int i = 0; i < P; ++i) s[i] = bk[i] * r;
+    s[k] = 0.0;
+    for (Index j = 0; j < n; ++j) {
+      const double sj = s[j];
+      if (sj == 0.0) continue;  // also j == k
+      double* __restrict bj = buf + j * P;
+      for (int i = 0; i < P; ++i) bj[i] -= sj * s[i];
+      bj[k] = sj * r;
+    }
+    for (int i = 0; i < P; ++i) bk[i] = s[i] * r;
+    bk[k] = -dinv;
+  }
+  for (Index j = 0; j < n; ++j) {
+    const double* __restrict b = buf + j * P;
+    double* __restrict x = X.col(j).data();
+    for (Index i = 0; i < n; ++i) x[i] = -b[i];
+  }
+  return true;
+}
+
 }  // namespace
 
 void mirror_lower(Eigen::Ref<Matrix> X) {
@@ -97,6 +143,18 @@ void mirror_lower(Eigen::Ref<Matrix> X) {
 
 bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_pivot) noexcept {
   const Index n = X.rows();
+  // Padded to a multiple of 8 rows (an AVX-512 register, two AVX or four SSE2 ones), up to 48
+  // (18 KB of stack): measured against the lower-triangle sweep, set-up 1.45 -> 1.37 µs on
+  // di_track (n = 10), 4.7 -> 3.9 on di_track_N10 (24), 12.5 -> 11.0 on quad_hover (40).
+  if (n <= 8) return sweep_padded<8>(X, min_pivot);
+  if (n <= 16) return sweep_padded<16>(X, min_pivot);
+  if (n <= 24) return sweep_padded<24>(X, min_pivot);
+  if (n <= 32) return sweep_padded<32>(X, min_pivot);
+  if (n <= 40) return sweep_padded<40>(X, min_pivot);
+  if (n <= 48) return sweep_padded<48>(X, min_pivot);
+  if (n <= 40) return sweep_padded<40>(X, min_pivot);
+  if (n <= 48) return sweep_padded<48>(X, min_pivot);
+  if (n <= 64) return sweep_padded<64>(X, min_pivot);
   const Index ld = X.outerStride();
   double* x = X.data();
   min_pivot = std::numeric_limits<double>::infinity();

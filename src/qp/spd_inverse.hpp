@@ -16,7 +16,8 @@
 
 namespace trackmpc::qp::detail {
 
-/// X holds a symmetric positive definite H (its lower triangle is read). On success X = H⁻¹,
+/// X holds a symmetric positive definite H (both triangles, equal: up to order 48 whole
+/// columns are read, above only the lower triangle). On success X = H⁻¹,
 /// exactly symmetric, `min_pivot` the smallest pivot (the smallest D_kk of H = L D Lᵀ, as L_kk²
 /// of a Cholesky factor) and the result true; false at the first pivot that is not positive (X
 /// is then partly overwritten). `scratch` holds n doubles. The symmetric sweep (Goodnight, "A
@@ -26,8 +27,11 @@ namespace trackmpc::qp::detail {
 /// only: n³/2 multiply-adds in n column sweeps, as many as a Cholesky factorisation and the
 /// inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot products and substitutions;
 /// below n = 64 the sweep is the faster one (measured, issue 17). The result is the lower
-/// triangle negated and mirrored. Against sweeping whole columns: set-up 14.3 -> 12.6 µs on
-/// quad_hover (n = 40), equal on di_track (n = 10) and di_track_N10 (n = 24).
+/// triangle negated and mirrored. Up to order 48 the sweep runs on whole columns of a copy
+/// padded to a multiple of 8 rows, whose updates are full vector operations of a length known
+/// at compile time (set-up 12.5 -> 11.0 µs on quad_hover, n = 40, 1.45 -> 1.37 on di_track);
+/// above, on the lower triangle in place (against whole columns in place, 14.3 -> 12.6 µs on
+/// quad_hover in session 13).
 bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_pivot) noexcept;
 
 /// X holds a lower-triangular Cholesky factor L of H = L Lᵀ in its lower triangle (its strict

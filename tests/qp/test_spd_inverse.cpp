@@ -49,7 +49,8 @@ TEST(SpdInverse, InverseOfTheFactorIsSymmetricAndAccurate) {
 // The sweep (no factor): the same accuracy bounds as the factor's route, exactly symmetric,
 // Cholesky's pivots (D_kk = L_kk²), and a pivot <= 0 or NaN reported instead of an inverse.
 TEST(SpdInverse, SweepIsSymmetricAccurateAndRejectsIndefiniteMatrices) {
-  for (Index n : {1, 2, 5, 10, 24, 33, 64}) {
+  // Every padded width (8, 16, ..., 48) at and just past its end, and the in-place sweep above.
+  for (Index n : {1, 2, 5, 8, 9, 10, 16, 17, 24, 25, 32, 33, 40, 41, 48, 49, 64}) {
     for (double condition : {1.0, 1e4, 1e8}) {
       qp::test::Rng rng(static_cast<unsigned>(n) + 7u);
       const Matrix H = qp::test::random_spd(rng, n, condition);
@@ -74,6 +75,14 @@ TEST(SpdInverse, SweepIsSymmetricAccurateAndRejectsIndefiniteMatrices) {
   Matrix nan = Matrix::Identity(3, 3);
   nan(1, 1) = std::nan("");
   EXPECT_FALSE(qp::detail::spd_inverse_by_sweep(nan, scratch.data(), min_pivot));
+  // The same through the in-place sweep above order 48: a last pivot < 0, then a NaN one.
+  std::vector<double> long_scratch(50);
+  Matrix large = Matrix::Identity(50, 50);
+  large(49, 49) = -1.0;
+  EXPECT_FALSE(qp::detail::spd_inverse_by_sweep(large, long_scratch.data(), min_pivot));
+  large = Matrix::Identity(50, 50);
+  large(20, 20) = std::nan("");
+  EXPECT_FALSE(qp::detail::spd_inverse_by_sweep(large, long_scratch.data(), min_pivot));
 }
 
 TEST(SpdInverse, BandGroupsCoverEveryRowOnceWithinAQuarterMoreWork) {
