@@ -58,6 +58,17 @@ constexpr Index kLoopProductMultiplyAdds = 4096;
 // refinement step, above it two substitutions with the Cholesky factor (unconstrained_minimiser).
 constexpr Index kProductVariables = 64;
 
+// The set-up's small path (detail::inverse_times_rows(), detail::gram_block_lower()): H⁻¹,
+// H⁻¹A_genᵀ and the Gram block A_gen H⁻¹A_genᵀ by kernels on columns padded to a multiple of 8
+// rows, summed in accumulators of a length known at compile time. Against the padded sweep
+// followed by the loops or Eigen's products of before (interleaved with DAQP's set-up,
+// pinned): di_track 1.37 -> 1.22 µs, di_track_N10 3.9 -> 3.7, quad_hover 10.8 -> 9.5. On
+// di_track (m_gen²·n = 1000) the Gram block's plain dots stay: the padded kernel, which forms
+// whole columns, made its set-up 1.49 µs.
+bool padded_setup(Index n, Index m_gen) {
+  return n <= detail::kPaddedOrder && m_gen <= detail::kPaddedRows;
+}
+
 enum Side : signed char { kOut = 0, kUpper = 1, kLower = -1, kEq = 2 };
 
 struct Symmetrised {
@@ -186,25 +197,26 @@ void DenseActiveSetSolver::allocate_arena() {
 }
 
 void DenseActiveSetSolver::factorize(const DenseQp& qp) {
+  load_rows(qp);
   invert_hessian(qp);
-  form_gram(qp);
+  form_gram();
   factor_valid_ = false;  // the working set is kept, its factorisation is rebuilt
 }
 
-// H() (or L()), H⁻¹ (hinv()) and the bounds that depend on them; throws for an asymmetric or not
-// positive definite H.
+// H() (or L()), H⁻¹ (hinv()), on the padded path H⁻¹A_genᵀ too, and the bounds that depend on
+// them; throws for an asymmetric or not positive definite H.
 void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
   // The Cholesky factor is kept (in L()) only where a solve reads it: h_solve() above
   // kProductVariables, l_solve()/h_times() on the factor-only path. Otherwise no factor is
-  // formed: H is inverted in place in H⁻¹'s storage (hinv()) by the symmetric sweep, which at
-  // these sizes takes half the time of a Cholesky factorisation and the inverse from it
-  // (di_track: 1100 -> 550 cycles; detail::spd_inverse_by_sweep()). In place means no n²
-  // temporary and its fresh pages at every set-up. The factor-only
+  // formed: H is symmetrised into H() and inverted into H⁻¹'s storage (hinv()) by the symmetric
+  // sweep, which at these sizes takes half the time of a Cholesky factorisation and the inverse
+  // from it (di_track: 1100 -> 550 cycles; detail::spd_inverse_by_sweep()); up to n = 48 with
+  // H⁻¹A_genᵀ in the same pass (padded_setup()), above in place. The factor-only
   // path reads H through L() alone (h_times(), the only reader of that triangle), so it keeps no
   // separate copy of H, nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100,
   // 2.6 MB of fresh pages).
   const bool keep_factor = factor_only_ || n_ > kProductVariables;
-  Eigen::Ref<Matrix> factor = keep_factor ? Eigen::Ref<Matrix>(L()) : hinv();
+  Eigen::Ref<Matrix> factor = keep_factor ? Eigen::Ref<Matrix>(L()) : H();
   const Symmetrised sym = symmetrise(qp.H, factor);
   if (!(sym.asymmetry <= sym.symmetric_tol)) {
     // The first check of DenseQp::validate_except_definiteness(): the same named error.
@@ -216,7 +228,7 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
   const double hmax = sym.diagonal_max;
   if (factor_only_) {
     h_diag_excess_ = factor.diagonal();  // H's until factorised (h_times())
-  } else {
+  } else if (keep_factor) {
     H() = factor;
   }
   // The pivots of the sweep are those of H = L D Lᵀ, D_kk = L_kk² of the Cholesky factor.
@@ -226,8 +238,11 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
     Eigen::LLT<Eigen::Ref<Matrix>> llt(factor);
     factorised = llt.info() == Eigen::Success;
     if (factorised) min_pivot = factor.diagonal().array().square().minCoeff();
+  } else if (padded_setup(n_, m_gen_)) {
+    factorised = detail::inverse_times_rows(H(), A_gen(), MT(), min_pivot);  // and H⁻¹A_genᵀ
   } else {
-    factorised = detail::spd_inverse_by_sweep(factor, ldl_tmp(), min_pivot);
+    hinv() = H();
+    factorised = detail::spd_inverse_by_sweep(hinv(), ldl_tmp(), min_pivot);
   }
   if (!factorised || !(min_pivot > kMinPivot * hmax)) {
     std::ostringstream os;
@@ -262,8 +277,8 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
                       hinv().cwiseAbs().colwise().sum().maxCoeff();
 }
 
-// A_gen(), the rows' nonzero column ranges, H⁻¹A_genᵀ and (stored or its diagonal) G.
-void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
+// A_gen() and the rows' nonzero column ranges.
+void DenseActiveSetSolver::load_rows(const DenseQp& qp) {
   A_gen().topRows(m_eq_) = qp.A_eq;
   A_gen().bottomRows(m_c_) = qp.C;
   // Exploit the zero pattern of condensed constraint rows (a state row of stage k only
@@ -283,6 +298,12 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
   // n > mean band + 32, measured with callgrind: di_track_N10 goes dense, quad_hover_N30 and
   // random_mpc stay banded).
   dense_rows_ = m_gen_ > 0 && n_ * m_gen_ < band + 32 * m_gen_;
+}
+
+// H⁻¹A_genᵀ (but on the padded path, where invert_hessian() formed it) and G, stored or its
+// diagonal.
+void DenseActiveSetSolver::form_gram() {
+  const bool padded = padded_setup(n_, m_gen_);
   // H⁻¹A_genᵀ as a product with the explicit inverse; triangular solves per column were
   // measured no faster (issue 17, session 8). The per-solve H⁻¹g is made backward stable
   // separately (unconstrained_minimiser). Rows dense enough for the per-step product to be
@@ -295,7 +316,9 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
   // each, Eigen's blocked product packs its operands first, and its coefficient-based one
   // (lazyProduct) unrolls into enough code to lose the gain when the set-up's code is cold
   // (interleaved with DAQP's set-up: 1.66 -> 1.80 µs, where the loops give 1.60).
-  if (dense_rows_ && n_ * n_ * m_gen_ <= kLoopProductMultiplyAdds) {
+  if (padded) {
+    // Formed with H⁻¹ by invert_hessian() (detail::inverse_times_rows()).
+  } else if (dense_rows_ && n_ * n_ * m_gen_ <= kLoopProductMultiplyAdds) {
     for (Index j = 0; j < m_gen_; ++j) {
       double* __restrict out = MT().col(j).data();
       for (Index i = 0; i < n_; ++i) out[i] = 0.0;
@@ -330,6 +353,8 @@ void DenseActiveSetSolver::form_gram(const DenseQp& qp) {
           g[i] = acc;
         }
       }
+    } else if (padded) {
+      detail::gram_block_lower(A_gen(), MT(), G());
     } else {
       G().topLeftCorner(m_gen_, m_gen_).noalias() = A_gen() * MT().leftCols(m_gen_);
     }

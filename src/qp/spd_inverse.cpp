@@ -86,22 +86,22 @@ bool small_product(Index rows, Index cols, Index depth) {
   return rows * cols * depth <= 4096;
 }
 
-// The sweep for n <= P on a copy padded to P rows per column (zeros below row n, P·P doubles
-// on the stack): every column update runs over all P rows, a length known at compile time, so
-// that it is a few full vector operations instead of a short loop of run-time length with its
+// The sweep for n <= P on a copy padded to P rows per column (buf: P·n doubles, zeros below
+// row n): every column update runs over all P rows, a length known at compile time, so that
+// it is a few full vector operations instead of a short loop of run-time length with its
 // prologue and epilogue (the lower-triangle sweep below spends most of its time there at these
 // orders). The rank-1 update is X −= s sᵀ with s = (column k)·r, r = 1/√pivot, on whole
 // columns, which keeps X exactly symmetric without a mirror (s_i s_j = s_j s_i bitwise; row k
-// and column k are both s·r). Columns with s_j = 0 are skipped (a sparse H's zeros).
+// and column k are both s·r). Columns with s_j = 0 are skipped (a sparse H's zeros). On
+// success buf = −H⁻¹ (its padding rows ±0).
 template <int P>
-bool sweep_padded(Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
-  const Index n = X.rows();
-  alignas(64) double buf[P * P];
+bool sweep_to_buffer(Eigen::Ref<const Matrix> H, double* buf, double& min_pivot) noexcept {
+  const Index n = H.rows();
   alignas(64) double s[P];
   for (Index j = 0; j < n; ++j) {
     double* __restrict b = buf + j * P;
-    const double* __restrict x = X.col(j).data();
-    for (Index i = 0; i < n; ++i) b[i] = x[i];
+    const double* __restrict h = H.col(j).data();
+    for (Index i = 0; i < n; ++i) b[i] = h[i];
     for (Index i = n; i < P; ++i) b[i] = 0.0;
   }
   min_pivot = std::numeric_limits<double>::infinity();
@@ -124,12 +124,74 @@ bool sweep_padded(Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
     for (int i = 0; i < P; ++i) bk[i] = s[i] * r;
     bk[k] = -dinv;
   }
-  for (Index j = 0; j < n; ++j) {
+  return true;
+}
+
+template <int P>
+bool sweep_padded(Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
+  alignas(64) double buf[P * P];
+  if (!sweep_to_buffer<P>(X, buf, min_pivot)) return false;
+  for (Index j = 0; j < X.cols(); ++j) {
     const double* __restrict b = buf + j * P;
     double* __restrict x = X.col(j).data();
-    for (Index i = 0; i < n; ++i) x[i] = -b[i];
+    for (Index i = 0; i < X.rows(); ++i) x[i] = -b[i];
   }
   return true;
+}
+
+// X = [H⁻¹Aᵀ H⁻¹] from the padded −H⁻¹: column j of H⁻¹Aᵀ is Σ_k a_jk H⁻¹(:, k) over the
+// nonzero a_jk, summed in P accumulators (registers: no chain through memory), then stored.
+template <int P>
+bool inverse_times_rows_padded(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
+                               Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
+  const Index n = H.rows();
+  const Index rows = A.rows();
+  alignas(64) double buf[P * P];
+  if (!sweep_to_buffer<P>(H, buf, min_pivot)) return false;
+  for (Index j = 0; j < n; ++j) {
+    const double* __restrict b = buf + j * P;
+    double* __restrict x = X.col(rows + j).data();
+    for (Index i = 0; i < n; ++i) x[i] = -b[i];
+  }
+  for (Index j = 0; j < rows; ++j) {
+    alignas(64) double acc[P] = {};
+    const double* __restrict a = A.row(j).data();
+    for (Index k = 0; k < n; ++k) {
+      const double ak = a[k];
+      if (ak == 0.0) continue;
+      const double* __restrict b = buf + k * P;
+      for (int i = 0; i < P; ++i) acc[i] += ak * b[i];
+    }
+    double* __restrict x = X.col(j).data();
+    for (Index i = 0; i < n; ++i) x[i] = -acc[i];
+  }
+  return true;
+}
+
+// The Gram block A H⁻¹Aᵀ column by column: column j is Σ_k (H⁻¹Aᵀ)_kj A(:, k), A's columns
+// copied padded to Q rows, summed in Q accumulators; its lower triangle stored.
+template <int Q>
+void gram_block_lower_padded(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
+                             Eigen::Ref<Matrix> G) noexcept {
+  const Index rows = A.rows();
+  const Index n = A.cols();
+  alignas(64) double columns[Q * kPaddedOrder];
+  for (Index k = 0; k < n; ++k) {
+    double* __restrict c = columns + k * Q;
+    for (Index i = 0; i < rows; ++i) c[i] = A(i, k);
+    for (Index i = rows; i < Q; ++i) c[i] = 0.0;
+  }
+  for (Index j = 0; j < rows; ++j) {
+    alignas(64) double acc[Q] = {};
+    const double* __restrict x = X.col(j).data();
+    for (Index k = 0; k < n; ++k) {
+      const double t = x[k];
+      const double* __restrict c = columns + k * Q;
+      for (int i = 0; i < Q; ++i) acc[i] += t * c[i];
+    }
+    double* __restrict g = G.col(j).data();
+    for (Index i = j; i < rows; ++i) g[i] = acc[i];
+  }
 }
 
 }  // namespace
@@ -138,6 +200,39 @@ void mirror_lower(Eigen::Ref<Matrix> X) {
   const Index n = X.rows();
   for (Index j = 0; j < n; ++j) {
     for (Index i = j + 1; i < n; ++i) X(j, i) = X(i, j);
+  }
+}
+
+bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
+                        Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
+  const Index n = H.rows();
+  if (n <= 8) return inverse_times_rows_padded<8>(H, A, X, min_pivot);
+  if (n <= 16) return inverse_times_rows_padded<16>(H, A, X, min_pivot);
+  if (n <= 24) return inverse_times_rows_padded<24>(H, A, X, min_pivot);
+  if (n <= 32) return inverse_times_rows_padded<32>(H, A, X, min_pivot);
+  if (n <= 40) return inverse_times_rows_padded<40>(H, A, X, min_pivot);
+  return inverse_times_rows_padded<48>(H, A, X, min_pivot);
+}
+
+void gram_block_lower(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
+                      Eigen::Ref<Matrix> G) noexcept {
+  const Index rows = A.rows();
+  if (rows <= 8) {
+    gram_block_lower_padded<8>(A, X, G);
+  } else if (rows <= 16) {
+    gram_block_lower_padded<16>(A, X, G);
+  } else if (rows <= 24) {
+    gram_block_lower_padded<24>(A, X, G);
+  } else if (rows <= 32) {
+    gram_block_lower_padded<32>(A, X, G);
+  } else if (rows <= 40) {
+    gram_block_lower_padded<40>(A, X, G);
+  } else if (rows <= 48) {
+    gram_block_lower_padded<48>(A, X, G);
+  } else if (rows <= 56) {
+    gram_block_lower_padded<56>(A, X, G);
+  } else {
+    gram_block_lower_padded<64>(A, X, G);
   }
 }
 

@@ -34,6 +34,25 @@ namespace trackmpc::qp::detail {
 /// quad_hover in session 13).
 bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_pivot) noexcept;
 
+/// The dense solver's set-up for small problems, on the padded sweep (spd_inverse_by_sweep()):
+/// for a symmetric positive definite H (n x n, both triangles, n <= kPaddedOrder) and general
+/// rows A (m_gen x n, row-major), X (n x (m_gen + n)) = [H⁻¹Aᵀ  H⁻¹], H⁻¹ exactly symmetric,
+/// and `min_pivot` as spd_inverse_by_sweep() gives it; false at a pivot that is not positive.
+/// Each column of H⁻¹Aᵀ is summed in accumulators of a length known at compile time (the
+/// padded order) over the row's nonzeros, no partial sums through memory. Needs n <=
+/// kPaddedOrder (the padded H⁻¹ is on the stack: at most 18 KB).
+constexpr Index kPaddedOrder = 48;
+bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
+                        Eigen::Ref<Matrix> X, double& min_pivot) noexcept;
+/// With X = [H⁻¹Aᵀ ...] (n x m_gen or wider, from inverse_times_rows()) and m_gen <=
+/// kPaddedRows: the lower triangle of G's leading m_gen x m_gen block = A H⁻¹Aᵀ (G at least
+/// m_gen x m_gen; nothing else written), summed as columns Σ_k (H⁻¹Aᵀ)_kj A(:, k) in
+/// accumulators of A's row count padded to a multiple of 8, with a padded copy of A's columns on
+/// the stack (at most kPaddedRows · kPaddedOrder doubles, 24 KB).
+constexpr Index kPaddedRows = 64;
+void gram_block_lower(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
+                      Eigen::Ref<Matrix> G) noexcept;
+
 /// X holds a lower-triangular Cholesky factor L of H = L Lᵀ in its lower triangle (its strict
 /// upper triangle is ignored). On return X = H⁻¹, full and exactly symmetric.
 void spd_inverse_from_factor(Eigen::Ref<Matrix> X);

@@ -85,6 +85,63 @@ TEST(SpdInverse, SweepIsSymmetricAccurateAndRejectsIndefiniteMatrices) {
   EXPECT_FALSE(qp::detail::spd_inverse_by_sweep(large, long_scratch.data(), min_pivot));
 }
 
+// The small set-up's kernels: X = [H⁻¹Aᵀ H⁻¹] and the Gram block A H⁻¹Aᵀ, for every padded
+// width of H's order and of A's row count at and just past its end, A with zeros (condensed
+// rows are sparse) and an all-zero row. H⁻¹ exactly symmetric and accurate as the sweep's; the
+// products within the rounding bound of products with the reference inverse; the Gram block's
+// lower triangle written and nothing above it.
+TEST(SpdInverse, PaddedKernelsGiveTheInverseItsProductAndTheGramBlock) {
+  for (Index n : {1, 3, 8, 9, 16, 17, 24, 25, 40, 41, 48}) {
+    for (Index rows : {0, 1, 8, 9, 24, 33, 56, 57, 64}) {
+      const double condition = 1e4;
+      qp::test::Rng rng(static_cast<unsigned>(100 * n + rows));
+      const Matrix H = qp::test::random_spd(rng, n, condition);
+      RowMatrix A = RowMatrix::Zero(rows, n);
+      for (Index i = 0; i + 1 < rows; ++i) {
+        for (Index k = 0; k < n; ++k) A(i, k) = rng.uniform() < 0.0 ? 0.0 : rng.normal();
+      }
+      Eigen::LLT<Matrix> llt(H);
+      ASSERT_EQ(llt.info(), Eigen::Success);
+      Matrix X = Matrix::Constant(n, rows + n, 7.0);
+      double min_pivot = 0.0;
+      ASSERT_TRUE(qp::detail::inverse_times_rows(H, A, X, min_pivot));
+      const Matrix inverse = X.rightCols(n);
+      expect_symmetric_accurate_inverse(H, inverse, llt, condition);
+      const Matrix reference = llt.solve(Matrix::Identity(n, n));
+      const double a_max = rows > 0 ? A.cwiseAbs().maxCoeff() : 0.0;
+      const double scale = reference.cwiseAbs().maxCoeff() * std::max(1.0, a_max);
+      const double bound = 50.0 * static_cast<double>(n) * 2.2e-16 * condition * scale;
+      if (rows > 0) {
+        const Matrix product = reference * A.transpose();
+        EXPECT_LT((X.leftCols(rows) - product).cwiseAbs().maxCoeff(), bound)
+            << "n = " << n << ", rows = " << rows;
+        EXPECT_EQ(X.leftCols(rows).col(rows - 1).cwiseAbs().maxCoeff(), 0.0);  // zero row
+      }
+      Matrix G = Matrix::Constant(rows + n, rows + n, 5.0);
+      qp::detail::gram_block_lower(A, X, G);
+      const Matrix gram = A * X.leftCols(rows);
+      for (Index j = 0; j < rows + n; ++j) {
+        for (Index i = 0; i < rows + n; ++i) {
+          if (i < rows && j <= i) {
+            EXPECT_NEAR(G(i, j), gram(i, j), 1e-12 * std::max(1.0, gram.cwiseAbs().maxCoeff()))
+                << "n = " << n << ", rows = " << rows << ", (" << i << ", " << j << ")";
+          } else {
+            ASSERT_EQ(G(i, j), 5.0) << "written outside the lower block: (" << i << ", " << j
+                                    << "), n = " << n << ", rows = " << rows;
+          }
+        }
+      }
+    }
+  }
+  // A pivot that is not positive is reported, as by the sweep.
+  Matrix indefinite(3, 3);
+  indefinite << 2, 1, 0, 1, 2, 3, 0, 3, 1;
+  const RowMatrix A = RowMatrix::Ones(2, 3);
+  Matrix X(3, 5);
+  double min_pivot = 0.0;
+  EXPECT_FALSE(qp::detail::inverse_times_rows(indefinite, A, X, min_pivot));
+}
+
 TEST(SpdInverse, BandGroupsCoverEveryRowOnceWithinAQuarterMoreWork) {
   // Rows of a condensed problem: stage k's three rows span columns [0, 4(k+1)), then rows with
   // unrelated bands and an all-zero row.

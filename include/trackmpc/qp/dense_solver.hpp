@@ -67,9 +67,10 @@ class DenseActiveSetSolver {
 
  private:
   void allocate_arena();              // arena_'s blocks, by the dimensions
-  void factorize(const DenseQp& qp);  // invert_hessian() then form_gram()
+  void factorize(const DenseQp& qp);  // load_rows(), invert_hessian(), form_gram()
   void invert_hessian(const DenseQp& qp);
-  void form_gram(const DenseQp& qp);
+  void load_rows(const DenseQp& qp);  // A_gen() and its rows' nonzero column ranges
+  void form_gram();
   // Steps of solve().
   bool load_data(const DenseQp& qp) noexcept;                // lb(), ub() of all rows, checks
   void unconstrained_minimiser(const DenseQp& qp) noexcept;  // w = H⁻¹g, A w
