@@ -211,7 +211,7 @@ bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> 
   if (n <= 24) return inverse_times_rows_padded<24>(H, A, X, min_pivot);
   if (n <= 32) return inverse_times_rows_padded<32>(H, A, X, min_pivot);
   if (n <= 40) return inverse_times_rows_padded<40>(H, A, X, min_pivot);
-  return inverse_times_rows_padded<48>(H, A, X, min_pivot);
+  return inverse_times_rows_padded<kPaddedOrder>(H, A, X, min_pivot);
 }
 
 void gram_block_lower(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
@@ -246,10 +246,7 @@ bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_piv
   if (n <= 24) return sweep_padded<24>(X, min_pivot);
   if (n <= 32) return sweep_padded<32>(X, min_pivot);
   if (n <= 40) return sweep_padded<40>(X, min_pivot);
-  if (n <= 48) return sweep_padded<48>(X, min_pivot);
-  if (n <= 40) return sweep_padded<40>(X, min_pivot);
-  if (n <= 48) return sweep_padded<48>(X, min_pivot);
-  if (n <= 64) return sweep_padded<64>(X, min_pivot);
+  if (n <= kPaddedOrder) return sweep_padded<kPaddedOrder>(X, min_pivot);
   const Index ld = X.outerStride();
   double* x = X.data();
   min_pivot = std::numeric_limits<double>::infinity();
