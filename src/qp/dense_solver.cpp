@@ -65,6 +65,12 @@ constexpr Index kProductVariables = 64;
 // pinned): di_track 1.37 -> 1.22 µs, di_track_N10 3.9 -> 3.7, quad_hover 10.8 -> 9.5. On
 // di_track (m_gen²·n = 1000) the Gram block's plain dots stay: the padded kernel, which forms
 // whole columns, made its set-up 1.49 µs.
+// invert_hessian() takes the small path only without a kept factor, form_gram() tests
+// padded_setup() alone: the two agree because the small path's n is below kProductVariables
+// (and its m = m_gen + n <= 112 below kStoredGramRows, so G is stored).
+static_assert(detail::kPaddedOrder <= kProductVariables &&
+                  detail::kPaddedOrder + detail::kPaddedRows <= kStoredGramRows,
+              "the small set-up path must imply no kept factor and a stored G");
 bool padded_setup(Index n, Index m_gen) {
   return n <= detail::kPaddedOrder && m_gen <= detail::kPaddedRows;
 }
@@ -210,8 +216,9 @@ void DenseActiveSetSolver::invert_hessian(const DenseQp& qp) {
   // kProductVariables, l_solve()/h_times() on the factor-only path. Otherwise no factor is
   // formed: H is symmetrised into H() and inverted into H⁻¹'s storage (hinv()) by the symmetric
   // sweep, which at these sizes takes half the time of a Cholesky factorisation and the inverse
-  // from it (di_track: 1100 -> 550 cycles; detail::spd_inverse_by_sweep()); up to n = 48 with
-  // H⁻¹A_genᵀ in the same pass (padded_setup()), above in place. The factor-only
+  // from it (di_track: 1100 -> 550 cycles; detail::spd_inverse_by_sweep()); on the small path
+  // (padded_setup(): n <= 48, m_gen <= 64) with H⁻¹A_genᵀ in the same pass, otherwise on a copy
+  // of H in hinv(), H⁻¹A_genᵀ formed by form_gram(). The factor-only
   // path reads H through L() alone (h_times(), the only reader of that triangle), so it keeps no
   // separate copy of H, nor Lᵀ: 2n² fewer doubles to fill at set-up (on quad_hover_N100,
   // 2.6 MB of fresh pages).

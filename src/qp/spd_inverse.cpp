@@ -92,7 +92,7 @@ bool small_product(Index rows, Index cols, Index depth) {
 // prologue and epilogue (the lower-triangle sweep below spends most of its time there at these
 // orders). The rank-1 update is X −= s sᵀ with s = (column k)·r, r = 1/√pivot, on whole
 // columns, which keeps X exactly symmetric without a mirror (s_i s_j = s_j s_i bitwise; row k
-// and column k are both s·r). Columns with s_j = 0 are skipped (a sparse H's zeros). On
+// and column k are both s·r). Columns with X(j, k) = 0 are skipped (a sparse H's zeros). On
 // success buf = −H⁻¹ (its padding rows ±0).
 template <int P>
 bool sweep_to_buffer(Eigen::Ref<const Matrix> H, double* buf, double& min_pivot) noexcept {
@@ -115,8 +115,10 @@ bool sweep_to_buffer(Eigen::Ref<const Matrix> H, double* buf, double& min_pivot)
     for (int i = 0; i < P; ++i) s[i] = bk[i] * r;
     s[k] = 0.0;
     for (Index j = 0; j < n; ++j) {
+      // X(j, k) = 0: column j is unchanged and X(k, j) stays 0 (testing s_j, which underflows
+      // for a tiny X(j, k), would leave X(k, j) ≠ s_j·r, no longer exactly symmetric).
+      if (j == k || bk[j] == 0.0) continue;
       const double sj = s[j];
-      if (sj == 0.0) continue;  // also j == k
       double* __restrict bj = buf + j * P;
       for (int i = 0; i < P; ++i) bj[i] -= sj * s[i];
       bj[k] = sj * r;
@@ -174,6 +176,8 @@ template <int Q>
 void gram_block_lower_padded(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
                              Eigen::Ref<Matrix> G) noexcept {
   const Index rows = A.rows();
+  eigen_assert(rows <= kPaddedRows && A.cols() <= kPaddedOrder && X.rows() == A.cols() &&
+               X.cols() >= rows && G.rows() >= rows && G.cols() >= rows);
   const Index n = A.cols();
   alignas(64) double columns[Q * kPaddedOrder];
   for (Index k = 0; k < n; ++k) {
@@ -206,6 +210,7 @@ void mirror_lower(Eigen::Ref<Matrix> X) {
 bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
                         Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
   const Index n = H.rows();
+  eigen_assert(n <= kPaddedOrder && A.cols() == n && X.rows() == n && X.cols() == A.rows() + n);
   if (n <= 8) return inverse_times_rows_padded<8>(H, A, X, min_pivot);
   if (n <= 16) return inverse_times_rows_padded<16>(H, A, X, min_pivot);
   if (n <= 24) return inverse_times_rows_padded<24>(H, A, X, min_pivot);
@@ -217,6 +222,8 @@ bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> 
 void gram_block_lower(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
                       Eigen::Ref<Matrix> G) noexcept {
   const Index rows = A.rows();
+  eigen_assert(rows <= kPaddedRows && A.cols() <= kPaddedOrder && X.rows() == A.cols() &&
+               X.cols() >= rows && G.rows() >= rows && G.cols() >= rows);
   if (rows <= 8) {
     gram_block_lower_padded<8>(A, X, G);
   } else if (rows <= 16) {

@@ -26,9 +26,9 @@ namespace trackmpc::qp::detail {
 /// each rank-1 update written as X −= s sᵀ, s = (column k)/√pivot, on the lower triangle
 /// only: n³/2 multiply-adds in n column sweeps, as many as a Cholesky factorisation and the
 /// inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot products and substitutions;
-/// below n = 64 the sweep is the faster one (measured, issue 17). The result is the lower
-/// triangle negated and mirrored. Up to order 48 the sweep runs on whole columns of a copy
-/// padded to a multiple of 8 rows, whose updates are full vector operations of a length known
+/// below n = 64 the sweep is the faster one (measured, issue 17). Above order 48 the result is
+/// the lower triangle negated and mirrored. Up to order 48 the sweep runs on whole columns of a
+/// copy padded to a multiple of 8 rows, whose updates are full vector operations of a length known
 /// at compile time (set-up 12.5 -> 11.0 µs on quad_hover, n = 40, 1.45 -> 1.37 on di_track);
 /// above, on the lower triangle in place (against whole columns in place, 14.3 -> 12.6 µs on
 /// quad_hover in session 13).
@@ -44,9 +44,9 @@ bool spd_inverse_by_sweep(Eigen::Ref<Matrix> X, double* scratch, double& min_piv
 constexpr Index kPaddedOrder = 48;
 bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
                         Eigen::Ref<Matrix> X, double& min_pivot) noexcept;
-/// With X = [H⁻¹Aᵀ ...] (n x m_gen or wider, from inverse_times_rows()) and m_gen <=
-/// kPaddedRows: the lower triangle of G's leading m_gen x m_gen block = A H⁻¹Aᵀ (G at least
-/// m_gen x m_gen; nothing else written), summed as columns Σ_k (H⁻¹Aᵀ)_kj A(:, k) in
+/// With X = [H⁻¹Aᵀ ...] (n x m_gen or wider, from inverse_times_rows()), n <= kPaddedOrder
+/// and m_gen <= kPaddedRows: the lower triangle of G's leading m_gen x m_gen block = A H⁻¹Aᵀ (G at
+/// least m_gen x m_gen; nothing else written), summed as columns Σ_k (H⁻¹Aᵀ)_kj A(:, k) in
 /// accumulators of A's row count padded to a multiple of 8, with a padded copy of A's columns on
 /// the stack (at most kPaddedRows · kPaddedOrder doubles, 24 KB).
 constexpr Index kPaddedRows = 64;

@@ -75,6 +75,17 @@ TEST(SpdInverse, SweepIsSymmetricAccurateAndRejectsIndefiniteMatrices) {
   Matrix nan = Matrix::Identity(3, 3);
   nan(1, 1) = std::nan("");
   EXPECT_FALSE(qp::detail::spd_inverse_by_sweep(nan, scratch.data(), min_pivot));
+  // An off-diagonal entry whose scaled column entry underflows (1e-300/√1e300): still exactly
+  // symmetric, through the padded sweep (n = 3) and the in-place one (n = 50).
+  for (Index n : {3, 50}) {
+    Matrix tiny = Matrix::Identity(n, n);
+    tiny(0, 0) = 1e300;
+    tiny(1, 0) = tiny(0, 1) = 1e-300;
+    std::vector<double> tiny_scratch(static_cast<std::size_t>(n));
+    ASSERT_TRUE(qp::detail::spd_inverse_by_sweep(tiny, tiny_scratch.data(), min_pivot));
+    EXPECT_EQ((tiny - tiny.transpose()).cwiseAbs().maxCoeff(), 0.0) << "n = " << n;
+    EXPECT_DOUBLE_EQ(tiny(0, 0), 1.0 / 1e300) << "n = " << n;
+  }
   // The same through the in-place sweep above order 48: a last pivot < 0, then a NaN one.
   std::vector<double> long_scratch(50);
   Matrix large = Matrix::Identity(50, 50);
@@ -91,8 +102,8 @@ TEST(SpdInverse, SweepIsSymmetricAccurateAndRejectsIndefiniteMatrices) {
 // products within the rounding bound of products with the reference inverse; the Gram block's
 // lower triangle written and nothing above it.
 TEST(SpdInverse, PaddedKernelsGiveTheInverseItsProductAndTheGramBlock) {
-  for (Index n : {1, 3, 8, 9, 16, 17, 24, 25, 40, 41, 48}) {
-    for (Index rows : {0, 1, 8, 9, 24, 33, 56, 57, 64}) {
+  for (Index n : {1, 3, 8, 9, 16, 17, 24, 25, 32, 33, 40, 41, 48}) {
+    for (Index rows : {0, 1, 8, 9, 24, 32, 33, 41, 48, 56, 57, 64}) {
       const double condition = 1e4;
       qp::test::Rng rng(static_cast<unsigned>(100 * n + rows));
       const Matrix H = qp::test::random_spd(rng, n, condition);
