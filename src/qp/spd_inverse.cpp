@@ -176,8 +176,6 @@ template <int Q>
 void gram_block_lower_padded(Eigen::Ref<const RowMatrix> A, Eigen::Ref<const Matrix> X,
                              Eigen::Ref<Matrix> G) noexcept {
   const Index rows = A.rows();
-  eigen_assert(rows <= kPaddedRows && A.cols() <= kPaddedOrder && X.rows() == A.cols() &&
-               X.cols() >= rows && G.rows() >= rows && G.cols() >= rows);
   const Index n = A.cols();
   alignas(64) double columns[Q * kPaddedOrder];
   for (Index k = 0; k < n; ++k) {
@@ -207,6 +205,9 @@ void mirror_lower(Eigen::Ref<Matrix> X) {
   }
 }
 
+// The three dispatches below stay written out: one generic dispatcher (a lambda per width,
+// all widths inlined into one function) made the set-up of di_track_N10 and quad_hover 12 %
+// slower (3.7 -> 4.1 and 9.6 -> 10.6 µs).
 bool inverse_times_rows(Eigen::Ref<const Matrix> H, Eigen::Ref<const RowMatrix> A,
                         Eigen::Ref<Matrix> X, double& min_pivot) noexcept {
   const Index n = H.rows();

@@ -23,9 +23,9 @@ namespace trackmpc::qp::detail {
 /// is then partly overwritten). `scratch` holds n doubles. The symmetric sweep (Goodnight, "A
 /// tutorial on the SWEEP operator", The American Statistician 33 (1979) 149–158: Gauss–Jordan
 /// elimination in pivot order, no pivoting, which a positive definite H needs none of), with
-/// each rank-1 update written as X −= s sᵀ, s = (column k)/√pivot, on the lower triangle
-/// only: n³/2 multiply-adds in n column sweeps, as many as a Cholesky factorisation and the
-/// inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot products and substitutions;
+/// each rank-1 update written as X −= s sᵀ, s = (column k)/√pivot, above order 48 on the lower
+/// triangle only: n³/2 multiply-adds in n column sweeps, as many as a Cholesky factorisation and
+/// the inverse from it (spd_inverse_from_factor()) in ~n²/2 short dot products and substitutions;
 /// below n = 64 the sweep is the faster one (measured, issue 17). Above order 48 the result is
 /// the lower triangle negated and mirrored. Up to order 48 the sweep runs on whole columns of a
 /// copy padded to a multiple of 8 rows, whose updates are full vector operations of a length known
